@@ -1,0 +1,106 @@
+#!/usr/bin/env bash
+# Installs what ASA needs on a fresh Debian machine, and nothing twice.
+#
+# Every step checks first and returns at once when its part is present, so
+# `make run` / `make test` stay fast after the first time. Parts:
+#   apt       system libraries (Mesa lavapipe for wgpu, Chromium for browser tests)
+#   mujoco    libmujoco.so from the PyPI `mujoco` wheel, at the version mujoco-rs binds
+#   npm       client_web's packages, from its committed lockfile
+#   venv      a Python virtual environment for interop tests (requirements-interop.txt)
+# Usage: scripts/setup.sh [apt|mujoco|npm|venv ...]   (no argument: all of them)
+set -euo pipefail
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+cd "$root"
+
+log() { printf '[setup] %s\n' "$*" >&2; }
+
+# System packages the build and the tests load at run time.
+APT_PACKAGES=(
+  mesa-vulkan-drivers libvulkan1          # wgpu on CPU: Vulkan through lavapipe
+  libegl1 libegl-mesa0 libgl1-mesa-dri    # wgpu's GL fallback
+)
+
+step_apt() {
+  local missing=()
+  for p in "${APT_PACKAGES[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")
+  done
+  [ ${#missing[@]} -eq 0 ] && return 0
+  log "apt: installing ${missing[*]}"
+  local sudo=""
+  [ "$(id -u)" -eq 0 ] || sudo="sudo"
+  export DEBIAN_FRONTEND=noninteractive
+  $sudo apt-get update -qq
+  $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+}
+
+# The MuJoCo version is the build metadata of the mujoco-rs version in Cargo.lock
+# (e.g. 7.0.0+mj-3.17.0 -> 3.17.0): the library always matches the bindings.
+mujoco_version() {
+  local v
+  v=$(grep -A1 '^name = "mujoco-rs"$' Cargo.lock 2>/dev/null | sed -n 's/^version = ".*+mj-\(.*\)"$/\1/p')
+  [ -n "$v" ] || { log "mujoco: no mujoco-rs version with +mj-X.Y.Z in Cargo.lock"; exit 1; }
+  echo "$v"
+}
+
+step_mujoco() {
+  local v lib dir=.mujoco/lib
+  v=$(mujoco_version)
+  lib="$dir/libmujoco.so.$v"
+  if [ -f "$lib" ] && [ "$(readlink "$dir/libmujoco.so" 2>/dev/null)" = "libmujoco.so.$v" ]; then
+    return 0
+  fi
+  log "mujoco: fetching libmujoco $v from the PyPI wheel"
+  local tmp
+  tmp=$(mktemp -d)
+  python3 -m pip download --quiet --no-deps "mujoco==$v" -d "$tmp" \
+    --python-version 3.11 --only-binary=:all: --platform manylinux_2_28_x86_64
+  mkdir -p "$dir"
+  rm -f "$dir"/libmujoco.so*
+  python3 - "$tmp" "$dir" "$v" <<'PY'
+import glob, shutil, sys, zipfile
+tmp, dest, version = sys.argv[1:]
+wheels = glob.glob(f"{tmp}/mujoco-{version}-*.whl")
+if not wheels:
+    sys.exit(f"no mujoco {version} wheel downloaded")
+name = f"mujoco/libmujoco.so.{version}"
+with zipfile.ZipFile(wheels[0]) as z, z.open(name) as src, open(f"{dest}/libmujoco.so.{version}", "wb") as out:
+    shutil.copyfileobj(src, out)
+PY
+  ln -s "libmujoco.so.$v" "$dir/libmujoco.so"
+  rm -rf "$tmp"
+}
+
+# npm ci only when the lockfile changed since the last install.
+step_npm() {
+  [ -f client_web/package-lock.json ] || return 0
+  local stamp=client_web/node_modules/.asa-lock-sha
+  local sha
+  sha=$(sha256sum client_web/package-lock.json | cut -d' ' -f1)
+  [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$sha" ] && return 0
+  log "npm: installing client_web packages from package-lock.json"
+  (cd client_web && npm ci --no-audit --no-fund --loglevel=error)
+  echo "$sha" >"$stamp"
+}
+
+# The interop venv is rebuilt when requirements-interop.txt changes.
+step_venv() {
+  local req=tests/requirements-interop.txt venv=.venv
+  [ -f "$req" ] || return 0
+  local stamp=$venv/.asa-req-sha sha
+  sha=$(sha256sum "$req" | cut -d' ' -f1)
+  [ -x "$venv/bin/python" ] && [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$sha" ] && return 0
+  log "venv: installing $req into $venv"
+  [ -x "$venv/bin/python" ] || python3 -m venv "$venv"
+  "$venv/bin/python" -m pip install --quiet -r "$req"
+  echo "$sha" >"$stamp"
+}
+
+steps=("$@")
+[ ${#steps[@]} -gt 0 ] || steps=(apt mujoco npm venv)
+for s in "${steps[@]}"; do
+  case "$s" in
+    apt|mujoco|npm|venv) "step_$s" ;;
+    *) log "unknown step '$s' (expected apt, mujoco, npm or venv)"; exit 2 ;;
+  esac
+done

@@ -1,0 +1,159 @@
+//! The command line: one subcommand per job an operator, an experimenter or a trainer does.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand};
+
+/// ASA (Act, Sense, Act): VR teleoperation, blind-protocol data collection and autonomy for
+/// the Monte02 wheel-based humanoid and its MuJoCo twin.
+#[derive(Debug, Parser)]
+#[command(name = "asa", version, propagate_version = true)]
+pub struct Cli {
+    /// Log filter, e.g. `info` or `asa_server=debug` (overrides RUST_LOG).
+    #[arg(long, global = true, value_name = "FILTER")]
+    pub log: Option<String>,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run the teleop server (HTTPS + WSS, Vuer-compatible) with the embedded sim or a robot on
+    /// zenoh; prints the URLs to open on the headset and the experimenter's machine.
+    Serve(ServeArgs),
+    /// Run the MuJoCo twin as a standalone zenoh robot node (state and head camera at 30 Hz).
+    Sim(SimArgs),
+    /// List, inspect, label, delete (to trash) and recover recorded episodes.
+    Episodes(PassArgs),
+    /// Replay a recorded episode into the sim, a robot, or the browser.
+    Replay(PassArgs),
+    /// Convert episodes to the 29-D egocentric action space and export a LeRobot dataset.
+    Export(PassArgs),
+    /// Run seeded evaluation episodes with the scripted expert or a served policy; prints
+    /// success rate and search time per config.
+    Eval(PassArgs),
+    /// Benchmarks against the named peers (ik, sim, record, teleop, ...), as ratios.
+    Bench(BenchArgs),
+    /// List the task catalog: the five tasks, their configs and target distribution.
+    Tasks(PassArgs),
+}
+
+/// Options of `asa serve`.
+#[derive(Debug, Args)]
+pub struct ServeArgs {
+    /// Port for HTTPS and WSS.
+    #[arg(long, default_value_t = 8012)]
+    pub port: u16,
+    /// Access token required on every URL (default: a random one per run).
+    #[arg(long)]
+    pub token: Option<String>,
+    /// Where certificates and episodes live (default: the platform's data directory).
+    #[arg(long, value_name = "DIR")]
+    pub data: Option<PathBuf>,
+    /// The sim's task.
+    #[arg(long, default_value = "croissant_search")]
+    pub task: String,
+}
+
+/// Options of `asa sim`.
+#[derive(Debug, Args)]
+pub struct SimArgs {
+    /// The task scene to load.
+    #[arg(long, default_value = "croissant_search")]
+    pub task: String,
+    /// Randomization config (default: drawn from the task's target distribution).
+    #[arg(long)]
+    pub config: Option<String>,
+    /// Seed for the scene's perturbations.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+}
+
+/// `asa bench <which> [--json]`.
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// Which benchmark to run.
+    pub which: String,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Arguments of subcommands whose options are not settled yet; kept so that `--help` lists
+/// the subcommand and its purpose.
+#[derive(Debug, Args)]
+pub struct PassArgs {
+    #[arg(trailing_var_arg = true, allow_hyphen_values = true, hide = true)]
+    pub rest: Vec<String>,
+}
+
+/// Exit status of a subcommand that exists in the interface but is not built yet: distinct
+/// from a failure of real work (1) and from a usage error (2).
+pub const EXIT_NOT_BUILT: u8 = 3;
+
+/// Parses the command line, sets up logging and runs the subcommand.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    init_tracing(cli.log.as_deref());
+    match run(cli) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn init_tracing(filter: Option<&str>) {
+    use tracing_subscriber::EnvFilter;
+    let filter = match filter {
+        Some(f) => EnvFilter::new(f),
+        None => EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("info")),
+    };
+    let _ = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).try_init();
+}
+
+fn run(cli: Cli) -> anyhow::Result<ExitCode> {
+    let name = match &cli.command {
+        Command::Serve(_) => "serve",
+        Command::Sim(_) => "sim",
+        Command::Episodes(_) => "episodes",
+        Command::Replay(_) => "replay",
+        Command::Export(_) => "export",
+        Command::Eval(_) => "eval",
+        Command::Bench(b) => return bench(b),
+        Command::Tasks(_) => "tasks",
+    };
+    Ok(not_built(&format!("asa {name}")))
+}
+
+fn bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
+    Ok(not_built(&format!("asa bench {}", args.which)))
+}
+
+/// Says plainly that a command is not built yet, and exits non-zero: never fake output.
+fn not_built(what: &str) -> ExitCode {
+    eprintln!("error: `{what}` is not built yet in this version of ASA");
+    ExitCode::from(EXIT_NOT_BUILT)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn the_command_line_is_well_formed() {
+        Cli::command().debug_assert();
+    }
+
+    #[test]
+    fn serve_defaults_follow_the_design() {
+        let cli = Cli::try_parse_from(["asa", "serve"]).expect("parse");
+        let Command::Serve(s) = cli.command else { panic!("not serve") };
+        assert_eq!(s.port, 8012);
+        assert_eq!(s.task, "croissant_search");
+        assert!(s.token.is_none());
+    }
+}

@@ -1,0 +1,4 @@
+//! The `asa` binary's library: the command line now; the teleop server, the episode workflow,
+//! the robot link and autonomous mode as they land.
+
+pub mod cli;

@@ -1,0 +1,5 @@
+//! `asa`: the one binary of ASA. See `asa --help`.
+
+fn main() -> std::process::ExitCode {
+    asa_server::cli::main()
+}

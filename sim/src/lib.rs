@@ -1,0 +1,7 @@
+//! The MuJoCo twin of Monte02: physics, task scenes and the head/wrist cameras.
+//!
+//! Everything native (MuJoCo's C library, wgpu) lives here so that the rest of the workspace
+//! builds without it.
+
+pub mod physics;
+pub mod render;

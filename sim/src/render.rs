@@ -1,0 +1,240 @@
+//! Offscreen rendering with wgpu: the camera images come from here.
+//!
+//! The lab machines and CI have no GPU, so the renderer must work on Mesa's lavapipe
+//! (Vulkan on the CPU) as well as on a real GPU; nothing here assumes a window or a surface.
+
+use std::sync::mpsc;
+
+/// Why the GPU (or its CPU stand-in) could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    /// No adapter at all: on Debian, `mesa-vulkan-drivers` provides the CPU one.
+    #[error("no wgpu adapter found (install mesa-vulkan-drivers for a CPU fallback): {0}")]
+    NoAdapter(String),
+    #[error("cannot create the wgpu device: {0}")]
+    Device(String),
+    #[error("reading the frame back failed: {0}")]
+    Readback(String),
+}
+
+/// A device and queue, with the adapter's description kept for logs and benchmarks.
+pub struct Gpu {
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    pub adapter: wgpu::AdapterInfo,
+}
+
+impl Gpu {
+    /// Picks the best adapter available without a display: a real GPU when there is one,
+    /// otherwise the CPU fallback. `WGPU_BACKEND=gl|vulkan` overrides the backend.
+    pub fn new() -> Result<Self, RenderError> {
+        pollster::block_on(Self::new_async())
+    }
+
+    async fn new_async() -> Result<Self, RenderError> {
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let adapter = instance
+            .request_adapter(&wgpu::RequestAdapterOptions {
+                power_preference: wgpu::PowerPreference::HighPerformance,
+                force_fallback_adapter: false,
+                compatible_surface: None,
+                ..Default::default()
+            })
+            .await
+            .map_err(|e| RenderError::NoAdapter(e.to_string()))?;
+        let (device, queue) = adapter
+            .request_device(&wgpu::DeviceDescriptor { label: Some("asa-sim"), ..Default::default() })
+            .await
+            .map_err(|e| RenderError::Device(e.to_string()))?;
+        Ok(Self { device, queue, adapter: adapter.get_info() })
+    }
+}
+
+/// A colour target plus the buffer its pixels are copied into, sized once per camera so a
+/// frame costs no allocation.
+pub struct Offscreen {
+    pub texture: wgpu::Texture,
+    pub view: wgpu::TextureView,
+    readback: wgpu::Buffer,
+    width: u32,
+    height: u32,
+    padded_row: u32,
+}
+
+impl Offscreen {
+    /// The format every camera renders in; RGBA8 so the read-back bytes are ready for JPEG.
+    pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+
+    pub fn new(gpu: &Gpu, width: u32, height: u32) -> Self {
+        let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("offscreen colour"),
+            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: Self::FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        // Rows in a texture-to-buffer copy must be padded to 256 bytes.
+        let padded_row = (width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let readback = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("offscreen readback"),
+            size: u64::from(padded_row) * u64::from(height),
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        Self { texture, view, readback, width, height, padded_row }
+    }
+
+    pub fn size(&self) -> (u32, u32) {
+        (self.width, self.height)
+    }
+
+    /// Copies the texture into `out` as tightly packed RGBA8 rows (top row first), blocking
+    /// until the GPU is done. Work encoded in `encoder` is submitted first.
+    pub fn read_rgba(
+        &self,
+        gpu: &Gpu,
+        mut encoder: wgpu::CommandEncoder,
+        out: &mut Vec<u8>,
+    ) -> Result<(), RenderError> {
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &self.texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(self.padded_row),
+                    rows_per_image: Some(self.height),
+                },
+            },
+            wgpu::Extent3d { width: self.width, height: self.height, depth_or_array_layers: 1 },
+        );
+        gpu.queue.submit(Some(encoder.finish()));
+
+        let slice = self.readback.slice(..);
+        let (tx, rx) = mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        gpu.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| RenderError::Readback(e.to_string()))?;
+        rx.recv()
+            .map_err(|e| RenderError::Readback(e.to_string()))?
+            .map_err(|e| RenderError::Readback(e.to_string()))?;
+        {
+            let mapped = slice.get_mapped_range().map_err(|e| RenderError::Readback(e.to_string()))?;
+            let row = (self.width * 4) as usize;
+            out.clear();
+            out.reserve(row * self.height as usize);
+            for r in mapped.chunks_exact(self.padded_row as usize) {
+                out.extend_from_slice(&r[..row]);
+            }
+        }
+        self.readback.unmap();
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A triangle along the left edge of the image, in one flat colour.
+    const TRIANGLE: &str = r#"
+@vertex
+fn vs(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+    var p = array<vec2<f32>, 3>(vec2(-1.0, -3.0), vec2(0.0, 1.0), vec2(-1.0, 1.0));
+    // The right edge runs from (0, 1) to (-1, -3): half the width at the top row, a quarter
+    // at the bottom row.
+    return vec4<f32>(p[i], 0.0, 1.0);
+}
+@fragment
+fn fs() -> @location(0) vec4<f32> {
+    return vec4<f32>(0.0, 1.0, 0.0, 1.0);
+}
+"#;
+
+    /// Smoke test: wgpu draws offscreen on this machine (lavapipe when there is no GPU) and
+    /// the read-back pixels hold the drawn colour where the triangle is and the clear colour
+    /// elsewhere.
+    #[test]
+    fn wgpu_draws_offscreen_and_reads_back_the_drawn_colour() {
+        let gpu = Gpu::new().expect("a wgpu adapter (lavapipe on CPU-only machines)");
+        eprintln!("adapter: {} ({:?}, {:?})", gpu.adapter.name, gpu.adapter.device_type, gpu.adapter.backend);
+        let (w, h) = (64u32, 48u32);
+        let target = Offscreen::new(&gpu, w, h);
+
+        let module = gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("triangle"),
+            source: wgpu::ShaderSource::Wgsl(TRIANGLE.into()),
+        });
+        let pipeline = gpu.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("triangle"),
+            layout: None,
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            primitive: wgpu::PrimitiveState::default(),
+            depth_stencil: None,
+            multisample: wgpu::MultisampleState::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: Offscreen::FORMAT,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+
+        let mut encoder = gpu.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("smoke"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &target.view,
+                    resolve_target: None,
+                    depth_slice: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color { r: 1.0, g: 0.0, b: 0.0, a: 1.0 }),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                ..Default::default()
+            });
+            pass.set_pipeline(&pipeline);
+            pass.draw(0..3, 0..1);
+        }
+        let mut pixels = Vec::new();
+        target.read_rgba(&gpu, encoder, &mut pixels).expect("read back");
+        assert_eq!(pixels.len(), (w * h * 4) as usize);
+
+        let px = |x: u32, y: u32| {
+            let i = ((y * w + x) * 4) as usize;
+            [pixels[i], pixels[i + 1], pixels[i + 2], pixels[i + 3]]
+        };
+        // Top-left quadrant: inside the triangle, drawn green.
+        assert_eq!(px(4, 2), [0, 255, 0, 255]);
+        // Right half: untouched, the red clear colour.
+        assert_eq!(px(w - 4, h / 2), [255, 0, 0, 255]);
+        assert_eq!(px(w - 1, 0), [255, 0, 0, 255]);
+        let green = pixels.chunks_exact(4).filter(|p| p == &[0, 255, 0, 255]).count();
+        let red = pixels.chunks_exact(4).filter(|p| p == &[255, 0, 0, 255]).count();
+        assert_eq!(green + red, (w * h) as usize, "only the two colours, no garbage");
+        assert!(green > (w * h / 8) as usize && red > (w * h / 2) as usize, "green {green}, red {red}");
+    }
+}

@@ -1,0 +1,21 @@
+//! Shared helpers for the cross-component tests in `tests/tests/`.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+/// The repository root, from this crate's location.
+pub fn repo_root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// The interop virtual environment's Python. Its absence is a setup failure, reported as
+/// such rather than skipped: a skipped interop test would hide a broken install step.
+pub fn interop_python() -> Command {
+    let python = repo_root().join(".venv/bin/python");
+    assert!(
+        python.exists(),
+        "{} is missing: run `scripts/setup.sh venv` (the README's test command does)",
+        python.display()
+    );
+    Command::new(python)
+}
