@@ -4,3 +4,4 @@
 //! all speak in its types, so it carries no native dependency and builds in seconds.
 
 pub mod model;
+pub mod msg;

@@ -3,5 +3,6 @@
 //! Everything native (MuJoCo's C library, wgpu) lives here so that the rest of the workspace
 //! builds without it.
 
+pub mod jpeg;
 pub mod physics;
 pub mod render;

@@ -1,7 +1,4 @@
-//! Offscreen rendering with wgpu: the camera images come from here.
-//!
-//! The lab machines and CI have no GPU, so the renderer must work on Mesa's lavapipe
-//! (Vulkan on the CPU) as well as on a real GPU; nothing here assumes a window or a surface.
+//! The wgpu device and the offscreen targets camera images are read back from.
 
 use std::sync::mpsc;
 
@@ -50,96 +47,156 @@ impl Gpu {
     }
 }
 
-/// A colour target plus the buffer its pixels are copied into, sized once per camera so a
-/// frame costs no allocation.
+/// The targets one camera renders into, and the buffers their pixels are copied back through,
+/// sized once per camera so that a frame costs no allocation on either side.
 pub struct Offscreen {
-    pub texture: wgpu::Texture,
-    pub view: wgpu::TextureView,
-    readback: wgpu::Buffer,
+    pub color: wgpu::TextureView,
+    /// Metric depth along the optical axis (R32Float), for RGB-D cameras; `None` for RGB only.
+    pub depth: Option<wgpu::TextureView>,
+    /// The z-buffer for hidden-surface removal (not read back).
+    pub zbuffer: wgpu::TextureView,
+    color_tex: wgpu::Texture,
+    depth_tex: Option<wgpu::Texture>,
+    color_readback: wgpu::Buffer,
+    depth_readback: Option<wgpu::Buffer>,
     width: u32,
     height: u32,
-    padded_row: u32,
 }
 
 impl Offscreen {
-    /// The format every camera renders in; RGBA8 so the read-back bytes are ready for JPEG.
+    /// RGBA8, so that the read-back bytes go to the JPEG encoder as they are.
     pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+    pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
+    pub const ZBUFFER_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
-    pub fn new(gpu: &Gpu, width: u32, height: u32) -> Self {
-        let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("offscreen colour"),
-            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: Self::FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
-        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-        // Rows in a texture-to-buffer copy must be padded to 256 bytes.
-        let padded_row = (width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-        let readback = gpu.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("offscreen readback"),
-            size: u64::from(padded_row) * u64::from(height),
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
-        Self { texture, view, readback, width, height, padded_row }
+    pub fn new(gpu: &Gpu, width: u32, height: u32, with_depth: bool) -> Self {
+        let texture = |label, format, usage| {
+            gpu.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let readable = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC;
+        let color_tex = texture("camera colour", Self::FORMAT, readable);
+        let depth_tex = with_depth.then(|| texture("camera depth", Self::DEPTH_FORMAT, readable));
+        let zbuffer = texture("camera z-buffer", Self::ZBUFFER_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT)
+            .create_view(&Default::default());
+        let readback = |label| {
+            gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: u64::from(padded_row(width)) * u64::from(height),
+                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                mapped_at_creation: false,
+            })
+        };
+        Self {
+            color: color_tex.create_view(&Default::default()),
+            depth: depth_tex.as_ref().map(|t| t.create_view(&Default::default())),
+            zbuffer,
+            color_readback: readback("colour readback"),
+            depth_readback: with_depth.then(|| readback("depth readback")),
+            color_tex,
+            depth_tex,
+            width,
+            height,
+        }
     }
 
     pub fn size(&self) -> (u32, u32) {
         (self.width, self.height)
     }
 
-    /// Copies the texture into `out` as tightly packed RGBA8 rows (top row first), blocking
-    /// until the GPU is done. Work encoded in `encoder` is submitted first.
-    pub fn read_rgba(
+    /// Submits `encoder`, then copies the colour target into `rgba` (tightly packed RGBA8, top
+    /// row first) and, when this target has depth and `depth` is given, the metric depth into
+    /// it; blocks until the GPU is done.
+    pub fn read(
         &self,
         gpu: &Gpu,
         mut encoder: wgpu::CommandEncoder,
-        out: &mut Vec<u8>,
+        rgba: &mut Vec<u8>,
+        depth: Option<&mut Vec<f32>>,
     ) -> Result<(), RenderError> {
-        encoder.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo {
-                texture: &self.texture,
-                mip_level: 0,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
-            },
-            wgpu::TexelCopyBufferInfo {
-                buffer: &self.readback,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(self.padded_row),
-                    rows_per_image: Some(self.height),
+        let extent = wgpu::Extent3d { width: self.width, height: self.height, depth_or_array_layers: 1 };
+        let copy = |encoder: &mut wgpu::CommandEncoder, texture: &wgpu::Texture, buffer: &wgpu::Buffer| {
+            encoder.copy_texture_to_buffer(
+                wgpu::TexelCopyTextureInfo {
+                    texture,
+                    mip_level: 0,
+                    origin: wgpu::Origin3d::ZERO,
+                    aspect: wgpu::TextureAspect::All,
                 },
-            },
-            wgpu::Extent3d { width: self.width, height: self.height, depth_or_array_layers: 1 },
-        );
+                wgpu::TexelCopyBufferInfo {
+                    buffer,
+                    layout: wgpu::TexelCopyBufferLayout {
+                        offset: 0,
+                        bytes_per_row: Some(padded_row(self.width)),
+                        rows_per_image: Some(self.height),
+                    },
+                },
+                extent,
+            )
+        };
+        copy(&mut encoder, &self.color_tex, &self.color_readback);
+        let depth_pair = match (depth, &self.depth_tex, &self.depth_readback) {
+            (Some(out), Some(tex), Some(buf)) => {
+                copy(&mut encoder, tex, buf);
+                Some((out, buf))
+            }
+            _ => None,
+        };
         gpu.queue.submit(Some(encoder.finish()));
 
-        let slice = self.readback.slice(..);
         let (tx, rx) = mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
+        let mut pending = 1;
+        let tx2 = tx.clone();
+        self.color_readback.slice(..).map_async(wgpu::MapMode::Read, move |r| {
             let _ = tx.send(r);
         });
-        gpu.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| RenderError::Readback(e.to_string()))?;
-        rx.recv()
-            .map_err(|e| RenderError::Readback(e.to_string()))?
-            .map_err(|e| RenderError::Readback(e.to_string()))?;
-        {
-            let mapped = slice.get_mapped_range().map_err(|e| RenderError::Readback(e.to_string()))?;
-            let row = (self.width * 4) as usize;
-            out.clear();
-            out.reserve(row * self.height as usize);
-            for r in mapped.chunks_exact(self.padded_row as usize) {
-                out.extend_from_slice(&r[..row]);
-            }
+        if let Some((_, buf)) = &depth_pair {
+            pending += 1;
+            buf.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+                let _ = tx2.send(r);
+            });
         }
-        self.readback.unmap();
+        gpu.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| RenderError::Readback(e.to_string()))?;
+        for _ in 0..pending {
+            rx.recv().map_err(|e| RenderError::Readback(e.to_string()))?.map_err(|e| RenderError::Readback(e.to_string()))?;
+        }
+
+        let row = (self.width * 4) as usize;
+        let unpad = |buf: &wgpu::Buffer, f: &mut dyn FnMut(&[u8])| -> Result<(), RenderError> {
+            {
+                let mapped = buf.slice(..).get_mapped_range().map_err(|e| RenderError::Readback(e.to_string()))?;
+                for r in mapped.chunks_exact(padded_row(self.width) as usize) {
+                    f(&r[..row]);
+                }
+            }
+            buf.unmap();
+            Ok(())
+        };
+        rgba.clear();
+        rgba.reserve(row * self.height as usize);
+        unpad(&self.color_readback, &mut |r| rgba.extend_from_slice(r))?;
+        if let Some((out, buf)) = depth_pair {
+            out.clear();
+            out.reserve((self.width * self.height) as usize);
+            unpad(buf, &mut |r| {
+                out.extend(r.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])))
+            })?;
+        }
         Ok(())
     }
+}
+
+/// Rows in a texture-to-buffer copy are padded to 256 bytes.
+fn padded_row(width: u32) -> u32 {
+    (width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT
 }
 
 #[cfg(test)]
@@ -169,7 +226,7 @@ fn fs() -> @location(0) vec4<f32> {
         let gpu = Gpu::new().expect("a wgpu adapter (lavapipe on CPU-only machines)");
         eprintln!("adapter: {} ({:?}, {:?})", gpu.adapter.name, gpu.adapter.device_type, gpu.adapter.backend);
         let (w, h) = (64u32, 48u32);
-        let target = Offscreen::new(&gpu, w, h);
+        let target = Offscreen::new(&gpu, w, h, false);
 
         let module = gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("triangle"),
@@ -206,7 +263,7 @@ fn fs() -> @location(0) vec4<f32> {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("smoke"),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &target.view,
+                    view: &target.color,
                     resolve_target: None,
                     depth_slice: None,
                     ops: wgpu::Operations {
@@ -220,7 +277,7 @@ fn fs() -> @location(0) vec4<f32> {
             pass.draw(0..3, 0..1);
         }
         let mut pixels = Vec::new();
-        target.read_rgba(&gpu, encoder, &mut pixels).expect("read back");
+        target.read(&gpu, encoder, &mut pixels, None).expect("read back");
         assert_eq!(pixels.len(), (w * h * 4) as usize);
 
         let px = |x: u32, y: u32| {
