@@ -4,6 +4,11 @@
 //! Sessions never scout: a lab network full of other zenoh peers must not leak commands into
 //! a robot it did not mean to drive, so every endpoint is explicit.
 
+pub mod convert;
+pub mod topics;
+
+pub use topics::Topics;
+
 /// Why a zenoh session could not be configured or opened.
 #[derive(Debug, thiserror::Error)]
 pub enum LinkError {

@@ -1,6 +1,34 @@
 //! Episodes on disk: one MCAP file per episode, written so that a crash loses at most the
 //! last second, and read back by our tools and by third-party ones (Foxglove, rosbags,
 //! `mcap-ros2-support`).
+//!
+//! - [`EpisodeWriter`] (writer.rs): the control loop's non-blocking `log`, a writer thread,
+//!   `.mcap.partial` → `.mcap` at finish; errors reported through [`WriterStatus`].
+//! - [`Topic`] (topics.rs): the episode's topics and ROS 2 schemas.
+//! - [`EpisodeMetadata`] (metadata.rs): the `asa_episode` metadata record and `/episode/events`.
+//! - [`recover`]: salvaging crashed files; [`inspect`]: reading back; [`index`]: list,
+//!   label, delete under `--data DIR`; [`layout`]: where files go.
+//! - [`randomize`]: permuted-block draws of task configs; [`bench`]: `asa bench record`.
+
+pub mod bench;
+mod error;
+pub mod index;
+pub mod inspect;
+pub mod layout;
+pub mod metadata;
+pub mod randomize;
+pub mod recover;
+pub mod scan;
+pub mod topics;
+pub mod writer;
+
+pub use error::{RecorderError, Result};
+pub use index::{EpisodeList, EpisodeRow, delete, label, list};
+pub use inspect::{EpisodeInfo, TopicStats, inspect, summarize};
+pub use metadata::{EpisodeEvent, EpisodeMetadata, Outcome, ProtocolTimestamps};
+pub use recover::{RecoveryReport, recover_all, recover_file};
+pub use topics::Topic;
+pub use writer::{EpisodeSink, EpisodeWriter, EpisodeWriterOptions, FinishedEpisode, PendingFinish, StatusHandle, WriterState, WriterStatus};
 
 #[cfg(test)]
 mod smoke {

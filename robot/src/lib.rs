@@ -3,5 +3,21 @@
 //! This crate sits at the bottom of the workspace: the simulator, the recorder and the server
 //! all speak in its types, so it carries no native dependency and builds in seconds.
 
+pub mod description;
+pub mod generate;
 pub mod model;
+pub mod monte02;
 pub mod msg;
+pub mod robot;
+pub mod tasks;
+pub mod frames;
+pub mod limits;
+pub mod rotation6d;
+pub mod se3;
+pub mod chain;
+pub mod kinematics;
+pub mod ik;
+pub mod rng;
+#[cfg(feature = "bench")]
+pub mod bench_ik;
+pub mod control;

@@ -3,6 +3,10 @@
 //! Everything native (MuJoCo's C library, wgpu) lives here so that the rest of the workspace
 //! builds without it.
 
+pub mod camera;
 pub mod jpeg;
 pub mod physics;
+pub mod predicates;
 pub mod render;
+pub mod sim_robot;
+pub mod world;

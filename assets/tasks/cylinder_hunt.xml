@@ -1,0 +1,54 @@
+<!-- Cylinder Hunt (ID-MD): two inverted bowls on a table; the cylinder hides under the left
+     or right one; a goal marker shows where it goes. Placement: catalog.json. -->
+<mujoco model="cylinder_hunt">
+  <include file="../monte02/monte02.xml"/>
+  <default>
+    <default class="furniture">
+      <geom type="box" rgba="0.55 0.4 0.28 1" condim="4" friction="1 0.01 0.001"/>
+    </default>
+  </default>
+  <worldbody>
+    <light pos="0.5 0 3" dir="0 0 -1" directional="true"/>
+    <geom name="floor" type="plane" size="0 0 0.1" rgba="0.78 0.78 0.76 1"/>
+    <body name="table" pos="0.8 0 0">
+      <geom name="table_top" class="furniture" pos="0 0 0.73" size="0.35 0.6 0.02"/>
+      <geom class="furniture" pos="0.3 0.55 0.355" size="0.025 0.025 0.355"/>
+      <geom class="furniture" pos="0.3 -0.55 0.355" size="0.025 0.025 0.355"/>
+      <geom class="furniture" pos="-0.3 0.55 0.355" size="0.025 0.025 0.355"/>
+      <geom class="furniture" pos="-0.3 -0.55 0.355" size="0.025 0.025 0.355"/>
+    </body>
+    <!-- An inverted bowl: a lid and eight wall pieces, so that it is hollow for collision. -->
+    <body name="bowl_left" pos="0.72 0.2 0.75">
+      <freejoint/>
+      <geom name="bowl_left_lid" type="cylinder" pos="0 0 0.085" size="0.095 0.005" rgba="0.25 0.35 0.75 1" mass="0.08"/>
+      <geom name="bowl_left_wall0" type="box" pos="0.0900 0.0000 0.0400" quat="1.00000 0 0 0.00000" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
+      <geom name="bowl_left_wall1" type="box" pos="0.0636 0.0636 0.0400" quat="0.92388 0 0 0.38268" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
+      <geom name="bowl_left_wall2" type="box" pos="0.0000 0.0900 0.0400" quat="0.70711 0 0 0.70711" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
+      <geom name="bowl_left_wall3" type="box" pos="-0.0636 0.0636 0.0400" quat="0.38268 0 0 0.92388" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
+      <geom name="bowl_left_wall4" type="box" pos="-0.0900 0.0000 0.0400" quat="0.00000 0 0 1.00000" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
+      <geom name="bowl_left_wall5" type="box" pos="-0.0636 -0.0636 0.0400" quat="-0.38268 0 0 0.92388" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
+      <geom name="bowl_left_wall6" type="box" pos="-0.0000 -0.0900 0.0400" quat="-0.70711 0 0 0.70711" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
+      <geom name="bowl_left_wall7" type="box" pos="0.0636 -0.0636 0.0400" quat="-0.92388 0 0 0.38268" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
+      <geom name="bowl_left_knob" type="sphere" pos="0 0 0.1" size="0.015" rgba="0.2 0.2 0.22 1" mass="0.01"/>
+    </body>
+    <!-- An inverted bowl: a lid and eight wall pieces, so that it is hollow for collision. -->
+    <body name="bowl_right" pos="0.72 -0.2 0.75">
+      <freejoint/>
+      <geom name="bowl_right_lid" type="cylinder" pos="0 0 0.085" size="0.095 0.005" rgba="0.25 0.35 0.75 1" mass="0.08"/>
+      <geom name="bowl_right_wall0" type="box" pos="0.0900 0.0000 0.0400" quat="1.00000 0 0 0.00000" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
+      <geom name="bowl_right_wall1" type="box" pos="0.0636 0.0636 0.0400" quat="0.92388 0 0 0.38268" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
+      <geom name="bowl_right_wall2" type="box" pos="0.0000 0.0900 0.0400" quat="0.70711 0 0 0.70711" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
+      <geom name="bowl_right_wall3" type="box" pos="-0.0636 0.0636 0.0400" quat="0.38268 0 0 0.92388" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
+      <geom name="bowl_right_wall4" type="box" pos="-0.0900 0.0000 0.0400" quat="0.00000 0 0 1.00000" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
+      <geom name="bowl_right_wall5" type="box" pos="-0.0636 -0.0636 0.0400" quat="-0.38268 0 0 0.92388" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
+      <geom name="bowl_right_wall6" type="box" pos="-0.0000 -0.0900 0.0400" quat="-0.70711 0 0 0.70711" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
+      <geom name="bowl_right_wall7" type="box" pos="0.0636 -0.0636 0.0400" quat="-0.92388 0 0 0.38268" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
+      <geom name="bowl_right_knob" type="sphere" pos="0 0 0.1" size="0.015" rgba="0.2 0.2 0.22 1" mass="0.01"/>
+    </body>
+    <body name="cylinder" pos="0.72 0.2 0.785">
+      <freejoint/>
+      <geom name="cylinder" type="cylinder" size="0.028 0.035" rgba="0.95 0.75 0.1 1" mass="0.06"/>
+    </body>
+    <geom name="goal_marker" type="cylinder" pos="0.6 0 0.7505" size="0.05 0.0005" rgba="0.9 0.1 0.1 1" contype="0" conaffinity="0"/>
+  </worldbody>
+</mujoco>

@@ -1,0 +1,225 @@
+//! The task catalog: the paper's five tasks, their sub-task instructions, randomization
+//! configs with target distribution, and protocol text, as data in `assets/tasks/`.
+//!
+//! The server (prompts, balanced randomization, HUD instructions), the sim (scene set-up)
+//! and the recorder (episode metadata) all read the same file through this module, so a task
+//! is defined once.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+/// Why the catalog could not be loaded: it is a file people edit, so every problem names the
+/// task and field at fault.
+#[derive(Debug, thiserror::Error)]
+pub enum CatalogError {
+    #[error("cannot read task catalog {path}: {source}")]
+    Io { path: PathBuf, source: std::io::Error },
+    #[error("task catalog {path} is not valid: {source}")]
+    Parse { path: PathBuf, source: serde_json::Error },
+    #[error("task catalog: {0}")]
+    Invalid(String),
+    #[error("no task named {name:?} (known: {known})")]
+    UnknownTask { name: String, known: String },
+    #[error("task {task:?} has no config named {name:?} (known: {known})")]
+    UnknownConfig { task: String, name: String, known: String },
+}
+
+/// The active-perception paradigm of a task (the paper's taxonomy).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Paradigm {
+    /// Information discovery by changing the viewpoint (head or chassis).
+    #[serde(rename = "ID-VD")]
+    ViewpointDiscovery,
+    /// Information discovery by manipulating the scene (opening, lifting).
+    #[serde(rename = "ID-MD")]
+    ManipulationDiscovery,
+    /// Information enrichment: bringing a visible target closer.
+    #[serde(rename = "IE")]
+    Enrichment,
+}
+
+/// Where the sim puts one object for a config, before the seeded perturbation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Placement {
+    /// World position (m); for free bodies the body origin.
+    pub pos: [f64; 3],
+    /// Rotation about world z (rad).
+    #[serde(default)]
+    pub yaw: f64,
+}
+
+/// One randomization config of a task, e.g. "croissant on the left".
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TaskConfig {
+    pub name: String,
+    /// Share of episodes in the target distribution (the configs of a task sum to 1).
+    pub weight: f64,
+    /// What the experimenter is asked to set up, in plain words.
+    pub prompt: String,
+    /// Object placements the sim applies for this config.
+    #[serde(default)]
+    pub placements: BTreeMap<String, Placement>,
+}
+
+/// Seeded noise the sim adds around a config's placements, so that no two episodes are alike.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Perturbation {
+    /// Uniform ± range of x and y (m).
+    pub xy: f64,
+    /// Uniform ± range of yaw (rad).
+    pub yaw: f64,
+}
+
+/// A task as the paper defines it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Task {
+    pub name: String,
+    pub title: String,
+    pub paradigm: Paradigm,
+    pub description: String,
+    /// The active-perception protocol the operator follows.
+    pub protocol: String,
+    /// Sub-task instructions in order; the policy is conditioned on the current one.
+    pub subtasks: Vec<String>,
+    /// How search time is measured for this task.
+    pub search_time: String,
+    /// Head yaw and pitch (rad) at the start of an episode: the "initial view" the paper's
+    /// protocols start from (e.g. the table centre, with the croissant outside it).
+    #[serde(default)]
+    pub start_head: [f64; 2],
+    pub configs: Vec<TaskConfig>,
+    #[serde(default)]
+    pub perturbation: Perturbation,
+}
+
+impl Task {
+    pub fn config(&self, name: &str) -> Result<&TaskConfig, CatalogError> {
+        self.configs.iter().find(|c| c.name == name).ok_or_else(|| CatalogError::UnknownConfig {
+            task: self.name.clone(),
+            name: name.to_owned(),
+            known: self.configs.iter().map(|c| c.name.as_str()).collect::<Vec<_>>().join(", "),
+        })
+    }
+
+    /// The MJCF scene of this task.
+    pub fn scene_path(&self) -> PathBuf {
+        crate::model::assets_dir().join("tasks").join(format!("{}.xml", self.name))
+    }
+}
+
+/// All tasks.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TaskCatalog {
+    pub version: u32,
+    pub tasks: Vec<Task>,
+}
+
+/// The task `asa serve` and `asa sim` use when none is named.
+pub const DEFAULT_TASK: &str = "croissant_search";
+
+impl TaskCatalog {
+    /// The catalog shipped in `assets/tasks/catalog.json`.
+    pub fn builtin() -> Result<Self, CatalogError> {
+        Self::load(&crate::model::assets_dir().join("tasks/catalog.json"))
+    }
+
+    pub fn load(path: &Path) -> Result<Self, CatalogError> {
+        let text = std::fs::read_to_string(path).map_err(|source| CatalogError::Io { path: path.to_owned(), source })?;
+        let catalog: Self =
+            serde_json::from_str(&text).map_err(|source| CatalogError::Parse { path: path.to_owned(), source })?;
+        catalog.validate()?;
+        Ok(catalog)
+    }
+
+    pub fn task(&self, name: &str) -> Result<&Task, CatalogError> {
+        self.tasks.iter().find(|t| t.name == name).ok_or_else(|| CatalogError::UnknownTask {
+            name: name.to_owned(),
+            known: self.tasks.iter().map(|t| t.name.as_str()).collect::<Vec<_>>().join(", "),
+        })
+    }
+
+    /// Checks what serde cannot: unique names, sub-tasks present, weights a distribution.
+    pub fn validate(&self) -> Result<(), CatalogError> {
+        let bad = |m: String| Err(CatalogError::Invalid(m));
+        let mut names: Vec<&str> = self.tasks.iter().map(|t| t.name.as_str()).collect();
+        names.sort_unstable();
+        if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
+            return bad(format!("task {:?} is defined twice", w[0]));
+        }
+        for t in &self.tasks {
+            if t.subtasks.is_empty() {
+                return bad(format!("task {:?} has no sub-tasks", t.name));
+            }
+            if t.configs.is_empty() {
+                return bad(format!("task {:?} has no configs", t.name));
+            }
+            let mut seen = Vec::new();
+            for c in &t.configs {
+                if seen.contains(&c.name.as_str()) {
+                    return bad(format!("task {:?}: config {:?} is defined twice", t.name, c.name));
+                }
+                seen.push(&c.name);
+                if !(c.weight.is_finite() && c.weight > 0.0) {
+                    return bad(format!("task {:?}: config {:?} has weight {}", t.name, c.name, c.weight));
+                }
+                if c.placements.values().any(|p| !(p.pos.iter().all(|v| v.is_finite()) && p.yaw.is_finite())) {
+                    return bad(format!("task {:?}: config {:?} has a non-finite placement", t.name, c.name));
+                }
+            }
+            let sum: f64 = t.configs.iter().map(|c| c.weight).sum();
+            if (sum - 1.0).abs() > 1e-6 {
+                return bad(format!("task {:?}: config weights sum to {sum}, not 1", t.name));
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_builtin_catalog_has_the_papers_five_tasks_and_distributions() {
+        let c = TaskCatalog::builtin().expect("catalog");
+        let names: Vec<_> = c.tasks.iter().map(|t| t.name.as_str()).collect();
+        assert_eq!(names, ["croissant_search", "can_disposal", "bottle_retrieval", "cylinder_hunt", "ring_peg"]);
+        let w = |task: &str, config: &str| c.task(task).and_then(|t| t.config(config)).map(|c| c.weight).expect("config");
+        assert_eq!(w("croissant_search", "left"), 0.492);
+        assert_eq!(w("can_disposal", "right_back"), 0.436);
+        assert_eq!(w("ring_peg", "far"), 0.508);
+        assert_eq!(c.task("can_disposal").expect("task").paradigm, Paradigm::ViewpointDiscovery);
+        assert_eq!(c.task("ring_peg").expect("task").paradigm, Paradigm::Enrichment);
+        assert!(c.task(DEFAULT_TASK).is_ok());
+        for t in &c.tasks {
+            assert!(t.scene_path().exists(), "{} has no scene at {}", t.name, t.scene_path().display());
+        }
+    }
+
+    #[test]
+    fn unknown_names_list_the_known_ones() {
+        let c = TaskCatalog::builtin().expect("catalog");
+        let e = c.task("nope").expect_err("unknown").to_string();
+        assert!(e.contains("croissant_search") && e.contains("ring_peg"), "{e}");
+        let e = c.task("ring_peg").and_then(|t| t.config("middle")).expect_err("unknown").to_string();
+        assert!(e.contains("near, far"), "{e}");
+    }
+
+    #[test]
+    fn invalid_catalogs_are_rejected_with_the_reason() {
+        let mut c = TaskCatalog::builtin().expect("catalog");
+        c.tasks[0].configs[0].weight = 0.1;
+        assert!(c.validate().expect_err("sum").to_string().contains("sum to"));
+        let mut c = TaskCatalog::builtin().expect("catalog");
+        c.tasks[1].name = c.tasks[0].name.clone();
+        assert!(c.validate().expect_err("dup").to_string().contains("twice"));
+        let dir = std::env::temp_dir().join(format!("asa-catalog-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let p = dir.join("bad.json");
+        std::fs::write(&p, "{\"version\": 1, \"tasks\": [{\"name\": 3}]}").expect("write");
+        assert!(matches!(TaskCatalog::load(&p), Err(CatalogError::Parse { .. })));
+        assert!(matches!(TaskCatalog::load(&dir.join("missing.json")), Err(CatalogError::Io { .. })));
+    }
+}

@@ -1,0 +1,306 @@
+//! Task predicates from privileged simulator state: what the head camera can see, each
+//! sub-task's completion, task success, and each task's search-time criterion as the paper
+//! defines it.
+//!
+//! "Visible" means what the rendered head image would show: the point projects inside the
+//! image and a MuJoCo ray from the camera reaches the object before anything else. The
+//! scripted expert decides from these visibility predicates only, never from positions of
+//! objects it has not seen.
+
+use mujoco_rs::prelude::*;
+
+use crate::world::SimWorld;
+
+/// Head camera resolution the predicates reason in (the paper's 640×480 head stream).
+pub const IMAGE_W: u32 = 640;
+pub const IMAGE_H: u32 = 480;
+/// "Centred in view": within this fraction of the image size of the image centre.
+pub const CENTRED_FRACTION: f64 = 0.15;
+
+/// How far in front of the camera the visibility rays start, clear of the head's own geoms.
+const LENS_CLEARANCE: f64 = 0.06;
+
+/// Where an object appears in the head camera, when it does.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sighting {
+    /// Pixel (column, row from the top) of the object's centre.
+    pub pixel: [f64; 2],
+    /// Distance along the optical axis (m).
+    pub depth: f64,
+    /// Offsets from the image centre as fractions of width and height (−0.5…0.5), + right/down.
+    pub offset: [f64; 2],
+    /// World position of the object's centre: known once seen (as a depth camera would).
+    pub position: [f64; 3],
+}
+
+impl Sighting {
+    pub fn centred(&self) -> bool {
+        self.offset[0].abs() < CENTRED_FRACTION && self.offset[1].abs() < CENTRED_FRACTION
+    }
+}
+
+/// Whether a world point is seen by the head camera: in the image and unoccluded (the first
+/// thing a ray from the camera meets belongs to `body` or lies beyond the point).
+pub fn point_visible(world: &mut SimWorld, point: [f64; 3], body: Option<usize>) -> Option<([f64; 2], f64)> {
+    let cam = world.head_camera_view();
+    let (px, depth) = cam.project(point, IMAGE_W, IMAGE_H)?;
+    if !(0.0..f64::from(IMAGE_W)).contains(&px[0]) || !(0.0..f64::from(IMAGE_H)).contains(&px[1]) {
+        return None;
+    }
+    // The camera sits inside the head's own shell: start the ray just in front of the lens.
+    let eye = [cam.position.x, cam.position.y, cam.position.z];
+    let to = [point[0] - eye[0], point[1] - eye[1], point[2] - eye[2]];
+    let len = (to[0] * to[0] + to[1] * to[1] + to[2] * to[2]).sqrt().max(1e-9);
+    let lens = LENS_CLEARANCE.min(len / 2.0);
+    let from = [eye[0] + to[0] / len * lens, eye[1] + to[1] / len * lens, eye[2] + to[2] / len * lens];
+    let dir = [point[0] - from[0], point[1] - from[1], point[2] - from[2]];
+    let dist = len - lens;
+    // Only geoms the camera renders can occlude (groups 0–2).
+    let groups = [1u8, 1, 1, 0, 0, 0];
+    let (hit, t) = world.data_mut().ray(&from, &dir, Some(&groups), true, None, None);
+    // `ray` measures in units of |dir|: t = 1 is the point itself.
+    let unoccluded = match hit {
+        None => true,
+        Some(g) => {
+            let gb = world.model().geom_bodyid()[g] as usize;
+            body.is_some_and(|b| gb == b) || t * dist >= dist - 0.01
+        }
+    };
+    unoccluded.then_some((px, depth))
+}
+
+/// Whether and where the head camera sees a named free object: any of its geoms' centres
+/// visible counts, the sighting reports the body centre's projection.
+pub fn sight(world: &mut SimWorld, object: &str) -> Option<Sighting> {
+    let (body, points) = object_points(world, object)?;
+    let mut seen = false;
+    for p in &points {
+        if point_visible(world, *p, Some(body)).is_some() {
+            seen = true;
+            break;
+        }
+    }
+    if !seen {
+        return None;
+    }
+    let centre = world.data().xipos()[body];
+    let (px, depth) = world.head_camera_view().project(centre, IMAGE_W, IMAGE_H)?;
+    Some(Sighting {
+        pixel: px,
+        depth,
+        offset: [px[0] / f64::from(IMAGE_W) - 0.5, px[1] / f64::from(IMAGE_H) - 0.5],
+        position: centre,
+    })
+}
+
+/// Whether every geom centre of the object is visible: the cylinder is "fully exposed".
+pub fn fully_visible(world: &mut SimWorld, object: &str) -> bool {
+    let Some((body, points)) = object_points(world, object) else { return false };
+    points.iter().all(|p| point_visible(world, *p, Some(body)).is_some())
+}
+
+fn object_points(world: &SimWorld, object: &str) -> Option<(usize, Vec<[f64; 3]>)> {
+    let body = world.model().name_to_id(MjtObjBase::mjOBJ_BODY, object)?;
+    let geom_body = world.model().geom_bodyid();
+    let xpos = world.data().geom_xpos();
+    let mut points: Vec<[f64; 3]> =
+        (0..geom_body.len()).filter(|&g| geom_body[g] as usize == body).map(|g| xpos[g]).collect();
+    points.push(world.data().xipos()[body]);
+    Some((body, points))
+}
+
+/// A site's world position (end-effector TCPs).
+pub fn site_position(world: &SimWorld, site: &str) -> Option<[f64; 3]> {
+    let id = world.model().name_to_id(MjtObjBase::mjOBJ_SITE, site)?;
+    Some(world.data().site_xpos()[id])
+}
+
+/// A hinge joint's angle (the cabinet doors).
+pub fn joint_angle(world: &SimWorld, joint: &str) -> Option<f64> {
+    let id = world.model().name_to_id(MjtObjBase::mjOBJ_JOINT, joint)?;
+    Some(world.data().qpos()[world.model().jnt_qposadr()[id] as usize])
+}
+
+fn pos(world: &SimWorld, name: &str) -> [f64; 3] {
+    world.object_pose(name).map_or([f64::NAN; 3], |p| p.0)
+}
+
+fn dist_xy(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+}
+
+fn at_rest(world: &SimWorld, name: &str) -> bool {
+    world.object_velocity(name).is_some_and(|v| v.iter().map(|x| x * x).sum::<f64>().sqrt() < 0.05)
+}
+
+/// Table tops in the scenes are at this height (m).
+pub const TABLE_TOP: f64 = 0.75;
+
+/// The state of a task's progress, evaluated each control step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Progress {
+    /// How many sub-tasks are complete, in order.
+    pub subtasks_done: usize,
+    /// The task succeeded (all sub-tasks done).
+    pub success: bool,
+    /// The search-time criterion holds now.
+    pub search_criterion: bool,
+}
+
+/// Evaluates the task predicates of the world's task. `done_before` is the number of
+/// sub-tasks already complete: sub-tasks complete in order and stay complete.
+pub fn progress(world: &mut SimWorld, done_before: usize) -> Progress {
+    let task = world.task().name.clone();
+    let n = world.task().subtasks.len();
+    let success = success(world);
+    let mut done = done_before;
+    let search_criterion;
+    match task.as_str() {
+        "croissant_search" => {
+            search_criterion = sight(world, "croissant").is_some_and(|s| s.centred());
+            if done == 0 && search_criterion {
+                done = 1;
+            }
+        }
+        "can_disposal" => {
+            let lifted = ["can_left", "can_right"].iter().all(|c| pos(world, c)[2] > TABLE_TOP + 0.12);
+            if done == 0 && lifted {
+                done = 1;
+            }
+            search_criterion = done >= 1 && sight(world, "dustbin").is_some_and(|s| s.centred());
+            if done == 1 && search_criterion {
+                done = 2;
+            }
+        }
+        "bottle_retrieval" => {
+            let open = ["door_left_hinge", "door_right_hinge"]
+                .iter()
+                .all(|j| joint_angle(world, j).is_some_and(|a| a.abs() > 1.2));
+            if done == 0 && open {
+                done = 1;
+            }
+            let bottle = pos(world, "bottle");
+            let aligned = ["left_tcp", "right_tcp"].iter().any(|s| {
+                site_position(world, s).is_some_and(|p| (p[2] - bottle[2]).abs() < 0.06 && (p[1] - bottle[1]).abs() < 0.1)
+            });
+            search_criterion = sight(world, "bottle").is_some() && aligned;
+            if done == 1 && search_criterion {
+                done = 2;
+            }
+        }
+        "cylinder_hunt" => {
+            let c = pos(world, "cylinder");
+            let covered = ["bowl_left", "bowl_right"]
+                .iter()
+                .any(|b| dist_xy(pos(world, b), c) < 0.11 && pos(world, b)[2] < c[2] + 0.05);
+            search_criterion = !covered && fully_visible(world, "cylinder");
+            if done == 0 && search_criterion {
+                done = 1;
+            }
+        }
+        "ring_peg" => {
+            let peg = pos(world, "peg");
+            let base = world.chassis_state();
+            let reach = dist_xy(peg, [base.x, base.y, 0.0]);
+            search_criterion = reach < 0.8 && at_rest(world, "peg");
+            if done == 0 && search_criterion {
+                done = 1;
+            }
+        }
+        _ => search_criterion = false,
+    }
+    if success {
+        done = n;
+    }
+    Progress { subtasks_done: done.min(n), success, search_criterion }
+}
+
+/// Whether the task's final state holds (objects at rest where they belong).
+pub fn success(world: &SimWorld) -> bool {
+    match world.task().name.as_str() {
+        "croissant_search" => {
+            let (c, p) = (pos(world, "croissant"), pos(world, "plate"));
+            dist_xy(c, p) < 0.08 && c[2] > p[2] && c[2] < p[2] + 0.06 && at_rest(world, "croissant")
+        }
+        "can_disposal" => {
+            let bin = pos(world, "dustbin");
+            ["can_left", "can_right"].iter().all(|c| {
+                let p = pos(world, c);
+                (p[0] - bin[0]).abs() < 0.16 && (p[1] - bin[1]).abs() < 0.16 && p[2] < bin[2] + 0.42 && at_rest(world, c)
+            })
+        }
+        "bottle_retrieval" => {
+            let b = pos(world, "bottle");
+            let t = [0.45, -0.85];
+            (b[0] - t[0]).abs() < 0.24 && (b[1] - t[1]).abs() < 0.24 && (b[2] - (TABLE_TOP + 0.07)).abs() < 0.02 && at_rest(world, "bottle")
+        }
+        "cylinder_hunt" => {
+            let c = pos(world, "cylinder");
+            dist_xy(c, [0.6, 0.0, 0.0]) < 0.05 && (c[2] - (TABLE_TOP + 0.035)).abs() < 0.015 && at_rest(world, "cylinder")
+        }
+        "ring_peg" => {
+            let (r, p) = (pos(world, "ring"), pos(world, "peg"));
+            dist_xy(r, p) < 0.02 && r[2] < p[2] + 0.09 && r[2] > p[2] && at_rest(world, "ring")
+        }
+        _ => false,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use asa_robot::robot::Action;
+    use asa_robot::tasks::TaskCatalog;
+
+    fn look(world: &mut SimWorld, yaw: f64, pitch: f64) {
+        let mut a = Action::hold(&world.observation().joint_positions);
+        a.joint_targets[crate::world::HEAD_YAW] = yaw;
+        a.joint_targets[crate::world::HEAD_PITCH] = pitch;
+        world.apply(&a);
+        world.step_for(1.5);
+    }
+
+    /// The croissant starts out of view on its side of the table; turning the head towards
+    /// that side brings it into view, the other way does not.
+    #[test]
+    fn the_croissant_is_out_of_the_initial_view_and_found_on_its_side() {
+        let catalog = TaskCatalog::builtin().expect("catalog");
+        let mut world = SimWorld::new(catalog.task("croissant_search").expect("task")).expect("world");
+        for (config, side) in [("left", 1.0), ("right", -1.0)] {
+            for seed in 0..3 {
+                world.reset(config, seed).expect("reset");
+                assert!(sight(&mut world, "croissant").is_none(), "{config}/{seed}: visible at start");
+                assert!(sight(&mut world, "plate").is_some(), "the plate is in the initial view");
+                let p = progress(&mut world, 0);
+                assert_eq!((p.subtasks_done, p.success, p.search_criterion), (0, false, false));
+                look(&mut world, -side * 0.9, 0.7);
+                assert!(sight(&mut world, "croissant").is_none(), "{config}: seen on the wrong side");
+                look(&mut world, side * 0.9, 0.7);
+                let s = sight(&mut world, "croissant").expect("seen on its side");
+                assert!(s.depth > 0.3 && s.depth < 2.0, "{s:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_cylinder_is_hidden_under_its_bowl_and_nothing_is_solved_at_start() {
+        let catalog = TaskCatalog::builtin().expect("catalog");
+        for task in &catalog.tasks {
+            let mut world = SimWorld::new(task).expect("world");
+            for c in &task.configs {
+                world.reset(&c.name, 7).expect("reset");
+                let p = progress(&mut world, 0);
+                assert!(!p.success, "{}/{} solved at start", task.name, c.name);
+                if task.name != "ring_peg" {
+                    assert!(!p.search_criterion, "{}/{} search done at start", task.name, c.name);
+                } else {
+                    assert_eq!(p.search_criterion, c.name == "near", "ring_peg/{}: peg near", c.name);
+                }
+            }
+        }
+        let mut world = SimWorld::new(catalog.task("cylinder_hunt").expect("task")).expect("world");
+        world.reset("left", 0).expect("reset");
+        assert!(sight(&mut world, "cylinder").is_none(), "hidden under the bowl");
+        assert!(sight(&mut world, "bowl_left").is_some() && sight(&mut world, "bowl_right").is_some());
+    }
+}
