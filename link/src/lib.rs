@@ -9,6 +9,8 @@ pub mod topics;
 
 pub use topics::Topics;
 
+pub use zenoh;
+
 /// Why a zenoh session could not be configured or opened.
 #[derive(Debug, thiserror::Error)]
 pub enum LinkError {

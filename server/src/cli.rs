@@ -5,6 +5,8 @@ use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand};
 
+use crate::cmd;
+
 /// ASA (Act, Sense, Act): VR teleoperation, blind-protocol data collection and autonomy for
 /// the Monte02 wheel-based humanoid and its MuJoCo twin.
 #[derive(Debug, Parser)]
@@ -23,9 +25,10 @@ pub enum Command {
     /// zenoh; prints the URLs to open on the headset and the experimenter's machine.
     Serve(ServeArgs),
     /// Run the MuJoCo twin as a standalone zenoh robot node (state and head camera at 30 Hz).
-    Sim(SimArgs),
+    Sim(cmd::sim::SimArgs),
     /// List, inspect, label, delete (to trash) and recover recorded episodes.
-    Episodes(PassArgs),
+    #[command(subcommand)]
+    Episodes(cmd::episodes::EpisodesCommand),
     /// Replay a recorded episode into the sim, a robot, or the browser.
     Replay(PassArgs),
     /// Convert episodes to the 29-D egocentric action space and export a LeRobot dataset.
@@ -33,10 +36,10 @@ pub enum Command {
     /// Run seeded evaluation episodes with the scripted expert or a served policy; prints
     /// success rate and search time per config.
     Eval(PassArgs),
-    /// Benchmarks against the named peers (ik, sim, record, teleop, ...), as ratios.
-    Bench(BenchArgs),
+    /// Benchmarks against the named peers (ik, record, sim), reported as ratios.
+    Bench(cmd::bench::BenchArgs),
     /// List the task catalog: the five tasks, their configs and target distribution.
-    Tasks(PassArgs),
+    Tasks(cmd::tasks::TasksArgs),
 }
 
 /// Options of `asa serve`.
@@ -52,32 +55,8 @@ pub struct ServeArgs {
     #[arg(long, value_name = "DIR")]
     pub data: Option<PathBuf>,
     /// The sim's task.
-    #[arg(long, default_value = "croissant_search")]
+    #[arg(long, default_value = asa_robot::tasks::DEFAULT_TASK)]
     pub task: String,
-}
-
-/// Options of `asa sim`.
-#[derive(Debug, Args)]
-pub struct SimArgs {
-    /// The task scene to load.
-    #[arg(long, default_value = "croissant_search")]
-    pub task: String,
-    /// Randomization config (default: drawn from the task's target distribution).
-    #[arg(long)]
-    pub config: Option<String>,
-    /// Seed for the scene's perturbations.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
-}
-
-/// `asa bench <which> [--json]`.
-#[derive(Debug, Args)]
-pub struct BenchArgs {
-    /// Which benchmark to run.
-    pub which: String,
-    /// Print one JSON object instead of a table.
-    #[arg(long)]
-    pub json: bool,
 }
 
 /// Arguments of subcommands whose options are not settled yet; kept so that `--help` lists
@@ -109,33 +88,40 @@ fn init_tracing(filter: Option<&str>) {
     use tracing_subscriber::EnvFilter;
     let filter = match filter {
         Some(f) => EnvFilter::new(f),
-        None => EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("info")),
+        None => EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("info,zenoh=error")),
     };
     let _ = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).try_init();
 }
 
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
-    let name = match &cli.command {
-        Command::Serve(_) => "serve",
-        Command::Sim(_) => "sim",
-        Command::Episodes(_) => "episodes",
-        Command::Replay(_) => "replay",
-        Command::Export(_) => "export",
-        Command::Eval(_) => "eval",
-        Command::Bench(b) => return bench(b),
-        Command::Tasks(_) => "tasks",
-    };
-    Ok(not_built(&format!("asa {name}")))
-}
-
-fn bench(args: &BenchArgs) -> anyhow::Result<ExitCode> {
-    Ok(not_built(&format!("asa bench {}", args.which)))
+    match cli.command {
+        Command::Serve(_) => Ok(not_built("asa serve")),
+        Command::Sim(args) => cmd::sim::run(&args),
+        Command::Episodes(c) => cmd::episodes::run(c),
+        Command::Replay(_) => Ok(not_built("asa replay")),
+        Command::Export(_) => Ok(not_built("asa export")),
+        Command::Eval(_) => Ok(not_built("asa eval")),
+        Command::Bench(b) => cmd::bench::run(&b),
+        Command::Tasks(t) => cmd::tasks::run(&t),
+    }
 }
 
 /// Says plainly that a command is not built yet, and exits non-zero: never fake output.
-fn not_built(what: &str) -> ExitCode {
+pub fn not_built(what: &str) -> ExitCode {
     eprintln!("error: `{what}` is not built yet in this version of ASA");
     ExitCode::from(EXIT_NOT_BUILT)
+}
+
+/// Where certificates and episodes live when `--data` is not given: `$XDG_DATA_HOME/asa`,
+/// else `~/.local/share/asa`, else `./asa-data`.
+pub fn default_data_dir() -> PathBuf {
+    if let Some(d) = std::env::var_os("XDG_DATA_HOME").filter(|d| !d.is_empty()) {
+        return PathBuf::from(d).join("asa");
+    }
+    if let Some(h) = std::env::var_os("HOME").filter(|h| !h.is_empty()) {
+        return PathBuf::from(h).join(".local/share/asa");
+    }
+    PathBuf::from("asa-data")
 }
 
 #[cfg(test)]

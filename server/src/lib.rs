@@ -2,3 +2,4 @@
 //! the robot link and autonomous mode as they land.
 
 pub mod cli;
+pub mod cmd;

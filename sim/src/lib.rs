@@ -3,8 +3,10 @@
 //! Everything native (MuJoCo's C library, wgpu) lives here so that the rest of the workspace
 //! builds without it.
 
+pub mod bench;
 pub mod camera;
 pub mod jpeg;
+pub mod node;
 pub mod physics;
 pub mod predicates;
 pub mod render;

@@ -29,16 +29,36 @@ impl Gpu {
     }
 
     async fn new_async() -> Result<Self, RenderError> {
-        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
-        let adapter = instance
-            .request_adapter(&wgpu::RequestAdapterOptions {
-                power_preference: wgpu::PowerPreference::HighPerformance,
-                force_fallback_adapter: false,
-                compatible_surface: None,
-                ..Default::default()
-            })
-            .await
-            .map_err(|e| RenderError::NoAdapter(e.to_string()))?;
+        // Vulkan/Metal/DX12 first (lavapipe on CPU-only Linux); GL only if none of them has an
+        // adapter, so machines without a GL driver are not greeted by EGL errors.
+        let from_env = wgpu::Backends::from_env();
+        let tries = match from_env {
+            Some(b) => vec![b],
+            None => vec![wgpu::Backends::PRIMARY, wgpu::Backends::GL],
+        };
+        let mut last_error = String::from("no backend tried");
+        let mut found = None;
+        for backends in tries {
+            let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+            desc.backends = backends;
+            let instance = wgpu::Instance::new(desc);
+            match instance
+                .request_adapter(&wgpu::RequestAdapterOptions {
+                    power_preference: wgpu::PowerPreference::HighPerformance,
+                    force_fallback_adapter: false,
+                    compatible_surface: None,
+                    ..Default::default()
+                })
+                .await
+            {
+                Ok(a) => {
+                    found = Some(a);
+                    break;
+                }
+                Err(e) => last_error = format!("{backends:?}: {e}"),
+            }
+        }
+        let adapter = found.ok_or(RenderError::NoAdapter(last_error))?;
         let (device, queue) = adapter
             .request_device(&wgpu::DeviceDescriptor { label: Some("asa-sim"), ..Default::default() })
             .await

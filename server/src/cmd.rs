@@ -1,0 +1,16 @@
+//! One module per subcommand that does real work.
+
+pub mod bench;
+pub mod episodes;
+pub mod sim;
+pub mod tasks;
+
+/// Prints a report as one JSON object or as its human-readable form.
+pub fn print<T: serde::Serialize + std::fmt::Display>(value: &T, json: bool) -> anyhow::Result<()> {
+    if json {
+        println!("{}", serde_json::to_string(value)?);
+    } else {
+        println!("{value}");
+    }
+    Ok(())
+}

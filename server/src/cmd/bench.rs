@@ -1,0 +1,76 @@
+//! `asa bench ik | record | sim`: each compares against its named peer in the same run.
+
+use std::process::ExitCode;
+
+#[derive(Debug, clap::Args)]
+pub struct BenchArgs {
+    #[command(subcommand)]
+    pub which: Which,
+}
+
+#[derive(Debug, clap::Subcommand)]
+pub enum Which {
+    /// 7-DoF IK: ours against the `k` crate's JacobianIkSolver on the same targets.
+    Ik {
+        /// Random reachable targets per arm.
+        #[arg(long, default_value_t = 10_000)]
+        targets: usize,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Episode recording: three 640×480 JPEG cameras + state at 30 Hz, ours against the Python
+    /// `mcap` writer in the same directory.
+    Record {
+        /// Episode time to write (s).
+        #[arg(long, default_value_t = 600.0)]
+        episode_s: f64,
+        /// Skip the Python peer (then no ratio is reported).
+        #[arg(long)]
+        skip_python: bool,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Simulation: physics real-time factor per scene, and render + read-back + JPEG frames
+    /// per second at 640×480.
+    Sim {
+        /// Simulated seconds per scene.
+        #[arg(long, default_value_t = 10.0)]
+        seconds: f64,
+        /// Frames to render.
+        #[arg(long, default_value_t = 200)]
+        frames: usize,
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+pub fn run(args: &BenchArgs) -> anyhow::Result<ExitCode> {
+    match &args.which {
+        Which::Ik { targets, seed, json } => {
+            let opts = asa_robot::bench_ik::BenchIkOptions {
+                targets_per_arm: *targets,
+                seed: *seed,
+                ..Default::default()
+            };
+            let report = asa_robot::bench_ik::run(&opts)?;
+            super::print(&report, *json)?;
+        }
+        Which::Record { episode_s, skip_python, json } => {
+            let opts = asa_recorder::bench::BenchRecordOptions {
+                episode_s: *episode_s,
+                skip_python: *skip_python,
+                ..Default::default()
+            };
+            let report = asa_recorder::bench::run(&opts)?;
+            super::print(&report, *json)?;
+        }
+        Which::Sim { seconds, frames, json } => {
+            let opts = asa_sim::bench::BenchSimOptions { seconds: *seconds, frames: *frames };
+            let report = asa_sim::bench::run(&opts)?;
+            super::print(&report, *json)?;
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

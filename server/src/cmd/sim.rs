@@ -1,0 +1,65 @@
+//! `asa sim`: the twin as a zenoh robot node.
+
+use std::process::ExitCode;
+use std::time::Duration;
+
+use asa_link::Endpoint;
+use asa_sim::node::{self, NodeOptions};
+use asa_sim::sim_robot::SimRobotOptions;
+
+#[derive(Debug, clap::Args)]
+pub struct SimArgs {
+    /// The task scene to load.
+    #[arg(long, default_value = asa_robot::tasks::DEFAULT_TASK)]
+    pub task: String,
+    /// Randomization config (default: the task's first).
+    #[arg(long)]
+    pub config: Option<String>,
+    /// Seed for the scene's perturbations.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Zenoh endpoint to listen on.
+    #[arg(long, default_value = "tcp/127.0.0.1:7447")]
+    pub listen: String,
+    /// Robot namespace of the keys.
+    #[arg(long, default_value = asa_link::topics::DEFAULT_NAMESPACE)]
+    pub namespace: String,
+    /// Head-camera frames per second (0 = no camera).
+    #[arg(long, default_value_t = 30.0)]
+    pub camera_fps: f64,
+    /// Run physics as fast as possible instead of in real time.
+    #[arg(long)]
+    pub fast: bool,
+    /// Stop after this many seconds.
+    #[arg(long)]
+    pub duration: Option<f64>,
+}
+
+pub fn run(args: &SimArgs) -> anyhow::Result<ExitCode> {
+    let catalog = asa_robot::tasks::TaskCatalog::builtin()?;
+    let task = catalog.task(&args.task)?;
+    if let Some(c) = &args.config {
+        task.config(c)?;
+    }
+    let opts = NodeOptions {
+        sim: SimRobotOptions {
+            task: args.task.clone(),
+            config: args.config.clone(),
+            seed: args.seed,
+            camera_fps: args.camera_fps,
+            realtime: !args.fast,
+            ..Default::default()
+        },
+        endpoint: Endpoint::Listen(args.listen.clone()),
+        namespace: args.namespace.clone(),
+        duration: args.duration.filter(|d| d.is_finite() && *d > 0.0).map(Duration::from_secs_f64),
+        ..Default::default()
+    };
+    eprintln!("asa sim: task {} on {} (namespace {})", args.task, args.listen, args.namespace);
+    let stats = node::run(&opts)?;
+    eprintln!(
+        "asa sim: published {} states and {} frames; applied {} commands, dropped {}",
+        stats.states_published, stats.frames_published, stats.commands_applied, stats.commands_dropped
+    );
+    Ok(ExitCode::SUCCESS)
+}
