@@ -10,19 +10,19 @@
   <worldbody>
     <light pos="0.5 0 3" dir="0 0 -1" directional="true"/>
     <geom name="floor" type="plane" size="0 0 0.1" rgba="0.78 0.78 0.76 1"/>
-    <body name="table" pos="0.8 0 0">
-      <geom name="table_top" class="furniture" pos="0 0 0.73" size="0.32 0.95 0.02"/>
-      <geom class="furniture" pos="0.28 0.9 0.355" size="0.025 0.025 0.355"/>
-      <geom class="furniture" pos="0.28 -0.9 0.355" size="0.025 0.025 0.355"/>
-      <geom class="furniture" pos="-0.28 0.9 0.355" size="0.025 0.025 0.355"/>
-      <geom class="furniture" pos="-0.28 -0.9 0.355" size="0.025 0.025 0.355"/>
+    <body name="table" pos="0.62 0 0">
+      <geom name="table_top" class="furniture" pos="0 0 0.73" size="0.3 0.95 0.02"/>
+      <geom class="furniture" pos="0.26 0.9 0.355" size="0.025 0.025 0.355"/>
+      <geom class="furniture" pos="0.26 -0.9 0.355" size="0.025 0.025 0.355"/>
+      <geom class="furniture" pos="-0.26 0.9 0.355" size="0.025 0.025 0.355"/>
+      <geom class="furniture" pos="-0.26 -0.9 0.355" size="0.025 0.025 0.355"/>
     </body>
-    <body name="plate" pos="0.68 0 0.755">
+    <body name="plate" pos="0.5 0 0.755">
       <freejoint/>
       <geom name="plate" type="cylinder" size="0.1 0.005" rgba="0.95 0.95 0.97 1" mass="0.3"/>
     </body>
     <!-- A crescent of three capsules, golden brown. -->
-    <body name="croissant" pos="0.7 0.72 0.775">
+    <body name="croissant" pos="0.38 0.62 0.775">
       <freejoint/>
       <geom name="croissant_mid" type="capsule" size="0.025 0.035" quat="0.7071 0 0.7071 0" rgba="0.85 0.55 0.18 1" mass="0.05"/>
       <geom name="croissant_l" type="capsule" size="0.018 0.025" pos="0.045 0.03 0" quat="0.6533 0.2706 0.6533 0.2706" rgba="0.85 0.55 0.18 1" mass="0.02"/>

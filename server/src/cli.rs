@@ -35,7 +35,7 @@ pub enum Command {
     Export(PassArgs),
     /// Run seeded evaluation episodes with the scripted expert or a served policy; prints
     /// success rate and search time per config.
-    Eval(PassArgs),
+    Eval(cmd::eval::EvalArgs),
     /// Benchmarks against the named peers (ik, record, sim), reported as ratios.
     Bench(cmd::bench::BenchArgs),
     /// List the task catalog: the five tasks, their configs and target distribution.
@@ -100,7 +100,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Episodes(c) => cmd::episodes::run(c),
         Command::Replay(_) => Ok(not_built("asa replay")),
         Command::Export(_) => Ok(not_built("asa export")),
-        Command::Eval(_) => Ok(not_built("asa eval")),
+        Command::Eval(e) => cmd::eval::run(&e),
         Command::Bench(b) => cmd::bench::run(&b),
         Command::Tasks(t) => cmd::tasks::run(&t),
     }

@@ -2,6 +2,7 @@
 
 pub mod bench;
 pub mod episodes;
+pub mod eval;
 pub mod sim;
 pub mod tasks;
 

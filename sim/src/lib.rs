@@ -5,6 +5,8 @@
 
 pub mod bench;
 pub mod camera;
+pub mod eval;
+pub mod expert;
 pub mod jpeg;
 pub mod node;
 pub mod physics;

@@ -1,0 +1,12 @@
+//! Can Disposal: grasp both cans, rotate the chassis clockwise until the bin is centred, drive to it, release.
+
+use asa_robot::rng::SplitMix64;
+
+use super::io::{Abort, Io, Step};
+
+/// This task's expert is not written yet: `asa eval` says so instead of running it.
+pub const READY: bool = false;
+
+pub fn run(_io: &mut Io, _rng: &mut SplitMix64) -> Step {
+    Err(Abort::Failed("the Can Disposal expert is not written yet".into()))
+}

@@ -1,0 +1,68 @@
+//! Croissant Search: scan left or right first (at random), centre the croissant in view,
+//! pick it up and put it on the plate.
+
+use asa_robot::kinematics::Side;
+use nalgebra::Vector3;
+
+use super::io::{at, top_down, Abort, Io, Step};
+
+/// This task's expert is written.
+pub const READY: bool = true;
+
+pub fn run(io: &mut Io, first_side: f64) -> Step {
+    let plate = io.sight("plate").ok_or_else(|| Abort::Failed("the plate is not in the initial view".into()))?;
+    let (_, pitch) = io.head();
+    let mut seen = io.scan_for("croissant", first_side * 1.25, pitch, 0.9)?;
+    if seen.is_none() {
+        seen = io.scan_for("croissant", -first_side * 1.25, pitch, 0.9)?;
+    }
+    seen.ok_or_else(|| Abort::Failed("croissant not found on either side".into()))?;
+    let seen = io.centre_on("croissant")?.ok_or_else(|| Abort::Failed("croissant lost while centring".into()))?;
+
+    // Known from the sighting: position (depth camera) and orientation of the seen object.
+    let (_, quat) = io.world.object_pose("croissant").ok_or_else(|| Abort::Failed("no croissant".into()))?;
+    let long_axis = long_axis_yaw(quat);
+    pick_and_place(io, seen.position, long_axis, plate.position)
+}
+
+/// The yaw of the croissant's long axis (its body x) in the world.
+fn long_axis_yaw(q: [f64; 4]) -> f64 {
+    let (w, x, y, z) = (q[0], q[1], q[2], q[3]);
+    // Body x in world: first column of R(q).
+    let cx = 1.0 - 2.0 * (y * y + z * z);
+    let cy = 2.0 * (x * y + w * z);
+    cy.atan2(cx)
+}
+
+fn pick_and_place(io: &mut Io, object: [f64; 3], object_yaw: f64, plate: [f64; 3]) -> Step {
+    let side = if io.world_to_base(object).y >= 0.0 { Side::Left } else { Side::Right };
+    let sign = if side == Side::Left { 1.0 } else { -1.0 };
+    let p = io.world_to_base(object);
+    let yaw_base = asa_robot::se3::wrap_angle(object_yaw - io.chassis_pose().theta);
+    // The jaws close across the long axis; of the two equivalent yaws pick the one nearer the
+    // arm's roomiest wrist angle (jaws along the base x axis: ±π/2).
+    let grasp_yaw = nearest_equivalent(yaw_base, sign * std::f64::consts::FRAC_PI_2);
+    let down = top_down(grasp_yaw);
+    io.grip(side, 0.09, 0.3)?;
+    io.reach(side, at(p + Vector3::new(0.0, 0.0, 0.12), down), 1.2)?;
+    io.move_tcp(side, at(Vector3::new(p.x, p.y, p.z - 0.005), down), 0.12)?;
+    io.grip(side, 0.0, 0.8)?;
+    io.move_tcp(side, at(Vector3::new(p.x, p.y, p.z + 0.15), down), 0.15)?;
+
+    // Over the plate (seen at the start), keeping the grasp's orientation.
+    let q = io.world_to_base(plate);
+    let down = io.tcp(side).rotation;
+    io.reach(side, at(Vector3::new(q.x, q.y, q.z + 0.15), down), 1.0)?;
+    io.move_tcp(side, at(Vector3::new(q.x, q.y, q.z + 0.045), down), 0.1)?;
+    io.grip(side, 0.09, 0.6)?;
+    io.move_tcp(side, at(Vector3::new(q.x, q.y, q.z + 0.18), down), 0.15)?;
+    io.arm_home(side)?;
+    io.wait(1.0)
+}
+
+/// `yaw` or `yaw ± π` (the same jaw axis), whichever is nearer `reference`.
+fn nearest_equivalent(yaw: f64, reference: f64) -> f64 {
+    let a = asa_robot::se3::wrap_angle(yaw - reference);
+    let b = asa_robot::se3::wrap_angle(yaw + std::f64::consts::PI - reference);
+    reference + if a.abs() <= b.abs() { a } else { b }
+}

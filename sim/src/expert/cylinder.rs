@@ -1,0 +1,12 @@
+//! Cylinder Hunt: lift the right bowl first, the left only if needed, put the cylinder on the goal marker.
+
+use asa_robot::rng::SplitMix64;
+
+use super::io::{Abort, Io, Step};
+
+/// This task's expert is not written yet: `asa eval` says so instead of running it.
+pub const READY: bool = false;
+
+pub fn run(_io: &mut Io, _rng: &mut SplitMix64) -> Step {
+    Err(Abort::Failed("the Cylinder Hunt expert is not written yet".into()))
+}

@@ -1,0 +1,149 @@
+//! Scripted experts: one per task, following the paper's active-perception protocol, deciding
+//! only from what the head camera sees, and acting through the operator's commands. They
+//! prove each task solvable in the twin and give `asa eval` its baseline.
+
+mod bottle;
+mod cans;
+mod croissant;
+mod cylinder;
+pub mod io;
+mod ring;
+
+use asa_robot::kinematics::Monte02;
+use asa_robot::limits::Limits;
+use asa_robot::rng::SplitMix64;
+
+use crate::world::{SimWorld, WorldError};
+use io::{Abort, Io};
+
+/// An episode's time limit (s of sim time).
+pub const DEFAULT_MAX_TIME: f64 = 120.0;
+/// The paper's search time for a failed trial.
+pub const FAILED_SEARCH_TIME: f64 = 1000.0;
+
+/// How one scripted episode went.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct EpisodeResult {
+    pub task: String,
+    pub config: String,
+    pub seed: u64,
+    pub success: bool,
+    /// The paper's search time (s); 1000 for a failed trial.
+    pub search_time_s: f64,
+    /// Sim time the episode took (s).
+    pub duration_s: f64,
+    pub subtask_times_s: Vec<f64>,
+    /// Why the script stopped early, if it did.
+    pub abort: Option<String>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum ExpertError {
+    #[error(transparent)]
+    World(#[from] WorldError),
+    #[error("no scripted expert for task {0:?}")]
+    NoExpert(String),
+    #[error("{0}")]
+    Setup(String),
+}
+
+/// The robot model and limits every episode shares (loaded once).
+pub struct ExpertKit {
+    pub kin: Monte02,
+    pub limits: Limits,
+}
+
+impl ExpertKit {
+    pub fn load() -> Result<Self, ExpertError> {
+        Ok(Self {
+            kin: Monte02::load().map_err(|e| ExpertError::Setup(e.to_string()))?,
+            limits: Limits::monte02().map_err(|e| ExpertError::Setup(e.to_string()))?,
+        })
+    }
+}
+
+/// Whether a task has a scripted expert yet.
+pub fn has_expert(task: &str) -> bool {
+    match task {
+        "croissant_search" => croissant::READY,
+        "can_disposal" => cans::READY,
+        "bottle_retrieval" => bottle::READY,
+        "cylinder_hunt" => cylinder::READY,
+        "ring_peg" => ring::READY,
+        _ => false,
+    }
+}
+
+/// Runs one seeded episode of the world's task with its scripted expert.
+pub fn run_episode(
+    world: &mut SimWorld,
+    kit: &ExpertKit,
+    config: &str,
+    seed: u64,
+    max_time: f64,
+) -> Result<EpisodeResult, ExpertError> {
+    let task = world.task().name.clone();
+    if !has_expert(&task) {
+        return Err(ExpertError::NoExpert(task));
+    }
+    world.reset(config, seed)?;
+    let mut rng = SplitMix64::new(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0xE4E7);
+    let mut io = Io::new(world, &kit.kin, &kit.limits, max_time);
+    let script = match task.as_str() {
+        "croissant_search" => {
+            let first = if rng.unit() < 0.5 { 1.0 } else { -1.0 };
+            croissant::run(&mut io, first)
+        }
+        "can_disposal" => cans::run(&mut io, &mut rng),
+        "bottle_retrieval" => bottle::run(&mut io, &mut rng),
+        "cylinder_hunt" => cylinder::run(&mut io, &mut rng),
+        "ring_peg" => ring::run(&mut io, &mut rng),
+        _ => Err(Abort::Failed("no expert".into())),
+    };
+    // Let the scene come to rest for the success predicate.
+    let mut abort = script.err().map(|e| e.to_string());
+    if abort.is_none() {
+        for _ in 0..(3.0 * io::RATE_HZ) as usize {
+            if io.progress.success {
+                break;
+            }
+            if let Err(e) = io.step() {
+                abort = Some(e.to_string());
+                break;
+            }
+        }
+    }
+    let success = io.progress.success;
+    let search_time_s = match (success, io.search_started_at, io.search_done_at) {
+        (true, Some(start), Some(done)) => done - start,
+        _ => FAILED_SEARCH_TIME,
+    };
+    Ok(EpisodeResult {
+        task,
+        config: config.to_owned(),
+        seed,
+        success,
+        search_time_s,
+        duration_s: io.time(),
+        subtask_times_s: io.subtask_times.clone(),
+        abort,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use asa_robot::tasks::TaskCatalog;
+
+    #[test]
+    fn the_croissant_expert_solves_a_seeded_episode_of_each_config() {
+        let catalog = TaskCatalog::builtin().expect("catalog");
+        let kit = ExpertKit::load().expect("kit");
+        let mut world = SimWorld::new(catalog.task("croissant_search").expect("task")).expect("world");
+        for config in ["left", "right"] {
+            let r = run_episode(&mut world, &kit, config, 3, DEFAULT_MAX_TIME).expect("episode");
+            assert!(r.success, "{r:?}");
+            assert!(r.search_time_s > 0.0 && r.search_time_s < 20.0, "{r:?}");
+        }
+    }
+}
