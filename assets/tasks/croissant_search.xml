@@ -17,9 +17,9 @@
       <geom class="furniture" pos="-0.26 0.9 0.355" size="0.025 0.025 0.355"/>
       <geom class="furniture" pos="-0.26 -0.9 0.355" size="0.025 0.025 0.355"/>
     </body>
+    <!-- The plate is part of the set: fixed, so a brushing elbow cannot slide it away. -->
     <body name="plate" pos="0.5 0 0.755">
-      <freejoint/>
-      <geom name="plate" type="cylinder" size="0.1 0.005" rgba="0.95 0.95 0.97 1" mass="0.3"/>
+      <geom name="plate" type="cylinder" size="0.1 0.005" rgba="0.95 0.95 0.97 1"/>
     </body>
     <!-- A crescent of three capsules, golden brown. -->
     <body name="croissant" pos="0.38 0.62 0.775">

@@ -121,6 +121,11 @@ pub fn joint_angle(world: &SimWorld, joint: &str) -> Option<f64> {
     Some(world.data().qpos()[world.model().jnt_qposadr()[id] as usize])
 }
 
+/// Any body's world position (fixed parts of the set, like the plate).
+fn body_position(world: &SimWorld, name: &str) -> [f64; 3] {
+    world.model().name_to_id(MjtObjBase::mjOBJ_BODY, name).map_or([f64::NAN; 3], |b| world.data().xpos()[b])
+}
+
 fn pos(world: &SimWorld, name: &str) -> [f64; 3] {
     world.object_pose(name).map_or([f64::NAN; 3], |p| p.0)
 }
@@ -219,7 +224,8 @@ pub fn progress(world: &mut SimWorld, done_before: usize) -> Progress {
 pub fn success(world: &SimWorld) -> bool {
     match world.task().name.as_str() {
         "croissant_search" => {
-            let (c, p) = (pos(world, "croissant"), pos(world, "plate"));
+            let c = pos(world, "croissant");
+            let p = body_position(world, "plate");
             dist_xy(c, p) < 0.08 && c[2] > p[2] && c[2] < p[2] + 0.06 && at_rest(world, "croissant")
         }
         "can_disposal" => {

@@ -44,19 +44,40 @@ fn pick_and_place(io: &mut Io, object: [f64; 3], object_yaw: f64, plate: [f64; 3
     let grasp_yaw = nearest_equivalent(yaw_base, sign * std::f64::consts::FRAC_PI_2);
     let down = top_down(grasp_yaw);
     io.grip(side, 0.09, 0.3)?;
-    io.reach(side, at(p + Vector3::new(0.0, 0.0, 0.12), down), 1.2)?;
+    trace(io, "seen");
+    // High above first, so the swing from home clears the table and the croissant.
+    io.reach(side, at(p + Vector3::new(0.0, 0.0, 0.25), down), 1.2)?;
+    io.move_tcp(side, at(p + Vector3::new(0.0, 0.0, 0.12), down), 0.25)?;
+    trace(io, "pre-grasp");
+    // Look again: the croissant may have been nudged; the hand is above it, not in front.
+    let p = io.sight("croissant").map_or(p, |s| io.world_to_base(s.position));
     io.move_tcp(side, at(Vector3::new(p.x, p.y, p.z - 0.005), down), 0.12)?;
+    trace(io, "descended");
     io.grip(side, 0.0, 0.8)?;
     io.move_tcp(side, at(Vector3::new(p.x, p.y, p.z + 0.15), down), 0.15)?;
 
     // Over the plate (seen at the start), keeping the grasp's orientation.
-    let q = io.world_to_base(plate);
+    let mut q = io.world_to_base(plate);
+    // Put the croissant, not the hand, over the plate: correct by where it sits in the grasp.
+    if let Some(held) = io.sight("croissant") {
+        let h = io.world_to_base(held.position);
+        let t = io.tcp_measured(side).translation.vector;
+        q.x -= h.x - t.x;
+        q.y -= h.y - t.y;
+    }
     let down = io.tcp(side).rotation;
     io.reach(side, at(Vector3::new(q.x, q.y, q.z + 0.15), down), 1.0)?;
     io.move_tcp(side, at(Vector3::new(q.x, q.y, q.z + 0.045), down), 0.1)?;
-    io.grip(side, 0.09, 0.6)?;
-    io.move_tcp(side, at(Vector3::new(q.x, q.y, q.z + 0.18), down), 0.15)?;
+    io.grip(side, 0.09, 1.0)?;
+    trace(io, "released");
+    // Straight up, slowly, well clear (the servos sag a few cm under the arm's weight).
+    io.move_tcp(side, at(Vector3::new(q.x, q.y, q.z + 0.16), down), 0.06)?;
+    trace(io, "clear");
+    // Back toward the robot and up, then home: the home swing starts clear of the plate.
+    io.move_tcp(side, at(Vector3::new(q.x - 0.15, q.y - sign * 0.05, q.z + 0.22), down), 0.15)?;
+    trace(io, "retreated");
     io.arm_home(side)?;
+    trace(io, "home");
     io.wait(1.0)
 }
 
@@ -65,4 +86,10 @@ fn nearest_equivalent(yaw: f64, reference: f64) -> f64 {
     let a = asa_robot::se3::wrap_angle(yaw - reference);
     let b = asa_robot::se3::wrap_angle(yaw + std::f64::consts::PI - reference);
     reference + if a.abs() <= b.abs() { a } else { b }
+}
+
+fn trace(io: &Io, what: &str) {
+    if std::env::var_os("ASA_EXPERT_TRACE").is_some() {
+        eprintln!("{what}: croissant {:?}", io.world.object_pose("croissant").map(|p| p.0));
+    }
 }
