@@ -93,3 +93,61 @@ fn trace(io: &Io, what: &str) {
         eprintln!("{what}: croissant {:?}", io.world.object_pose("croissant").map(|p| p.0));
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::HeadCamera;
+    use crate::render::Gpu;
+    use crate::world::SimWorld;
+    use asa_robot::kinematics::Monte02;
+    use asa_robot::limits::Limits;
+    use asa_robot::tasks::TaskCatalog;
+    use std::sync::Arc;
+
+    /// Pixels of the croissant's golden brown (any shading) in a rendered RGBA frame, and
+    /// their mean column.
+    fn croissant_pixels(rgba: &[u8], width: u32) -> (usize, f64) {
+        let (mut n, mut sum) = (0usize, 0f64);
+        for (i, p) in rgba.chunks_exact(4).enumerate() {
+            let (r, g, b) = (f64::from(p[0]), f64::from(p[1]), f64::from(p[2]));
+            // 0.85 : 0.55 : 0.18 under any light: red dominant, green ~0.65 of red, little blue.
+            if r > 60.0 && (g / r - 0.65).abs() < 0.08 && b / r < 0.3 {
+                n += 1;
+                sum += (i as u32 % width) as f64;
+            }
+        }
+        (n, if n > 0 { sum / n as f64 } else { f64::NAN })
+    }
+
+    /// The rendered head camera shows no croissant at the start; after the expert's scan it
+    /// shows it near the image centre, with the head turned to the side the config put it on.
+    #[test]
+    fn the_rendered_frame_shows_the_croissant_where_the_config_put_it() {
+        let catalog = TaskCatalog::builtin().expect("catalog");
+        let (kin, limits) = (Monte02::load().expect("model"), Limits::monte02().expect("limits"));
+        let mut world = SimWorld::new(catalog.task("croissant_search").expect("task")).expect("world");
+        let gpu = Arc::new(Gpu::new().expect("gpu"));
+        let mut camera = HeadCamera::new(gpu, &world);
+        for (config, side) in [("left", 1.0), ("right", -1.0)] {
+            world.reset(config, 11).expect("reset");
+            camera.render(&world).expect("render");
+            let (n0, _) = croissant_pixels(camera.rgba(), HeadCamera::WIDTH);
+            assert!(n0 < 20, "{config}: {n0} croissant pixels in the initial view");
+
+            // Scan the wrong side first: the croissant must not be found there.
+            let mut io = Io::new(&mut world, &kin, &limits, 60.0);
+            let (_, pitch) = io.head();
+            assert!(io.scan_for("croissant", -side * 1.25, pitch, 0.9).expect("scan").is_none(), "{config}");
+            assert!(io.scan_for("croissant", side * 1.25, pitch, 0.9).expect("scan").is_some(), "{config}");
+            io.centre_on("croissant").expect("centre").expect("centred");
+            let yaw = io.head().0;
+            assert!(yaw * side > 0.3, "{config}: head yaw {yaw} is not on the croissant's side");
+
+            camera.render(&world).expect("render");
+            let (n, col) = croissant_pixels(camera.rgba(), HeadCamera::WIDTH);
+            assert!(n > 300, "{config}: only {n} croissant pixels after the scan");
+            assert!((col - f64::from(HeadCamera::WIDTH) / 2.0).abs() < 0.2 * f64::from(HeadCamera::WIDTH), "{config}: at column {col}");
+        }
+    }
+}
