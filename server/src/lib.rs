@@ -3,3 +3,4 @@
 
 pub mod cli;
 pub mod cmd;
+pub mod vuer;

@@ -1,0 +1,221 @@
+//! Messages shaped as each client generation sends them, and hostile input.
+
+use rmpv::Value;
+
+use super::decode::{decode, ClientEvent, DecodeError, MAX_MESSAGE_BYTES};
+use super::encode;
+
+fn pack(v: &Value) -> Vec<u8> {
+    let mut out = Vec::new();
+    rmpv::encode::write_value(&mut out, v).expect("pack");
+    out
+}
+
+fn map(entries: Vec<(&str, Value)>) -> Value {
+    Value::Map(entries.into_iter().map(|(k, v)| (Value::from(k), v)).collect())
+}
+
+/// msgpackr's encoding of JavaScript `undefined`.
+fn undefined() -> Value {
+    Value::Ext(0, vec![0])
+}
+
+/// A column-major pose translated to (x, y, z), as float64 — with the integral entries as
+/// ints, the way msgpackr writes them.
+fn pose(x: f64, y: f64, z: f64) -> Value {
+    let m = [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, x, y, z, 1.0];
+    Value::Array(m.iter().map(|&v| if v.fract() == 0.0 { Value::from(v as i64) } else { Value::F64(v) }).collect())
+}
+
+#[test]
+fn init_of_old_and_new_clients() {
+    let old = decode(&pack(&map(vec![("etype", Value::from("INIT"))]))).expect("old");
+    assert_eq!(old.event, ClientEvent::Init { client: None, version: None });
+    let new = decode(&pack(&map(vec![
+        ("etype", Value::from("INIT")),
+        ("value", map(vec![("client", Value::from("browser")), ("pkgVersion", Value::from("0.0.98"))])),
+    ])))
+    .expect("new");
+    assert_eq!(new.event, ClientEvent::Init { client: Some("browser".into()), version: Some("0.0.98".into()) });
+}
+
+#[test]
+fn controller_move_of_0_0_98_with_seconds_and_undefined_sides() {
+    let state = map(vec![
+        ("trigger", Value::Boolean(true)),
+        ("triggerValue", Value::F64(0.75)),
+        ("squeeze", Value::Boolean(true)),
+        ("squeezeValue", Value::from(1)),
+        ("thumbstickValue", Value::Array(vec![Value::F64(0.25), Value::from(-1)])),
+        ("aButton", Value::Boolean(true)),
+        ("touchpad", Value::from("touched")),
+    ]);
+    let msg = map(vec![
+        ("ts", Value::F64(1_700_000_000.5)),
+        ("etype", Value::from("CONTROLLER_MOVE")),
+        ("key", Value::from("whatever-the-server-named-it")),
+        ("value", map(vec![("left", undefined()), ("leftState", map(vec![])), ("right", pose(0.2, 1.1, -0.3)), ("rightState", state)])),
+    ]);
+    let d = decode(&pack(&msg)).expect("decode");
+    assert_eq!(d.client_ts_s, Some(1_700_000_000.5));
+    let ClientEvent::Controllers { left, right } = d.event else { panic!("{:?}", d.event) };
+    assert!(left.is_none(), "undefined pose and empty state = no update");
+    let right = right.expect("right");
+    let m = right.pose.expect("pose");
+    assert_eq!((m[12], m[13], m[14]), (0.2, 1.1, -0.3));
+    assert_eq!(right.state.trigger, 0.75);
+    assert_eq!(right.state.squeeze, 1.0);
+    assert_eq!(right.state.thumbstick, [0.25, -1.0]);
+    assert!(right.state.a && !right.state.b && !right.state.thumbstick_pressed);
+}
+
+#[test]
+fn controller_move_of_0_0_60_with_milliseconds_and_booleans_only() {
+    let msg = map(vec![
+        ("ts", Value::F64(1_700_000_000_500.0)),
+        ("etype", Value::from("CONTROLLER_MOVE")),
+        ("value", map(vec![("left", pose(-0.2, 1.0, -0.3)), ("leftState", map(vec![("squeeze", Value::Boolean(true))]))])),
+    ]);
+    let d = decode(&pack(&msg)).expect("decode");
+    assert_eq!(d.client_ts_s, Some(1_700_000_000.5), "ms normalised to s");
+    let ClientEvent::Controllers { left: Some(l), right: None } = d.event else { panic!("{:?}", d.event) };
+    assert_eq!(l.state.squeeze, 1.0, "a pressed boolean without a value counts as fully pressed");
+}
+
+#[test]
+fn head_from_head_move_and_from_camera_move_with_odd_fields() {
+    let head = decode(&pack(&map(vec![
+        ("etype", Value::from("HEAD_MOVE")),
+        ("ts", Value::F64(1_700_000_000_000.0)),
+        ("value", map(vec![("matrix", pose(0.0, 1.6, 0.0))])),
+    ])))
+    .expect("head");
+    assert!(matches!(head.event, ClientEvent::Head { matrix } if matrix[13] == 1.6));
+    let camera = decode(&pack(&map(vec![
+        ("etype", Value::from("CAMERA_MOVE")),
+        ("key", Value::from("defaultCamera")),
+        (
+            "value",
+            map(vec![
+                ("camera", map(vec![("matrix", pose(0.1, 1.5, 0.2)), ("rotation", Value::Array(vec![Value::from(0), Value::from(0), Value::from(0), Value::from("XYZ")]))])),
+                ("world", map(vec![("anything", Value::Nil)])),
+            ]),
+        ),
+    ])))
+    .expect("camera");
+    assert!(matches!(camera.event, ClientEvent::Head { matrix } if matrix[12] == 0.1));
+}
+
+#[test]
+fn hands_with_one_side_untracked() {
+    let joints: Vec<Value> = (0..25).flat_map(|j| match pose(0.0, 1.0 + j as f64 * 0.01, -0.3) {
+        Value::Array(a) => a,
+        _ => unreachable!(),
+    }).collect();
+    let msg = map(vec![
+        ("etype", Value::from("HAND_MOVE")),
+        ("value", map(vec![
+            ("left", undefined()),
+            ("leftState", map(vec![])),
+            ("right", Value::Array(joints)),
+            ("rightState", map(vec![("pinchValue", Value::F64(0.02))])),
+        ])),
+    ]);
+    let ClientEvent::Hands { left, right } = decode(&pack(&msg)).expect("decode").event else { panic!() };
+    assert!(left.is_none());
+    let r = right.expect("right");
+    assert_eq!(r.pinch, Some(0.02));
+    assert!((r.joints[24][13] - 1.24).abs() < 1e-12);
+}
+
+#[test]
+fn unknown_events_are_ignored_not_errors() {
+    for etype in ["KeyDown", "BODY_MOVE", "CAMERA_UPDATE", "GET_STATE_RESPONSE@1234"] {
+        let d = decode(&pack(&map(vec![("etype", Value::from(etype))]))).expect(etype);
+        assert_eq!(d.event, ClientEvent::Ignored { etype: etype.into() });
+    }
+}
+
+#[test]
+fn malformed_poses_are_rejected_with_the_reason() {
+    let with = |p: Value| pack(&map(vec![("etype", Value::from("HEAD_MOVE")), ("value", map(vec![("matrix", p)]))]));
+    let mut nan = match pose(0.0, 1.0, 0.0) {
+        Value::Array(a) => a,
+        _ => unreachable!(),
+    };
+    nan[12] = Value::F64(f64::NAN);
+    for (bad, why) in [
+        (Value::Array(vec![Value::from(1); 15]), "15 numbers"),
+        (Value::Array(nan), "not finite"),
+        (Value::from("not a pose"), "not an array"),
+        (pose(1e6, 0.0, 0.0), "100 m"),
+    ] {
+        let err = decode(&with(bad)).expect_err(why).to_string();
+        assert!(err.contains(why) && err.starts_with("HEAD_MOVE"), "{err}");
+    }
+    assert_eq!(decode(&pack(&Value::from(3))), Err(DecodeError::NotAMap));
+    assert_eq!(decode(&pack(&map(vec![("value", Value::Nil)]))), Err(DecodeError::NoEtype));
+    assert!(matches!(decode(&vec![0u8; MAX_MESSAGE_BYTES + 1]), Err(DecodeError::TooLarge(_))));
+    let mut two = pack(&map(vec![("etype", Value::from("INIT"))]));
+    two.extend(two.clone());
+    assert!(matches!(decode(&two), Err(DecodeError::Trailing(_))));
+}
+
+/// Hostile input: random bytes, every truncation and thousands of bit flips of real
+/// messages, and deep nesting, decode to errors (or events) and never panic.
+#[test]
+fn hostile_input_never_panics() {
+    let mut rng = asa_robot::rng::SplitMix64::new(42);
+    let real = [
+        pack(&map(vec![("etype", Value::from("CONTROLLER_MOVE")), ("value", map(vec![("right", pose(0.1, 1.0, -0.2)), ("rightState", map(vec![("squeezeValue", Value::F64(0.5))]))]))])),
+        pack(&map(vec![("etype", Value::from("HEAD_MOVE")), ("value", map(vec![("matrix", pose(0.0, 1.6, 0.0))]))])),
+    ];
+    for m in &real {
+        for cut in 0..m.len() {
+            let _ = decode(&m[..cut]);
+        }
+        for _ in 0..3000 {
+            let mut b = m.clone();
+            let i = (rng.next_u64() as usize) % b.len();
+            b[i] ^= 1 << (rng.next_u64() % 8);
+            let _ = decode(&b);
+        }
+    }
+    for _ in 0..3000 {
+        let n = (rng.next_u64() % 64) as usize;
+        let b: Vec<u8> = (0..n).map(|_| rng.next_u64() as u8).collect();
+        let _ = decode(&b);
+    }
+    // 10,000 nested arrays: bounded recursion.
+    let deep: Vec<u8> = std::iter::repeat_n(0x91u8, 10_000).collect();
+    assert!(decode(&deep).is_err());
+    // A map claiming 4 billion entries in 5 bytes must not allocate them.
+    assert!(decode(&[0xdf, 0xff, 0xff, 0xff, 0xff]).is_err());
+}
+
+#[test]
+fn the_scene_turns_on_both_controllers_hands_and_head() {
+    let v = rmpv::decode::read_value(&mut encode::set_scene(1.0).as_slice()).expect("msgpack");
+    let text = format!("{v}");
+    assert!(text.contains("\"SET\"") && text.contains("\"MotionControllers\"") && text.contains("\"Head\""), "{text}");
+    let scene = v.as_map().and_then(|m| m.iter().find(|(k, _)| k.as_str() == Some("data"))).map(|(_, d)| d).expect("data");
+    let children = scene.as_map().and_then(|m| m.iter().find(|(k, _)| k.as_str() == Some("children"))).and_then(|(_, c)| c.as_array()).expect("children");
+    let controllers = children[0].as_map().expect("map");
+    for flag in ["left", "right", "stream"] {
+        assert!(controllers.iter().any(|(k, v)| k.as_str() == Some(flag) && v.as_bool() == Some(true)), "{flag}");
+    }
+}
+
+#[test]
+fn the_camera_goes_out_as_binary_jpeg() {
+    let jpeg = vec![0xFF, 0xD8, 0xFF, 0xE0, 1, 2, 3];
+    let bytes = encode::image_background(2.0, &jpeg, &encode::ImagePlacement::default(), None);
+    let v = rmpv::decode::read_value(&mut bytes.as_slice()).expect("msgpack");
+    let text = format!("{v:?}");
+    assert!(text.contains("Binary([255, 216, 255, 224, 1, 2, 3])"), "{text}");
+    assert!(text.contains("UPSERT") && text.contains("bgChildren") && text.contains("ImageBackground"));
+    let blank = rmpv::decode::read_value(&mut encode::remove_camera(3.0).as_slice()).expect("msgpack");
+    assert!(format!("{blank}").contains("robot_camera"));
+    let pulse = rmpv::decode::read_value(&mut encode::haptic(3.0, None, Some((0.5, 40.0))).as_slice()).expect("msgpack");
+    assert!(format!("{pulse}").contains("HAPTIC_ACTUATOR_PULSE"));
+}
