@@ -1,0 +1,4 @@
+//! The teleop pipeline's pure parts: filtering and the operator-to-robot mapping.
+
+pub mod filter;
+pub mod mapping;
