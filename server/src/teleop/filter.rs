@@ -94,7 +94,8 @@ impl PoseFilter {
                 let angle = prev.angle_to(&pose.rotation);
                 let rate = angle / dt.clamp(1e-4, 1.0);
                 let a = alpha(self.params.min_cutoff + self.params.beta * rate * 0.2, dt.clamp(1e-4, 1.0));
-                prev.slerp(&pose.rotation, a)
+                // Renormalised: repeated slerps drift off the unit sphere.
+                UnitQuaternion::new_normalize(prev.slerp(&pose.rotation, a).into_inner())
             }
         };
         self.rotation = Some(r);
