@@ -3,7 +3,7 @@
 #
 # Every step checks first and returns at once when its part is present, so
 # `make run` / `make test` stay fast after the first time. Parts:
-#   apt       system libraries (Mesa lavapipe for wgpu, Chromium for browser tests)
+#   apt       system libraries (Mesa lavapipe for wgpu) and curl for the server tests
 #   mujoco    libmujoco.so from the PyPI `mujoco` wheel, at the version mujoco-rs binds
 #   npm       client_web's packages, from its committed lockfile
 #   venv      a Python virtual environment for interop tests (requirements-interop.txt)
@@ -18,6 +18,7 @@ log() { printf '[setup] %s\n' "$*" >&2; }
 APT_PACKAGES=(
   mesa-vulkan-drivers libvulkan1          # wgpu on CPU: Vulkan through lavapipe
   libegl1 libegl-mesa0 libgl1-mesa-dri    # wgpu's GL fallback
+  curl                                    # TLS checks of `asa serve` in the tests
 )
 
 step_apt() {

@@ -48,6 +48,9 @@ pub struct ServeArgs {
     /// Port for HTTPS and WSS.
     #[arg(long, default_value_t = 8012)]
     pub port: u16,
+    /// Address to listen on (all interfaces by default, so the headset can reach it).
+    #[arg(long, default_value = "0.0.0.0")]
+    pub bind: std::net::IpAddr,
     /// Access token required on every URL (default: a random one per run).
     #[arg(long)]
     pub token: Option<String>,
@@ -57,6 +60,18 @@ pub struct ServeArgs {
     /// The sim's task.
     #[arg(long, default_value = asa_robot::tasks::DEFAULT_TASK)]
     pub task: String,
+    /// Your own TLS certificate (PEM); needs --key.
+    #[arg(long, requires = "key")]
+    pub cert: Option<PathBuf>,
+    /// The key of --cert (PEM).
+    #[arg(long, requires = "cert")]
+    pub key: Option<PathBuf>,
+    /// Plain HTTP/WS; only allowed with a loopback --bind.
+    #[arg(long, conflicts_with_all = ["cert", "key"])]
+    pub no_tls: bool,
+    /// Head-camera frames per second streamed to the headset.
+    #[arg(long, default_value_t = 30.0)]
+    pub camera_fps: f64,
 }
 
 /// Arguments of subcommands whose options are not settled yet; kept so that `--help` lists
@@ -95,7 +110,19 @@ fn init_tracing(filter: Option<&str>) {
 
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
-        Command::Serve(_) => Ok(not_built("asa serve")),
+        Command::Serve(a) => {
+            crate::serve::run(crate::serve::ServeOptions {
+                bind: a.bind,
+                port: a.port,
+                token: a.token,
+                data: a.data.unwrap_or_else(default_data_dir),
+                task: a.task,
+                cert: a.cert.zip(a.key),
+                no_tls: a.no_tls,
+                camera_fps: a.camera_fps,
+            })?;
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Sim(args) => cmd::sim::run(&args),
         Command::Episodes(c) => cmd::episodes::run(c),
         Command::Replay(_) => Ok(not_built("asa replay")),

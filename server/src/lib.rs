@@ -3,5 +3,6 @@
 
 pub mod cli;
 pub mod cmd;
+pub mod serve;
 pub mod teleop;
 pub mod vuer;

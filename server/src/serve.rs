@@ -1,0 +1,249 @@
+//! `asa serve`: the teleop server. HTTPS and WSS on one port (Vuer's convention: the page and
+//! the websocket both at `/`), token-protected, driving the robot through the `Robot`
+//! interface (the in-process MuJoCo twin by default).
+
+mod auth;
+mod control;
+mod session;
+mod status;
+mod tls;
+
+use std::net::{IpAddr, SocketAddr};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex, RwLock};
+
+use anyhow::Context as _;
+use axum::extract::ws::WebSocketUpgrade;
+use axum::extract::{ConnectInfo, Query, State};
+use axum::http::{HeaderMap, StatusCode};
+use axum::response::{Html, IntoResponse, Response};
+use axum::routing::get;
+use axum::{Json, Router};
+use serde::Deserialize;
+use tokio::sync::{mpsc, watch};
+
+use asa_robot::robot::{CameraFrame, Robot};
+use asa_sim::sim_robot::{SimRobot, SimRobotOptions};
+
+use session::{ClientEntry, Counters, Role};
+pub use status::Status;
+
+/// Options of `asa serve` (see `asa serve --help`).
+#[derive(Debug, Clone)]
+pub struct ServeOptions {
+    pub bind: IpAddr,
+    pub port: u16,
+    pub token: Option<String>,
+    pub data: PathBuf,
+    pub task: String,
+    pub cert: Option<(PathBuf, PathBuf)>,
+    pub no_tls: bool,
+    pub camera_fps: f64,
+}
+
+/// What the handlers share.
+pub struct AppState {
+    token: String,
+    inputs: mpsc::Sender<control::Input>,
+    frames: watch::Receiver<Option<CameraFrame>>,
+    status: Arc<RwLock<Status>>,
+    clients: Mutex<Vec<ClientEntry>>,
+    next_id: AtomicU64,
+    page: String,
+}
+
+impl AppState {
+    fn remove_client(&self, id: u64) {
+        if let Ok(mut c) = self.clients.lock() {
+            c.retain(|e| e.id != id);
+        }
+    }
+}
+
+#[derive(Debug, Deserialize)]
+struct Access {
+    token: Option<String>,
+    role: Option<String>,
+}
+
+async fn root(
+    State(state): State<Arc<AppState>>,
+    Query(q): Query<Access>,
+    ConnectInfo(peer): ConnectInfo<SocketAddr>,
+    headers: HeaderMap,
+    ws: Result<WebSocketUpgrade, axum::extract::ws::rejection::WebSocketUpgradeRejection>,
+) -> Response {
+    if let Err(code) = auth::check(&state.token, q.token.as_deref(), &headers) {
+        return (code, "a valid ?token= is required (printed by `asa serve`)\n").into_response();
+    }
+    let Ok(ws) = ws else { return Html(state.page.clone()).into_response() };
+    let requested = match q.role.as_deref().map(Role::parse) {
+        Some(None) => return (StatusCode::BAD_REQUEST, "role must be operator, experimenter or observer\n").into_response(),
+        Some(Some(r)) => Some(r),
+        None => None,
+    };
+    let (id, role, counters) = {
+        let Ok(mut clients) = state.clients.lock() else { return StatusCode::INTERNAL_SERVER_ERROR.into_response() };
+        let has_operator = clients.iter().any(|c| c.role == Role::Operator);
+        // Without a role (the official Vuer client cannot send one): operator if the seat is free.
+        let role = match requested {
+            Some(Role::Operator) if has_operator => {
+                return (StatusCode::CONFLICT, "an operator is already connected\n").into_response();
+            }
+            Some(r) => r,
+            None if has_operator => Role::Observer,
+            None => Role::Operator,
+        };
+        let id = state.next_id.fetch_add(1, Ordering::Relaxed);
+        let counters = Arc::new(Counters::default());
+        clients.push(ClientEntry { id, role, peer, counters: counters.clone() });
+        (id, role, counters)
+    };
+    tracing::info!(client = id, role = role.as_str(), %peer, "websocket connected");
+    let state2 = state.clone();
+    ws.max_message_size(crate::vuer::decode::MAX_MESSAGE_BYTES)
+        .on_upgrade(move |socket| session::run(socket, state2, role, id, counters))
+}
+
+async fn api_status(State(state): State<Arc<AppState>>, Query(q): Query<Access>, headers: HeaderMap) -> Response {
+    if let Err(code) = auth::check(&state.token, q.token.as_deref(), &headers) {
+        return code.into_response();
+    }
+    let mut st = match state.status.read() {
+        Ok(s) => s.clone(),
+        Err(_) => return StatusCode::INTERNAL_SERVER_ERROR.into_response(),
+    };
+    if let Ok(clients) = state.clients.lock() {
+        st.clients = clients
+            .iter()
+            .map(|c| status::ClientInfo {
+                id: c.id,
+                role: c.role.as_str().into(),
+                peer: c.peer.to_string(),
+                messages: c.counters.messages.load(Ordering::Relaxed),
+                dropped: c.counters.dropped.load(Ordering::Relaxed),
+                frames_sent: c.counters.frames_sent.load(Ordering::Relaxed),
+            })
+            .collect();
+    }
+    Json(st).into_response()
+}
+
+/// The operator page: the built web client when present, else a minimal page that says how
+/// to build it.
+fn operator_page() -> String {
+    let built = asa_robot::model::assets_dir().join("../client_web/dist/index.html");
+    std::fs::read_to_string(&built).unwrap_or_else(|_| {
+        "<!doctype html><title>ASA</title><p>ASA is running. Build the operator client with \
+         <code>cd client_web && npm run build</code>, or open the official Vuer client with the \
+         <code>?ws=</code> URL printed by <code>asa serve</code>.</p>"
+            .to_owned()
+    })
+}
+
+/// Starts the robot, the control loop and the server; returns when the process is asked to
+/// stop (Ctrl-C).
+pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
+    // ring is the one crypto provider built in (aws-lc-rs would need a C toolchain build).
+    #[allow(deprecated)]
+    let _ = rustls::crypto::ring::default_provider().install_default();
+    if opts.no_tls && !opts.bind.is_loopback() {
+        anyhow::bail!("--no-tls is allowed only on a loopback address (WebXR needs https elsewhere)");
+    }
+    let catalog = asa_robot::tasks::TaskCatalog::builtin()?;
+    catalog.task(&opts.task)?;
+    std::fs::create_dir_all(&opts.data).with_context(|| format!("creating {}", opts.data.display()))?;
+    let token = match &opts.token {
+        Some(t) if t.len() >= 8 => t.clone(),
+        Some(_) => anyhow::bail!("--token must be at least 8 characters"),
+        None => auth::random_token()?,
+    };
+
+    let mut robot = SimRobot::new(SimRobotOptions { task: opts.task.clone(), camera_fps: opts.camera_fps, ..Default::default() })?;
+    robot.connect().context("starting the simulated robot")?;
+    let (input_tx, input_rx) = mpsc::channel(1024);
+    let (frame_tx, frame_rx) = watch::channel(None);
+    let status = Arc::new(RwLock::new(Status::default()));
+    let stop = Arc::new(AtomicBool::new(false));
+    let control = {
+        let (status, stop, task) = (status.clone(), stop.clone(), opts.task.clone());
+        std::thread::Builder::new()
+            .name("asa-control".into())
+            .spawn(move || control::run(Box::new(robot) as Box<dyn Robot>, input_rx, status, frame_tx, stop, task))?
+    };
+
+    let state = Arc::new(AppState {
+        token: token.clone(),
+        inputs: input_tx,
+        frames: frame_rx,
+        status,
+        clients: Mutex::new(Vec::new()),
+        next_id: AtomicU64::new(1),
+        page: operator_page(),
+    });
+    let app = Router::new().route("/", get(root)).route("/api/status", get(api_status)).with_state(state);
+    let addr = SocketAddr::new(opts.bind, opts.port);
+    let runtime = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build()?;
+    let result = runtime.block_on(async {
+        let handle = axum_server::Handle::new();
+        let h2 = handle.clone();
+        tokio::spawn(async move {
+            let _ = tokio::signal::ctrl_c().await;
+            h2.graceful_shutdown(Some(std::time::Duration::from_secs(1)));
+        });
+        let service = app.into_make_service_with_connect_info::<SocketAddr>();
+        let host = if opts.bind.is_unspecified() { "localhost".to_owned() } else { opts.bind.to_string() };
+        if opts.no_tls {
+            print_urls("http", "ws", &host, opts.port, &token, "no TLS (loopback only)");
+            axum_server::bind(addr).handle(handle).serve(service).await
+        } else {
+            let pair = match &opts.cert {
+                Some((c, k)) => tls::load(c, k)?,
+                None => tls::load_or_create(&opts.data, &certificate_hosts(&opts))?,
+            };
+            let config = axum_server::tls_rustls::RustlsConfig::from_pem(pair.cert_pem, pair.key_pem)
+                .await
+                .context("loading the TLS certificate")?;
+            print_urls("https", "wss", &host, opts.port, &token, &pair.source);
+            axum_server::bind_rustls(addr, config).handle(handle).serve(service).await
+        }
+        .with_context(|| format!("serving on {addr}"))
+    });
+    stop.store(true, Ordering::SeqCst);
+    if let Ok(Err(e)) = control.join() {
+        tracing::error!("control loop: {e:#}");
+    }
+    result
+}
+
+fn certificate_hosts(opts: &ServeOptions) -> Vec<String> {
+    let mut hosts = vec!["localhost".to_owned(), "127.0.0.1".to_owned()];
+    if !opts.bind.is_unspecified() && !opts.bind.is_loopback() {
+        hosts.push(opts.bind.to_string());
+    }
+    if let Ok(h) = std::fs::read_to_string("/etc/hostname") {
+        let h = h.trim();
+        if !h.is_empty() {
+            hosts.push(h.to_owned());
+        }
+    }
+    hosts
+}
+
+fn print_urls(http: &str, ws: &str, host: &str, port: u16, token: &str, tls: &str) {
+    let base = format!("{http}://{host}:{port}");
+    let socket = format!("{ws}://{host}:{port}/?token={token}");
+    let encoded: String = socket
+        .bytes()
+        .map(|b| match b {
+            b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'-' | b'_' | b'.' | b'~' => (b as char).to_string(),
+            _ => format!("%{b:02X}"),
+        })
+        .collect();
+    println!("ASA is serving ({tls}).");
+    println!("  operator (ASA client):   {base}/?token={token}");
+    println!("  operator (Vuer client):  https://vuer.ai/?ws={encoded}");
+    println!("  status API:              {base}/api/status?token={token}");
+    println!("Stop with Ctrl-C.");
+}

@@ -1,0 +1,118 @@
+//! One websocket client: Vuer messages in (operator input goes to the control loop), the
+//! scene and the newest camera frame out.
+//!
+//! A slow client never builds a backlog: frames come from a `watch` channel, which holds only
+//! the newest one, and a frame is sent only after the previous send completed.
+
+use std::net::SocketAddr;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+use axum::extract::ws::{Message, WebSocket};
+use tokio::sync::{mpsc, watch};
+
+use super::control::Input;
+use super::AppState;
+use crate::vuer::{decode, encode};
+
+/// A session's role.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    /// In control; one at a time.
+    Operator,
+    Experimenter,
+    /// Read-only.
+    Observer,
+}
+
+impl Role {
+    pub fn parse(s: &str) -> Option<Role> {
+        match s {
+            "operator" => Some(Role::Operator),
+            "experimenter" => Some(Role::Experimenter),
+            "observer" => Some(Role::Observer),
+            _ => None,
+        }
+    }
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Role::Operator => "operator",
+            Role::Experimenter => "experimenter",
+            Role::Observer => "observer",
+        }
+    }
+}
+
+/// Per-session counters, shown in `/api/status`.
+#[derive(Debug, Default)]
+pub struct Counters {
+    pub messages: AtomicU64,
+    pub dropped: AtomicU64,
+    pub frames_sent: AtomicU64,
+}
+
+pub struct ClientEntry {
+    pub id: u64,
+    pub role: Role,
+    pub peer: SocketAddr,
+    pub counters: Arc<Counters>,
+}
+
+/// Runs a session until the socket closes.
+pub async fn run(mut socket: WebSocket, state: Arc<AppState>, role: Role, id: u64, counters: Arc<Counters>) {
+    let t0 = Instant::now();
+    let ts = || t0.elapsed().as_secs_f64();
+    if socket.send(Message::Binary(encode::set_scene(ts()).into())).await.is_err() {
+        return;
+    }
+    let mut frames: watch::Receiver<Option<asa_robot::robot::CameraFrame>> = state.frames.clone();
+    frames.mark_changed();
+    let inputs: mpsc::Sender<Input> = state.inputs.clone();
+    let mut last_drop_log = Instant::now() - std::time::Duration::from_secs(10);
+    loop {
+        tokio::select! {
+            msg = socket.recv() => {
+                let Some(Ok(msg)) = msg else { break };
+                let bytes = match msg {
+                    Message::Binary(b) => b,
+                    Message::Close(_) => break,
+                    _ => continue, // the protocol is binary; text and pings are not input
+                };
+                counters.messages.fetch_add(1, Ordering::Relaxed);
+                match decode::decode(&bytes) {
+                    Ok(d) if role == Role::Operator => {
+                        if inputs.try_send(Input { event: d.event, received: Instant::now() }).is_err() {
+                            counters.dropped.fetch_add(1, Ordering::Relaxed);
+                        }
+                    }
+                    Ok(_) => {}
+                    Err(e) => {
+                        counters.dropped.fetch_add(1, Ordering::Relaxed);
+                        // Counted always, logged at most once a second per session.
+                        if last_drop_log.elapsed().as_secs() >= 1 {
+                            last_drop_log = Instant::now();
+                            tracing::warn!(client = id, dropped = counters.dropped.load(Ordering::Relaxed), "dropped a message: {e}");
+                        }
+                    }
+                }
+            }
+            changed = frames.changed() => {
+                if changed.is_err() {
+                    break;
+                }
+                let frame = frames.borrow_and_update().clone();
+                if let Some(f) = frame {
+                    let aspect = f64::from(f.width) / f64::from(f.height.max(1));
+                    let placement = encode::ImagePlacement { aspect, ..Default::default() };
+                    let bytes = encode::image_background(ts(), &f.jpeg, &placement, None);
+                    if socket.send(Message::Binary(bytes.into())).await.is_err() {
+                        break;
+                    }
+                    counters.frames_sent.fetch_add(1, Ordering::Relaxed);
+                }
+            }
+        }
+    }
+    state.remove_client(id);
+}

@@ -1,0 +1,89 @@
+//! `GET /api/status`: what the robot, the session and the links are doing, for the
+//! experimenter page, scripts and tests.
+
+use std::collections::BTreeMap;
+
+use serde::Serialize;
+
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct EndEffector {
+    /// [x, y, z] in the base frame (m).
+    pub position: [f64; 3],
+    /// [x, y, z, w].
+    pub quaternion: [f64; 4],
+}
+
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct Head {
+    pub yaw: f64,
+    pub pitch: f64,
+}
+
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct Chassis {
+    pub x: f64,
+    pub y: f64,
+    pub theta: f64,
+    pub v: f64,
+    pub omega: f64,
+}
+
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct EndEffectors {
+    pub left: EndEffector,
+    pub right: EndEffector,
+}
+
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct RobotStatus {
+    pub name: String,
+    pub joint_positions: BTreeMap<String, f64>,
+    pub end_effectors: EndEffectors,
+    pub head: Head,
+    pub chassis: Chassis,
+    /// Whether each arm's clutch is engaged [left, right].
+    pub clutch: [bool; 2],
+}
+
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct EpisodeStatus {
+    /// `idle` until the episode workflow lands.
+    pub state: String,
+    pub subtask_marks: u64,
+    pub soft_stop: bool,
+}
+
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct ClientInfo {
+    pub id: u64,
+    pub role: String,
+    pub peer: String,
+    pub messages: u64,
+    /// Messages dropped as malformed.
+    pub dropped: u64,
+    pub frames_sent: u64,
+}
+
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct Rates {
+    pub control_hz: f64,
+    pub camera_hz: f64,
+    pub operator_input_hz: f64,
+}
+
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct Latency {
+    /// Operator message received → command sent (µs), last value and worst of the last second.
+    pub input_to_command_us: f64,
+    pub input_to_command_max_us: f64,
+}
+
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct Status {
+    pub robot: RobotStatus,
+    pub episode: EpisodeStatus,
+    pub clients: Vec<ClientInfo>,
+    pub rates: Rates,
+    pub latency_us: Latency,
+    pub task: String,
+}

@@ -1,0 +1,173 @@
+//! `asa serve` as a user meets it: a real process, a real websocket speaking Vuer's protocol,
+//! real TLS (checked with curl), the token enforced, the twin driven from the socket.
+
+use std::io::{Read, Write};
+use std::net::TcpStream;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use futures_util::{SinkExt, StreamExt};
+use rmpv::Value;
+use tokio_tungstenite::tungstenite::Message;
+
+struct Server(Child);
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0").and_then(|l| l.local_addr()).map(|a| a.port()).expect("port")
+}
+
+const TOKEN: &str = "test-token-1234";
+
+fn start(port: u16, tls: bool, data: &std::path::Path) -> Server {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_asa"));
+    cmd.args(["serve", "--bind", "127.0.0.1", "--port", &port.to_string(), "--token", TOKEN, "--camera-fps", "5"])
+        .arg("--data")
+        .arg(data)
+        .args(["--log", "warn"])
+        .stdout(Stdio::null());
+    if !tls {
+        cmd.arg("--no-tls");
+    }
+    let server = Server(cmd.spawn().expect("spawn asa serve"));
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(Instant::now() < deadline, "asa serve did not start listening");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    server
+}
+
+/// A plain HTTP GET on loopback: status code and body.
+fn get(port: u16, path: &str) -> (u16, String) {
+    let mut s = TcpStream::connect(("127.0.0.1", port)).expect("connect");
+    write!(s, "GET {path} HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n").expect("write");
+    let mut out = String::new();
+    s.read_to_string(&mut out).expect("read");
+    let code = out.get(9..12).and_then(|c| c.parse().ok()).unwrap_or(0);
+    let body = out.split("\r\n\r\n").nth(1).unwrap_or("").to_owned();
+    (code, body)
+}
+
+fn status(port: u16) -> serde_json::Value {
+    let (code, body) = get(port, &format!("/api/status?token={TOKEN}"));
+    assert_eq!(code, 200, "{body}");
+    // Chunked or not, the JSON object is the part between the outer braces.
+    let start = body.find('{').expect("json");
+    let end = body.rfind('}').expect("json");
+    serde_json::from_str(&body[start..=end]).expect("status json")
+}
+
+fn pack(v: &Value) -> Vec<u8> {
+    let mut out = Vec::new();
+    rmpv::encode::write_value(&mut out, v).expect("pack");
+    out
+}
+
+fn controller_move(z: f64, squeeze: f64) -> Vec<u8> {
+    let m = [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.2, 1.0, z, 1.0];
+    let pose = Value::Array(m.iter().map(|&v| Value::F64(v)).collect());
+    pack(&Value::Map(vec![
+        (Value::from("etype"), Value::from("CONTROLLER_MOVE")),
+        (Value::from("ts"), Value::F64(1.7e9)),
+        (
+            Value::from("value"),
+            Value::Map(vec![
+                (Value::from("right"), pose),
+                (Value::from("rightState"), Value::Map(vec![(Value::from("squeezeValue"), Value::F64(squeeze))])),
+                (Value::from("left"), Value::Ext(0, vec![0])),
+            ]),
+        ),
+    ]))
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_vuer_client_gets_the_scene_and_camera_and_drives_the_twin() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let port = free_port();
+    let _server = start(port, false, dir.path());
+
+    // The token is required before the upgrade.
+    let refused = tokio_tungstenite::connect_async(format!("ws://127.0.0.1:{port}/")).await;
+    assert!(refused.is_err(), "a socket without the token must be refused");
+    assert_eq!(get(port, "/api/status").0, 401);
+    assert_eq!(get(port, "/api/status?token=wrong-token-000").0, 403);
+
+    let (mut ws, _) = tokio_tungstenite::connect_async(format!("ws://127.0.0.1:{port}/?token={TOKEN}")).await.expect("connect");
+    ws.send(Message::Binary(pack(&Value::Map(vec![(Value::from("etype"), Value::from("INIT"))])).into())).await.expect("init");
+    // First the scene, then camera frames as ImageBackground with the JPEG as bin.
+    let mut got_scene = false;
+    let mut got_jpeg = false;
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while !(got_scene && got_jpeg) {
+        assert!(Instant::now() < deadline, "no scene/camera (scene {got_scene}, jpeg {got_jpeg})");
+        let Ok(Some(Ok(Message::Binary(b)))) = tokio::time::timeout(Duration::from_secs(5), ws.next()).await else { continue };
+        let v = rmpv::decode::read_value(&mut &b[..]).expect("server sends msgpack");
+        let text = format!("{v:?}");
+        if text.contains("\"SET\"") && text.contains("MotionControllers") {
+            got_scene = true;
+        }
+        if text.contains("ImageBackground") && text.contains("Binary([255, 216") {
+            got_jpeg = true;
+        }
+    }
+
+    // A second client without a role is an observer.
+    let (_observer, _) = tokio_tungstenite::connect_async(format!("ws://127.0.0.1:{port}/?token={TOKEN}")).await.expect("observer");
+
+    // Clutch in and move the right controller 6 cm forward: the twin's right hand follows.
+    let before = status(port)["robot"]["end_effectors"]["right"]["position"][0].as_f64().expect("x");
+    for i in 0..=45 {
+        let z = -0.3 - 0.06 * (i.min(30) as f64 / 30.0);
+        ws.send(Message::Binary(controller_move(z, 1.0).into())).await.expect("send");
+        tokio::time::sleep(Duration::from_millis(33)).await;
+    }
+    // Garbage is dropped and counted; the session survives.
+    ws.send(Message::Binary(vec![0xc1, 0xff, 0x00].into())).await.expect("send garbage");
+    ws.send(Message::Binary(controller_move(-0.36, 1.0).into())).await.expect("send");
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    let st = status(port);
+    let after = st["robot"]["end_effectors"]["right"]["position"][0].as_f64().expect("x");
+    assert!(after - before > 0.03, "the right hand did not follow: {before} -> {after}");
+    assert_eq!(st["robot"]["clutch"][1], true);
+    let clients = st["clients"].as_array().expect("clients");
+    let roles: Vec<&str> = clients.iter().filter_map(|c| c["role"].as_str()).collect();
+    assert!(roles.contains(&"operator") && roles.contains(&"observer"), "{roles:?}");
+    let operator = clients.iter().find(|c| c["role"] == "operator").expect("operator");
+    assert!(operator["dropped"].as_u64().expect("dropped") >= 1, "the garbage message was counted");
+    assert!(st["robot"]["joint_positions"]["joint_h1_head_yaw"].is_number());
+    assert!(st["latency_us"]["input_to_command_us"].is_number());
+    assert_eq!(st["episode"]["state"], "idle");
+}
+
+#[test]
+fn tls_is_on_by_default_with_a_self_signed_certificate_kept_in_the_data_dir() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let port = free_port();
+    let _server = start(port, true, dir.path());
+    let curl = |url: String| {
+        let out = Command::new("curl").args(["-sk", "-o", "/dev/null", "-w", "%{http_code}", &url]).output().expect("curl");
+        String::from_utf8_lossy(&out.stdout).to_string()
+    };
+    assert_eq!(curl(format!("https://127.0.0.1:{port}/api/status?token={TOKEN}")), "200");
+    assert_eq!(curl(format!("https://127.0.0.1:{port}/api/status")), "401");
+    assert!(dir.path().join("tls/cert.pem").exists() && dir.path().join("tls/key.pem").exists());
+    // Plain HTTP on the TLS port is not served.
+    assert_ne!(curl(format!("http://127.0.0.1:{port}/api/status?token={TOKEN}")), "200");
+}
+
+#[test]
+fn no_tls_is_refused_off_loopback() {
+    let out = Command::new(env!("CARGO_BIN_EXE_asa"))
+        .args(["serve", "--bind", "0.0.0.0", "--no-tls", "--port", &free_port().to_string()])
+        .output()
+        .expect("run");
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("loopback"));
+}
