@@ -5,6 +5,7 @@
 //! a robot it did not mean to drive, so every endpoint is explicit.
 
 pub mod convert;
+pub mod robot;
 pub mod topics;
 
 pub use topics::Topics;

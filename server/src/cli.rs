@@ -72,6 +72,22 @@ pub struct ServeArgs {
     /// Head-camera frames per second streamed to the headset.
     #[arg(long, default_value_t = 30.0)]
     pub camera_fps: f64,
+    /// Which robot to drive: the in-process twin, or a robot on the zenoh link.
+    #[arg(long, value_enum, default_value_t = RobotKind::Sim)]
+    pub robot: RobotKind,
+    /// The robot's zenoh endpoint, e.g. tcp/127.0.0.1:7447 (with --robot zenoh).
+    #[arg(long, value_name = "ENDPOINT", default_value = "tcp/127.0.0.1:7447")]
+    pub zenoh_connect: String,
+    /// The robot's namespace on the link.
+    #[arg(long, default_value = asa_link::topics::DEFAULT_NAMESPACE)]
+    pub namespace: String,
+}
+
+/// `--robot` of `asa serve`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum RobotKind {
+    Sim,
+    Zenoh,
 }
 
 /// Arguments of subcommands whose options are not settled yet; kept so that `--help` lists
@@ -120,6 +136,10 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 cert: a.cert.zip(a.key),
                 no_tls: a.no_tls,
                 camera_fps: a.camera_fps,
+                robot: match a.robot {
+                    RobotKind::Sim => crate::serve::RobotChoice::Sim,
+                    RobotKind::Zenoh => crate::serve::RobotChoice::Zenoh { connect: a.zenoh_connect, namespace: a.namespace },
+                },
             })?;
             Ok(ExitCode::SUCCESS)
         }

@@ -40,6 +40,16 @@ pub struct ServeOptions {
     pub cert: Option<(PathBuf, PathBuf)>,
     pub no_tls: bool,
     pub camera_fps: f64,
+    pub robot: RobotChoice,
+}
+
+/// Which robot `asa serve` drives.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RobotChoice {
+    /// The MuJoCo twin in this process (the default).
+    Sim,
+    /// Any robot on the zenoh link (`asa sim` elsewhere, or a bridged Monte02).
+    Zenoh { connect: String, namespace: String },
 }
 
 /// What the handlers share.
@@ -160,8 +170,20 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
         None => auth::random_token()?,
     };
 
-    let mut robot = SimRobot::new(SimRobotOptions { task: opts.task.clone(), camera_fps: opts.camera_fps, ..Default::default() })?;
-    robot.connect().context("starting the simulated robot")?;
+    let robot: Box<dyn Robot> = match &opts.robot {
+        RobotChoice::Sim => {
+            let mut r = SimRobot::new(SimRobotOptions { task: opts.task.clone(), camera_fps: opts.camera_fps, ..Default::default() })?;
+            r.connect().context("starting the simulated robot")?;
+            Box::new(r)
+        }
+        RobotChoice::Zenoh { connect, namespace } => {
+            let mut r = asa_link::robot::ZenohRobot::new(asa_link::Endpoint::Connect(connect.clone()), namespace);
+            r.connect().with_context(|| format!("connecting to the robot at {connect}"))?;
+            r.wait_for_state(std::time::Duration::from_secs(20))
+                .with_context(|| format!("waiting for the robot at {connect} (is `asa sim --listen {connect}` running?)"))?;
+            Box::new(r)
+        }
+    };
     let (input_tx, input_rx) = mpsc::channel(1024);
     let (frame_tx, frame_rx) = watch::channel(None);
     let status = Arc::new(RwLock::new(Status::default()));
@@ -170,7 +192,7 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
         let (status, stop, task) = (status.clone(), stop.clone(), opts.task.clone());
         std::thread::Builder::new()
             .name("asa-control".into())
-            .spawn(move || control::run(Box::new(robot) as Box<dyn Robot>, input_rx, status, frame_tx, stop, task))?
+            .spawn(move || control::run(robot, input_rx, status, frame_tx, stop, task))?
     };
 
     let state = Arc::new(AppState {

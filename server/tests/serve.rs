@@ -122,6 +122,11 @@ async fn a_vuer_client_gets_the_scene_and_camera_and_drives_the_twin() {
     let (_observer, _) = tokio_tungstenite::connect_async(format!("ws://127.0.0.1:{port}/?token={TOKEN}")).await.expect("observer");
 
     // Clutch in and move the right controller 6 cm forward: the twin's right hand follows.
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while status(port)["robot"]["name"].as_str().is_none_or(str::is_empty) {
+        assert!(Instant::now() < deadline, "no robot status");
+        std::thread::sleep(Duration::from_millis(50));
+    }
     let before = status(port)["robot"]["end_effectors"]["right"]["position"][0].as_f64().expect("x");
     for i in 0..=45 {
         let z = -0.3 - 0.06 * (i.min(30) as f64 / 30.0);
@@ -170,4 +175,60 @@ fn no_tls_is_refused_off_loopback() {
         .expect("run");
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("loopback"));
+}
+
+/// `--robot zenoh`: the server drives `asa sim` in another process over the link.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_server_drives_a_robot_on_the_zenoh_link() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let (zport, port) = (free_port(), free_port());
+    let endpoint = format!("tcp/127.0.0.1:{zport}");
+    let _sim = Server(
+        Command::new(env!("CARGO_BIN_EXE_asa"))
+            .args(["sim", "--listen", &endpoint, "--camera-fps", "2", "--log", "warn"])
+            .stdout(Stdio::null())
+            .spawn()
+            .expect("spawn asa sim"),
+    );
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_asa"));
+    cmd.args(["serve", "--bind", "127.0.0.1", "--no-tls", "--port", &port.to_string(), "--token", TOKEN])
+        .args(["--robot", "zenoh", "--zenoh-connect", &endpoint, "--log", "warn"])
+        .arg("--data")
+        .arg(dir.path())
+        .stdout(Stdio::null());
+    let _server = Server(cmd.spawn().expect("spawn asa serve"));
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(Instant::now() < deadline, "asa serve did not start listening");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    // The control thread publishes its first status right after the server starts listening.
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while status(port)["robot"]["name"] != "zenoh/monte02" {
+        assert!(Instant::now() < deadline, "status never named the zenoh robot: {}", status(port)["robot"]["name"]);
+        std::thread::sleep(Duration::from_millis(50));
+    }
+
+    // Turn the operator's head 0.4 rad to the left; the simulated head follows over the link.
+    let (mut ws, _) = tokio_tungstenite::connect_async(format!("ws://127.0.0.1:{port}/?token={TOKEN}")).await.expect("connect");
+    let head = |yaw: f64| {
+        let (s, c) = yaw.sin_cos();
+        // Rotation about WebXR +y, column-major.
+        let m = [c, 0.0, -s, 0.0, 0.0, 1.0, 0.0, 0.0, s, 0.0, c, 0.0, 0.0, 1.6, 0.0, 1.0];
+        pack(&Value::Map(vec![
+            (Value::from("etype"), Value::from("HEAD_MOVE")),
+            (Value::from("value"), Value::Map(vec![(Value::from("matrix"), Value::Array(m.iter().map(|&v| Value::F64(v)).collect()))])),
+        ]))
+    };
+    let deadline = Instant::now() + Duration::from_secs(20);
+    ws.send(Message::Binary(head(0.0).into())).await.expect("send");
+    loop {
+        ws.send(Message::Binary(head(0.4).into())).await.expect("send");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+        let yaw = status(port)["robot"]["head"]["yaw"].as_f64().expect("yaw");
+        if (yaw - 0.4).abs() < 0.03 {
+            break;
+        }
+        assert!(Instant::now() < deadline, "the head did not follow over zenoh: yaw {yaw}");
+    }
 }

@@ -1,0 +1,208 @@
+//! A robot on the zenoh link behind the `Robot` interface: `asa sim` in another process, or
+//! a real Monte02 behind zenoh-bridge-ros2dds. The server drives it exactly like the
+//! in-process twin.
+
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use asa_robot::monte02::JOINT_NAMES;
+use asa_robot::msg::{self, CompressedImage, JointState, Odometry};
+use asa_robot::robot::{
+    Action, CameraFrame, ChassisLimits, ChassisState, Features, NUM_JOINTS, Observation, Robot, RobotError,
+};
+use zenoh::Wait;
+
+use crate::{convert, Endpoint, Topics};
+
+/// State older than this means the robot is gone (it publishes at 30 Hz).
+pub const STALE_AFTER: Duration = Duration::from_secs(1);
+
+#[derive(Default)]
+struct Latest {
+    joints: Option<([f64; NUM_JOINTS], [f64; NUM_JOINTS], u64, Instant)>,
+    chassis: Option<ChassisState>,
+    frame: Option<CameraFrame>,
+    frames: u64,
+    /// Messages from the robot that did not decode (counted, never fatal).
+    dropped: u64,
+}
+
+/// A robot reached over zenoh.
+pub struct ZenohRobot {
+    endpoint: Endpoint,
+    topics: Topics,
+    session: Option<zenoh::Session>,
+    publishers: Option<(zenoh::pubsub::Publisher<'static>, zenoh::pubsub::Publisher<'static>)>,
+    subscribers: Vec<zenoh::pubsub::Subscriber<()>>,
+    latest: Arc<Mutex<Latest>>,
+    name: String,
+    chassis_limits: ChassisLimits,
+}
+
+fn link_err<E: std::fmt::Display>(e: E) -> RobotError {
+    RobotError::Link(e.to_string())
+}
+
+impl ZenohRobot {
+    pub fn new(endpoint: Endpoint, namespace: &str) -> Self {
+        Self {
+            name: format!("zenoh/{namespace}"),
+            endpoint,
+            topics: Topics::new(namespace),
+            session: None,
+            publishers: None,
+            subscribers: Vec::new(),
+            latest: Arc::new(Mutex::new(Latest::default())),
+            chassis_limits: ChassisLimits::default(),
+        }
+    }
+
+    /// Waits until the robot's first joint state arrives (or `timeout`).
+    pub fn wait_for_state(&self, timeout: Duration) -> Result<(), RobotError> {
+        let deadline = Instant::now() + timeout;
+        loop {
+            if self.latest.lock().map_err(link_err)?.joints.is_some() {
+                return Ok(());
+            }
+            if Instant::now() > deadline {
+                return Err(RobotError::Link(format!("no joint states on {} within {timeout:?}", self.topics.joint_states)));
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+
+    /// Messages from the robot dropped as undecodable.
+    pub fn dropped(&self) -> u64 {
+        self.latest.lock().map_or(0, |l| l.dropped)
+    }
+}
+
+impl Robot for ZenohRobot {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn connect(&mut self) -> Result<(), RobotError> {
+        if self.session.is_some() {
+            return Ok(());
+        }
+        let config = crate::session_config(&self.endpoint).map_err(link_err)?;
+        let session = zenoh::open(config).wait().map_err(link_err)?;
+        let latest = self.latest.clone();
+        let joints = session
+            .declare_subscriber(self.topics.joint_states.clone())
+            .callback(move |s| {
+                let decoded = msg::decode::<JointState>(&s.payload().to_bytes())
+                    .map_err(|e| e.to_string())
+                    .and_then(|js| convert::positions_from_joint_state(&js).map(|p| (p, js.header.stamp.as_nanos())).map_err(|e| e.to_string()));
+                if let Ok(mut l) = latest.lock() {
+                    match decoded {
+                        Ok(((q, v), t)) => l.joints = Some((q, v, t, Instant::now())),
+                        Err(_) => l.dropped += 1,
+                    }
+                }
+            })
+            .wait()
+            .map_err(link_err)?;
+        let latest = self.latest.clone();
+        let odom = session
+            .declare_subscriber(self.topics.odom.clone())
+            .callback(move |s| {
+                let decoded = msg::decode::<Odometry>(&s.payload().to_bytes());
+                if let Ok(mut l) = latest.lock() {
+                    match decoded {
+                        Ok(o) => l.chassis = Some(convert::chassis_from_odometry(&o)),
+                        Err(_) => l.dropped += 1,
+                    }
+                }
+            })
+            .wait()
+            .map_err(link_err)?;
+        let latest = self.latest.clone();
+        let image = session
+            .declare_subscriber(self.topics.head_camera.clone())
+            .callback(move |s| {
+                let decoded = msg::decode::<CompressedImage>(&s.payload().to_bytes());
+                if let Ok(mut l) = latest.lock() {
+                    match decoded {
+                        Ok(img) => {
+                            l.frames += 1;
+                            let seq = l.frames;
+                            l.frame = Some(CameraFrame {
+                                jpeg: Arc::new(img.data),
+                                // The link carries no size; the head camera's is 640×480.
+                                width: 640,
+                                height: 480,
+                                capture_time_ns: img.header.stamp.as_nanos(),
+                                sequence: seq,
+                            });
+                        }
+                        Err(_) => l.dropped += 1,
+                    }
+                }
+            })
+            .wait()
+            .map_err(link_err)?;
+        let cmd = session.declare_publisher(self.topics.joint_command.clone()).wait().map_err(link_err)?;
+        let vel = session.declare_publisher(self.topics.cmd_vel.clone()).wait().map_err(link_err)?;
+        self.subscribers = vec![joints, odom, image];
+        self.publishers = Some((cmd, vel));
+        self.session = Some(session);
+        Ok(())
+    }
+
+    fn is_connected(&self) -> bool {
+        self.session.is_some()
+    }
+
+    fn observation_features(&self) -> Features {
+        Features { joints: &JOINT_NAMES, cameras: vec![("head_camera", 640, 480)], chassis: true }
+    }
+
+    fn action_features(&self) -> Features {
+        Features { joints: &JOINT_NAMES, cameras: vec![], chassis: true }
+    }
+
+    fn get_observation(&mut self) -> Result<Observation, RobotError> {
+        if self.session.is_none() {
+            return Err(RobotError::NotConnected);
+        }
+        let l = self.latest.lock().map_err(link_err)?;
+        let (q, v, t, at) = l.joints.ok_or_else(|| RobotError::Link("no joint state from the robot yet".into()))?;
+        if at.elapsed() > STALE_AFTER {
+            return Err(RobotError::Link(format!("joint states stale for {:?}", at.elapsed())));
+        }
+        Ok(Observation {
+            time_ns: t,
+            joint_positions: q,
+            joint_velocities: v,
+            chassis: l.chassis.unwrap_or_default(),
+            head_camera: l.frame.clone(),
+        })
+    }
+
+    /// Sends the command; the robot end clamps to its URDF limits, this end clamps the
+    /// chassis twist and rejects non-finite joint targets, so what is returned is what went out.
+    fn send_action(&mut self, action: &Action) -> Result<Action, RobotError> {
+        let (cmd, vel) = self.publishers.as_ref().ok_or(RobotError::NotConnected)?;
+        if let Some(i) = action.joint_targets.iter().position(|q| !q.is_finite()) {
+            return Err(RobotError::InvalidAction(format!("{} is not finite", JOINT_NAMES[i])));
+        }
+        let sent = Action { joint_targets: action.joint_targets, chassis: self.chassis_limits.clamp(action.chassis) };
+        let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos() as u64);
+        let js = msg::encode(&convert::joint_command(now, &sent)).map_err(link_err)?;
+        let tw = msg::encode(&convert::twist(&sent.chassis)).map_err(link_err)?;
+        cmd.put(js).wait().map_err(link_err)?;
+        vel.put(tw).wait().map_err(link_err)?;
+        Ok(sent)
+    }
+
+    fn disconnect(&mut self) -> Result<(), RobotError> {
+        self.publishers = None;
+        self.subscribers.clear();
+        if let Some(s) = self.session.take() {
+            s.close().wait().map_err(link_err)?;
+        }
+        Ok(())
+    }
+}
