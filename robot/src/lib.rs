@@ -8,6 +8,7 @@ pub mod generate;
 pub mod model;
 pub mod monte02;
 pub mod msg;
+pub mod pacer;
 pub mod robot;
 pub mod tasks;
 pub mod frames;

@@ -78,8 +78,7 @@ pub fn run(opts: &NodeOptions) -> Result<NodeStats, NodeError> {
     tracing::info!(endpoint = ?opts.endpoint, namespace = %opts.namespace, task = %opts.sim.task, "sim node up");
 
     let start = Instant::now();
-    let period = Duration::from_secs_f64(1.0 / opts.state_hz.max(1.0));
-    let mut next = start;
+    let mut pacer = asa_robot::pacer::Pacer::new(opts.state_hz);
     let mut stats = NodeStats::default();
     let mut targets = robot.get_observation()?.joint_positions;
     let mut twist = ChassisTwist::default();
@@ -142,13 +141,7 @@ pub fn run(opts: &NodeOptions) -> Result<NodeStats, NodeError> {
             last_log = Instant::now();
             tracing::info!(?stats, "sim node");
         }
-        next += period;
-        let now = Instant::now();
-        if next > now {
-            std::thread::sleep(next - now);
-        } else {
-            next = now;
-        }
+        pacer.wait();
     }
     robot.disconnect()?;
     Ok(stats)

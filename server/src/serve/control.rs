@@ -39,8 +39,7 @@ pub fn run(
     let mut commands = CommandBuilder::new(kin);
     let mut teleop = Teleop::new(TeleopParams::default());
     let start = Instant::now();
-    let period = Duration::from_secs_f64(1.0 / CONTROL_HZ);
-    let mut next = Instant::now();
+    let mut pacer = asa_robot::pacer::Pacer::new(CONTROL_HZ);
     let (mut last_frame, mut frames_in_window, mut inputs_in_window, mut ticks) = (0u64, 0u32, 0u32, 0u32);
     let mut window = Instant::now();
     let (mut marks, mut soft_stop, mut clutch) = (0u64, false, [false; 2]);
@@ -72,7 +71,7 @@ pub fn run(
         } else {
             commands.build(&teleop.targets(now_s), &obs.joint_positions)
         };
-        let sent = robot.send_action(&action)?;
+        robot.send_action(&action)?;
         if let Some(t) = newest_input {
             latency_us = t.elapsed().as_secs_f64() * 1e6;
             window_max = window_max.max(latency_us);
@@ -113,14 +112,7 @@ pub fn run(
             st.latency_us = status::Latency { input_to_command_us: latency_us, input_to_command_max_us: latency_max_us };
             st.task = task.clone();
         }
-        let _ = sent;
-        next += period;
-        let now = Instant::now();
-        if next > now {
-            std::thread::sleep(next - now);
-        } else {
-            next = now;
-        }
+        pacer.wait();
     }
     robot.disconnect()?;
     Ok(())
