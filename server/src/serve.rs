@@ -21,7 +21,7 @@ use axum::response::{Html, IntoResponse, Response};
 use axum::routing::get;
 use axum::{Json, Router};
 use serde::Deserialize;
-use tokio::sync::{mpsc, watch};
+use tokio::sync::{broadcast, mpsc, watch};
 
 use asa_robot::robot::{CameraFrame, Robot};
 use asa_sim::sim_robot::{SimRobot, SimRobotOptions};
@@ -57,6 +57,7 @@ pub struct AppState {
     token: String,
     inputs: mpsc::Sender<control::Input>,
     frames: watch::Receiver<Option<CameraFrame>>,
+    events: broadcast::Sender<crate::teleop::mapping::TeleopEvent>,
     status: Arc<RwLock<Status>>,
     clients: Mutex<Vec<ClientEntry>>,
     next_id: AtomicU64,
@@ -186,19 +187,21 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
     };
     let (input_tx, input_rx) = mpsc::channel(1024);
     let (frame_tx, frame_rx) = watch::channel(None);
+    let (event_tx, _) = broadcast::channel(64);
     let status = Arc::new(RwLock::new(Status::default()));
     let stop = Arc::new(AtomicBool::new(false));
     let control = {
-        let (status, stop, task) = (status.clone(), stop.clone(), opts.task.clone());
+        let (status, stop, task, events) = (status.clone(), stop.clone(), opts.task.clone(), event_tx.clone());
         std::thread::Builder::new()
             .name("asa-control".into())
-            .spawn(move || control::run(robot, input_rx, status, frame_tx, stop, task))?
+            .spawn(move || control::run(robot, input_rx, status, frame_tx, events, stop, task))?
     };
 
     let state = Arc::new(AppState {
         token: token.clone(),
         inputs: input_tx,
         frames: frame_rx,
+        events: event_tx,
         status,
         clients: Mutex::new(Vec::new()),
         next_id: AtomicU64::new(1),

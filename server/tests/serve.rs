@@ -133,6 +133,17 @@ async fn a_vuer_client_gets_the_scene_and_camera_and_drives_the_twin() {
         ws.send(Message::Binary(controller_move(z, 1.0).into())).await.expect("send");
         tokio::time::sleep(Duration::from_millis(33)).await;
     }
+    // The operator felt the clutch engage.
+    let mut felt = false;
+    while let Ok(Some(Ok(m))) = tokio::time::timeout(Duration::from_millis(200), ws.next()).await {
+        if let Message::Binary(b) = m {
+            if format!("{:?}", rmpv::decode::read_value(&mut &b[..]).expect("msgpack")).contains("HAPTIC_ACTUATOR_PULSE") {
+                felt = true;
+                break;
+            }
+        }
+    }
+    assert!(felt, "no haptic pulse on clutch engage");
     // Garbage is dropped and counted; the session survives.
     ws.send(Message::Binary(vec![0xc1, 0xff, 0x00].into())).await.expect("send garbage");
     ws.send(Message::Binary(controller_move(-0.36, 1.0).into())).await.expect("send");

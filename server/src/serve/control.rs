@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 use asa_robot::kinematics::Monte02;
 use asa_robot::monte02::JOINT_NAMES;
 use asa_robot::robot::{Action, CameraFrame, Robot};
-use tokio::sync::{mpsc, watch};
+use tokio::sync::{broadcast, mpsc, watch};
 
 use super::status::{self, Status};
 use crate::teleop::command::CommandBuilder;
@@ -32,6 +32,7 @@ pub fn run(
     mut inputs: mpsc::Receiver<Input>,
     status: Arc<RwLock<Status>>,
     frames: watch::Sender<Option<CameraFrame>>,
+    events: broadcast::Sender<TeleopEvent>,
     stop: Arc<AtomicBool>,
     task: String,
 ) -> anyhow::Result<()> {
@@ -54,6 +55,8 @@ pub fn run(
             inputs_in_window += 1;
             let at = input.received.duration_since(start).as_secs_f64();
             for e in teleop.on_event(&input.event, at, ee_now) {
+                // Sessions turn these into haptics and HUD updates; none listening is fine.
+                let _ = events.send(e);
                 match e {
                     TeleopEvent::SubtaskMark => marks += 1,
                     TeleopEvent::SoftStop => soft_stop = true,

@@ -12,7 +12,10 @@ use std::time::Instant;
 use axum::extract::ws::{Message, WebSocket};
 use tokio::sync::{mpsc, watch};
 
+use asa_robot::kinematics::Side;
+
 use super::control::Input;
+use crate::teleop::mapping::TeleopEvent;
 use super::AppState;
 use crate::vuer::{decode, encode};
 
@@ -59,6 +62,19 @@ pub struct ClientEntry {
     pub counters: Arc<Counters>,
 }
 
+/// The operator feels what the system understood: a tick on clutch engage, a firm pulse on
+/// a sub-task mark, a long one on soft stop. (strength 0..1, duration ms) per hand.
+fn haptic_for(e: TeleopEvent) -> Option<(Option<(f64, f64)>, Option<(f64, f64)>)> {
+    match e {
+        TeleopEvent::ClutchEngaged(Side::Left) => Some((Some((0.4, 30.0)), None)),
+        TeleopEvent::ClutchEngaged(Side::Right) => Some((None, Some((0.4, 30.0)))),
+        TeleopEvent::SubtaskMark => Some((None, Some((1.0, 80.0)))),
+        TeleopEvent::SoftStop => Some((Some((1.0, 250.0)), Some((1.0, 250.0)))),
+        TeleopEvent::Recentered => Some((Some((0.3, 40.0)), Some((0.3, 40.0)))),
+        TeleopEvent::ClutchReleased(_) => None,
+    }
+}
+
 /// Runs a session until the socket closes.
 pub async fn run(mut socket: WebSocket, state: Arc<AppState>, role: Role, id: u64, counters: Arc<Counters>) {
     let t0 = Instant::now();
@@ -69,6 +85,7 @@ pub async fn run(mut socket: WebSocket, state: Arc<AppState>, role: Role, id: u6
     let mut frames: watch::Receiver<Option<asa_robot::robot::CameraFrame>> = state.frames.clone();
     frames.mark_changed();
     let inputs: mpsc::Sender<Input> = state.inputs.clone();
+    let mut events = state.events.subscribe();
     let mut last_drop_log = Instant::now() - std::time::Duration::from_secs(10);
     loop {
         tokio::select! {
@@ -94,6 +111,18 @@ pub async fn run(mut socket: WebSocket, state: Arc<AppState>, role: Role, id: u6
                             last_drop_log = Instant::now();
                             tracing::warn!(client = id, dropped = counters.dropped.load(Ordering::Relaxed), "dropped a message: {e}");
                         }
+                    }
+                }
+            }
+            event = events.recv(), if role == Role::Operator => {
+                let pulse = match event {
+                    Ok(e) => haptic_for(e),
+                    Err(tokio::sync::broadcast::error::RecvError::Lagged(_)) => None,
+                    Err(_) => break,
+                };
+                if let Some((left, right)) = pulse {
+                    if socket.send(Message::Binary(encode::haptic(ts(), left, right).into())).await.is_err() {
+                        break;
                     }
                 }
             }
