@@ -160,6 +160,28 @@ async fn a_vuer_client_gets_the_scene_and_camera_and_drives_the_twin() {
     assert!(st["robot"]["joint_positions"]["joint_h1_head_yaw"].is_number());
     assert!(st["latency_us"]["input_to_command_us"].is_number());
     assert_eq!(st["episode"]["state"], "idle");
+
+    // Drive the base backwards with the left stick, then close the socket: it stops at once.
+    let stick_back = pack(&Value::Map(vec![
+        (Value::from("etype"), Value::from("CONTROLLER_MOVE")),
+        (
+            Value::from("value"),
+            Value::Map(vec![(
+                Value::from("leftState"),
+                Value::Map(vec![(Value::from("thumbstickValue"), Value::Array(vec![Value::F64(0.0), Value::F64(1.0)]))]),
+            )]),
+        ),
+    ]));
+    for _ in 0..15 {
+        ws.send(Message::Binary(stick_back.clone().into())).await.expect("send");
+        tokio::time::sleep(Duration::from_millis(33)).await;
+    }
+    assert!(status(port)["robot"]["chassis"]["v"].as_f64().expect("v") < -0.1, "the stick drives the base");
+    ws.close(None).await.expect("close");
+    drop(ws);
+    tokio::time::sleep(Duration::from_millis(100)).await;
+    let v = status(port)["robot"]["chassis"]["v"].as_f64().expect("v");
+    assert!(v.abs() < 0.03, "the base still moves {v} m/s 100 ms after the operator's socket closed");
 }
 
 #[test]

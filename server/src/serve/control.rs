@@ -19,8 +19,15 @@ use crate::vuer::decode::ClientEvent;
 /// Operator input as it reaches the control loop: the event and when the server received it.
 #[derive(Debug)]
 pub struct Input {
-    pub event: ClientEvent,
+    pub event: InputEvent,
     pub received: Instant,
+}
+
+#[derive(Debug)]
+pub enum InputEvent {
+    Client(ClientEvent),
+    /// The operator's socket closed.
+    OperatorGone,
 }
 
 /// The control rate: the headset's 90 Hz, so that no pose is left waiting.
@@ -54,7 +61,11 @@ pub fn run(
         while let Ok(input) = inputs.try_recv() {
             inputs_in_window += 1;
             let at = input.received.duration_since(start).as_secs_f64();
-            for e in teleop.on_event(&input.event, at, ee_now) {
+            let happened = match &input.event {
+                InputEvent::Client(e) => teleop.on_event(e, at, ee_now),
+                InputEvent::OperatorGone => teleop.operator_gone(),
+            };
+            for e in happened {
                 // Sessions turn these into haptics and HUD updates; none listening is fine.
                 let _ = events.send(e);
                 match e {
@@ -65,7 +76,9 @@ pub fn run(
                     TeleopEvent::ClutchReleased(s) => clutch[s as usize] = false,
                 }
             }
-            newest_input = Some(input.received);
+            if matches!(input.event, InputEvent::Client(_)) {
+                newest_input = Some(input.received);
+            }
         }
         let action = if soft_stop {
             // Soft stop: everything holds where it is; recenter (a single stick press) resumes.

@@ -14,7 +14,7 @@ use tokio::sync::{mpsc, watch};
 
 use asa_robot::kinematics::Side;
 
-use super::control::Input;
+use super::control::{Input, InputEvent};
 use crate::teleop::mapping::TeleopEvent;
 use super::AppState;
 use crate::vuer::{decode, encode};
@@ -99,7 +99,7 @@ pub async fn run(mut socket: WebSocket, state: Arc<AppState>, role: Role, id: u6
                 counters.messages.fetch_add(1, Ordering::Relaxed);
                 match decode::decode(&bytes) {
                     Ok(d) if role == Role::Operator => {
-                        if inputs.try_send(Input { event: d.event, received: Instant::now() }).is_err() {
+                        if inputs.try_send(Input { event: InputEvent::Client(d.event), received: Instant::now() }).is_err() {
                             counters.dropped.fetch_add(1, Ordering::Relaxed);
                         }
                     }
@@ -142,6 +142,11 @@ pub async fn run(mut socket: WebSocket, state: Arc<AppState>, role: Role, id: u6
                 }
             }
         }
+    }
+    if role == Role::Operator {
+        // Safety: a closed operator socket stops the base now; the send waits for room so the
+        // stop is never lost to a full queue.
+        let _ = inputs.send(Input { event: InputEvent::OperatorGone, received: Instant::now() }).await;
     }
     state.remove_client(id);
 }

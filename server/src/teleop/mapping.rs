@@ -210,6 +210,16 @@ impl Teleop {
         }
     }
 
+    /// The operator's socket closed: stop the chassis and hold the arms now, without waiting
+    /// for the deadman timeout.
+    pub fn operator_gone(&mut self) -> Vec<TeleopEvent> {
+        let mut out = Vec::new();
+        self.last_input_s = None;
+        self.stick = [0.0; 2];
+        self.release_all(&mut out);
+        out
+    }
+
     fn release_all(&mut self, out: &mut Vec<TeleopEvent>) {
         for side in [Side::Left, Side::Right] {
             let i = idx(side);
@@ -324,6 +334,16 @@ mod tests {
         // Clutches were released: fresh input starts a new engage from the robot's hand.
         let ev = t.on_event(&controllers(Some((xr_pose([0.3, 1.0, -0.3], Rotation3::identity()), squeeze(1.0))), None), 2.0, ee());
         assert!(ev.contains(&TeleopEvent::ClutchEngaged(Side::Right)));
+    }
+
+    #[test]
+    fn a_closed_socket_stops_the_chassis_at_once() {
+        let mut t = Teleop::new(TeleopParams::default());
+        let stick = ControllerState { thumbstick: [0.0, -1.0], ..Default::default() };
+        t.on_event(&controllers(None, Some((xr_pose([-0.2, 1.0, -0.3], Rotation3::identity()), stick))), 1.0, ee());
+        assert!(t.targets(1.0).chassis.v > 0.0);
+        t.operator_gone();
+        assert_eq!(t.targets(1.0).chassis, ChassisTwist::default(), "no 250 ms grace after a close");
     }
 
     #[test]
