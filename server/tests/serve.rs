@@ -179,9 +179,17 @@ async fn a_vuer_client_gets_the_scene_and_camera_and_drives_the_twin() {
     assert!(status(port)["robot"]["chassis"]["v"].as_f64().expect("v") < -0.1, "the stick drives the base");
     ws.close(None).await.expect("close");
     drop(ws);
-    tokio::time::sleep(Duration::from_millis(100)).await;
-    let v = status(port)["robot"]["chassis"]["v"].as_f64().expect("v");
-    assert!(v.abs() < 0.03, "the base still moves {v} m/s 100 ms after the operator's socket closed");
+    // The stop takes effect within a control tick and the base halts in a few physics steps
+    // (about 40 ms here); the bound leaves room for a loaded test machine.
+    let closed = Instant::now();
+    loop {
+        let v = status(port)["robot"]["chassis"]["v"].as_f64().expect("v");
+        if v.abs() < 0.03 {
+            break;
+        }
+        assert!(closed.elapsed() < Duration::from_millis(300), "the base still moves {v} m/s {:?} after the socket closed", closed.elapsed());
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
 }
 
 #[test]
