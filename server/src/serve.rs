@@ -130,6 +130,8 @@ async fn api_status(State(state): State<Arc<AppState>>, Query(q): Query<Access>,
             .iter()
             .map(|c| status::ClientInfo {
                 id: c.id,
+                decode_us: c.counters.decode_ns.load(Ordering::Relaxed) as f64 / 1e3,
+                camera_to_socket_us: c.counters.camera_to_socket_us.load(Ordering::Relaxed) as f64,
                 role: c.role.as_str().into(),
                 peer: c.peer.to_string(),
                 messages: c.counters.messages.load(Ordering::Relaxed),
@@ -137,6 +139,10 @@ async fn api_status(State(state): State<Arc<AppState>>, Query(q): Query<Access>,
                 frames_sent: c.counters.frames_sent.load(Ordering::Relaxed),
             })
             .collect();
+        if let Some(op) = clients.iter().find(|c| c.role == Role::Operator) {
+            st.latency_us.decode_us = op.counters.decode_ns.load(Ordering::Relaxed) as f64 / 1e3;
+            st.latency_us.camera_to_socket_us = op.counters.camera_to_socket_us.load(Ordering::Relaxed) as f64;
+        }
     }
     Json(st).into_response()
 }

@@ -158,7 +158,9 @@ async fn a_vuer_client_gets_the_scene_and_camera_and_drives_the_twin() {
     let operator = clients.iter().find(|c| c["role"] == "operator").expect("operator");
     assert!(operator["dropped"].as_u64().expect("dropped") >= 1, "the garbage message was counted");
     assert!(st["robot"]["joint_positions"]["joint_h1_head_yaw"].is_number());
-    assert!(st["latency_us"]["input_to_command_us"].is_number());
+    for stage in ["input_to_command_us", "decode_us", "map_ik_us", "send_us", "camera_to_socket_us"] {
+        assert!(st["latency_us"][stage].as_f64().is_some_and(|v| v > 0.0), "{stage}: {}", st["latency_us"]);
+    }
     assert_eq!(st["episode"]["state"], "idle");
 
     // Drive the base backwards with the left stick, then close the socket: it stops at once.

@@ -80,6 +80,7 @@ pub fn run(
                 newest_input = Some(input.received);
             }
         }
+        let t_map = Instant::now();
         let action = if soft_stop {
             // Soft stop: everything holds where it is; recenter (a single stick press) resumes.
             commands.reset();
@@ -87,7 +88,10 @@ pub fn run(
         } else {
             commands.build(&teleop.targets(now_s), &obs.joint_positions)
         };
+        let t_send = Instant::now();
         robot.send_action(&action)?;
+        let map_ik_us = t_send.duration_since(t_map).as_secs_f64() * 1e6;
+        let send_us = t_send.elapsed().as_secs_f64() * 1e6;
         if let Some(t) = newest_input {
             latency_us = t.elapsed().as_secs_f64() * 1e6;
             window_max = window_max.max(latency_us);
@@ -125,7 +129,13 @@ pub fn run(
             };
             st.episode = status::EpisodeStatus { state: "idle".into(), subtask_marks: marks, soft_stop };
             st.rates = rates.clone();
-            st.latency_us = status::Latency { input_to_command_us: latency_us, input_to_command_max_us: latency_max_us };
+            st.latency_us = status::Latency {
+                input_to_command_us: latency_us,
+                input_to_command_max_us: latency_max_us,
+                map_ik_us,
+                send_us,
+                ..Default::default()
+            };
             st.task = task.clone();
         }
         pacer.wait();

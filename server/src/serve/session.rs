@@ -53,6 +53,9 @@ pub struct Counters {
     pub messages: AtomicU64,
     pub dropped: AtomicU64,
     pub frames_sent: AtomicU64,
+    /// Last decode time (ns) and last camera capture → socket write (µs).
+    pub decode_ns: AtomicU64,
+    pub camera_to_socket_us: AtomicU64,
 }
 
 pub struct ClientEntry {
@@ -97,7 +100,10 @@ pub async fn run(mut socket: WebSocket, state: Arc<AppState>, role: Role, id: u6
                     _ => continue, // the protocol is binary; text and pings are not input
                 };
                 counters.messages.fetch_add(1, Ordering::Relaxed);
-                match decode::decode(&bytes) {
+                let t = Instant::now();
+                let decoded = decode::decode(&bytes);
+                counters.decode_ns.store(t.elapsed().as_nanos() as u64, Ordering::Relaxed);
+                match decoded {
                     Ok(d) if role == Role::Operator => {
                         if inputs.try_send(Input { event: InputEvent::Client(d.event), received: Instant::now() }).is_err() {
                             counters.dropped.fetch_add(1, Ordering::Relaxed);
@@ -139,6 +145,8 @@ pub async fn run(mut socket: WebSocket, state: Arc<AppState>, role: Role, id: u6
                         break;
                     }
                     counters.frames_sent.fetch_add(1, Ordering::Relaxed);
+                    let now_ns = asa_sim::world::now_ns();
+                    counters.camera_to_socket_us.store(now_ns.saturating_sub(f.capture_time_ns) / 1000, Ordering::Relaxed);
                 }
             }
         }

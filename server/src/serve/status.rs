@@ -56,6 +56,10 @@ pub struct EpisodeStatus {
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct ClientInfo {
     pub id: u64,
+    /// Last decode time of this client's messages (µs).
+    pub decode_us: f64,
+    /// Last camera capture → socket write (µs).
+    pub camera_to_socket_us: f64,
     pub role: String,
     pub peer: String,
     pub messages: u64,
@@ -76,6 +80,14 @@ pub struct Latency {
     /// Operator message received → command sent (µs), last value and worst of the last second.
     pub input_to_command_us: f64,
     pub input_to_command_max_us: f64,
+    /// Decoding the operator's last message (µs).
+    pub decode_us: f64,
+    /// Teleop mapping, filtering and IK for both arms in the last control tick (µs).
+    pub map_ik_us: f64,
+    /// Handing the command to the robot (µs).
+    pub send_us: f64,
+    /// Camera capture → the frame written to the operator's socket (µs).
+    pub camera_to_socket_us: f64,
 }
 
 #[derive(Debug, Clone, Default, Serialize)]
