@@ -10,7 +10,9 @@
       <geom type="box" rgba="0.55 0.4 0.28 1" condim="4" friction="1 0.01 0.001"/>
     </default>
     <default class="door">
-      <joint type="hinge" axis="0 0 1" damping="0.5" armature="0.01"/>
+      <!-- Axis down: the doors open outward (towards the robot) at the angles the catalog and
+           predicates use (left 0..1.9, right -1.9..0). -->
+      <joint type="hinge" axis="0 0 -1" damping="0.5" armature="0.01"/>
       <geom type="box" rgba="0.62 0.48 0.36 1" mass="1.0"/>
     </default>
   </default>

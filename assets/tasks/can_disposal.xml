@@ -2,6 +2,8 @@
      dustbin stands behind, to the right, or right-behind, out of view. Placement: catalog.json. -->
 <mujoco model="can_disposal">
   <include file="../monte02/monte02.xml"/>
+  <!-- Held cans must not creep out of the fingers (soft contacts slip slowly without it). -->
+  <option noslip_iterations="4"/>
   <default>
     <default class="furniture">
       <geom type="box" rgba="0.55 0.4 0.28 1" condim="4" friction="1 0.01 0.001"/>
@@ -29,11 +31,11 @@
     </body>
     <body name="can_left" pos="0.62 0.28 0.81">
       <freejoint/>
-      <geom name="can_left" type="cylinder" size="0.033 0.06" rgba="0.8 0.1 0.1 1" mass="0.05"/>
+      <geom name="can_left" type="cylinder" size="0.033 0.06" rgba="0.8 0.1 0.1 1" mass="0.05" condim="4" friction="1 0.02 0.001"/>
     </body>
     <body name="can_right" pos="0.62 -0.28 0.81">
       <freejoint/>
-      <geom name="can_right" type="cylinder" size="0.033 0.06" rgba="0.1 0.3 0.8 1" mass="0.05"/>
+      <geom name="can_right" type="cylinder" size="0.033 0.06" rgba="0.1 0.3 0.8 1" mass="0.05" condim="4" friction="1 0.02 0.001"/>
     </body>
     <!-- An open bin from five boxes: MuJoCo collides a mesh by its convex hull, pieces keep it hollow. -->
     <body name="dustbin" pos="-1.3 -1.3 0">

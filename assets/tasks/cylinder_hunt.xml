@@ -17,8 +17,8 @@
       <geom class="furniture" pos="-0.3 0.55 0.355" size="0.025 0.025 0.355"/>
       <geom class="furniture" pos="-0.3 -0.55 0.355" size="0.025 0.025 0.355"/>
     </body>
-    <!-- An inverted bowl: a lid and eight wall pieces, so that it is hollow for collision. -->
-    <body name="bowl_left" pos="0.72 0.2 0.75">
+    <!-- An inverted bowl: a lid, eight wall pieces and a knob post to grasp it by, so that it is hollow for collision. -->
+    <body name="bowl_left" pos="0.62 0.2 0.75">
       <freejoint/>
       <geom name="bowl_left_lid" type="cylinder" pos="0 0 0.085" size="0.095 0.005" rgba="0.25 0.35 0.75 1" mass="0.08"/>
       <geom name="bowl_left_wall0" type="box" pos="0.0900 0.0000 0.0400" quat="1.00000 0 0 0.00000" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
@@ -29,10 +29,10 @@
       <geom name="bowl_left_wall5" type="box" pos="-0.0636 -0.0636 0.0400" quat="-0.38268 0 0 0.92388" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
       <geom name="bowl_left_wall6" type="box" pos="-0.0000 -0.0900 0.0400" quat="-0.70711 0 0 0.70711" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
       <geom name="bowl_left_wall7" type="box" pos="0.0636 -0.0636 0.0400" quat="-0.92388 0 0 0.38268" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
-      <geom name="bowl_left_knob" type="sphere" pos="0 0 0.1" size="0.015" rgba="0.2 0.2 0.22 1" mass="0.01"/>
+      <geom name="bowl_left_knob" type="cylinder" pos="0 0 0.11" size="0.012 0.02" rgba="0.2 0.2 0.22 1" mass="0.01" friction="1.5 0.02 0.001"/>
     </body>
-    <!-- An inverted bowl: a lid and eight wall pieces, so that it is hollow for collision. -->
-    <body name="bowl_right" pos="0.72 -0.2 0.75">
+    <!-- An inverted bowl: a lid, eight wall pieces and a knob post to grasp it by, so that it is hollow for collision. -->
+    <body name="bowl_right" pos="0.62 -0.2 0.75">
       <freejoint/>
       <geom name="bowl_right_lid" type="cylinder" pos="0 0 0.085" size="0.095 0.005" rgba="0.25 0.35 0.75 1" mass="0.08"/>
       <geom name="bowl_right_wall0" type="box" pos="0.0900 0.0000 0.0400" quat="1.00000 0 0 0.00000" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
@@ -43,9 +43,9 @@
       <geom name="bowl_right_wall5" type="box" pos="-0.0636 -0.0636 0.0400" quat="-0.38268 0 0 0.92388" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
       <geom name="bowl_right_wall6" type="box" pos="-0.0000 -0.0900 0.0400" quat="-0.70711 0 0 0.70711" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
       <geom name="bowl_right_wall7" type="box" pos="0.0636 -0.0636 0.0400" quat="-0.92388 0 0 0.38268" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
-      <geom name="bowl_right_knob" type="sphere" pos="0 0 0.1" size="0.015" rgba="0.2 0.2 0.22 1" mass="0.01"/>
+      <geom name="bowl_right_knob" type="cylinder" pos="0 0 0.11" size="0.012 0.02" rgba="0.2 0.2 0.22 1" mass="0.01" friction="1.5 0.02 0.001"/>
     </body>
-    <body name="cylinder" pos="0.72 0.2 0.785">
+    <body name="cylinder" pos="0.62 0.2 0.785">
       <freejoint/>
       <geom name="cylinder" type="cylinder" size="0.028 0.035" rgba="0.95 0.75 0.1 1" mass="0.06"/>
     </body>

@@ -1,7 +1,10 @@
 <!-- Ring Peg (IE): a ring lies on the table; the peg stands near the robot or far across the
-     table, where it must first be brought closer. Placement: catalog.json. -->
+     table, where it must first be brought closer: the long table lets the robot drive along it
+     to the far peg. Placement: catalog.json. -->
 <mujoco model="ring_peg">
   <include file="../monte02/monte02.xml"/>
+  <!-- No creep of a held ring through the jaws during the long drive to a far peg. -->
+  <option noslip_iterations="4"/>
   <default>
     <default class="furniture">
       <geom type="box" rgba="0.55 0.4 0.28 1" condim="4" friction="1 0.01 0.001"/>
@@ -11,27 +14,29 @@
     <light pos="0.5 0 3" dir="0 0 -1" directional="true"/>
     <geom name="floor" type="plane" size="0 0 0.1" rgba="0.78 0.78 0.76 1"/>
     <body name="table" pos="0.85 0 0">
-      <geom name="table_top" class="furniture" pos="0 0 0.73" size="0.4 0.6 0.02"/>
-      <geom class="furniture" pos="0.35 0.55 0.355" size="0.025 0.025 0.355"/>
-      <geom class="furniture" pos="0.35 -0.55 0.355" size="0.025 0.025 0.355"/>
-      <geom class="furniture" pos="-0.35 0.55 0.355" size="0.025 0.025 0.355"/>
-      <geom class="furniture" pos="-0.35 -0.55 0.355" size="0.025 0.025 0.355"/>
+      <geom name="table_top" class="furniture" pos="0 0 0.73" size="0.4 1.2 0.02"/>
+      <geom class="furniture" pos="0.35 1.15 0.355" size="0.025 0.025 0.355"/>
+      <geom class="furniture" pos="0.35 -1.15 0.355" size="0.025 0.025 0.355"/>
+      <geom class="furniture" pos="-0.35 1.15 0.355" size="0.025 0.025 0.355"/>
+      <geom class="furniture" pos="-0.35 -1.15 0.355" size="0.025 0.025 0.355"/>
     </body>
-    <!-- A ring of ten capsules (a torus MuJoCo can collide as a hollow shape). -->
-    <body name="ring" pos="0.6 0.18 0.758">
+    <!-- A ring of ten capsules (a torus MuJoCo can collide as a hollow shape) with an upright tab
+         on its right side to grasp it by. -->
+    <body name="ring" pos="0.55 -0.02 0.758">
       <freejoint/>
-      <geom name="ring_seg0" type="capsule" pos="0.0350 0.0000 0" quat="0.50000 -0.50000 0.50000 0.50000" size="0.007 0.0124" rgba="0.85 0.2 0.6 1" mass="0.004"/>
-      <geom name="ring_seg1" type="capsule" pos="0.0283 0.0206 0" quat="0.32102 -0.63004 0.32102 0.63004" size="0.007 0.0124" rgba="0.85 0.2 0.6 1" mass="0.004"/>
-      <geom name="ring_seg2" type="capsule" pos="0.0108 0.0333 0" quat="0.11062 -0.69840 0.11062 0.69840" size="0.007 0.0124" rgba="0.85 0.2 0.6 1" mass="0.004"/>
-      <geom name="ring_seg3" type="capsule" pos="-0.0108 0.0333 0" quat="-0.11062 -0.69840 -0.11062 0.69840" size="0.007 0.0124" rgba="0.85 0.2 0.6 1" mass="0.004"/>
-      <geom name="ring_seg4" type="capsule" pos="-0.0283 0.0206 0" quat="-0.32102 -0.63004 -0.32102 0.63004" size="0.007 0.0124" rgba="0.85 0.2 0.6 1" mass="0.004"/>
-      <geom name="ring_seg5" type="capsule" pos="-0.0350 0.0000 0" quat="-0.50000 -0.50000 -0.50000 0.50000" size="0.007 0.0124" rgba="0.85 0.2 0.6 1" mass="0.004"/>
-      <geom name="ring_seg6" type="capsule" pos="-0.0283 -0.0206 0" quat="-0.63004 -0.32102 -0.63004 0.32102" size="0.007 0.0124" rgba="0.85 0.2 0.6 1" mass="0.004"/>
-      <geom name="ring_seg7" type="capsule" pos="-0.0108 -0.0333 0" quat="-0.69840 -0.11062 -0.69840 0.11062" size="0.007 0.0124" rgba="0.85 0.2 0.6 1" mass="0.004"/>
-      <geom name="ring_seg8" type="capsule" pos="0.0108 -0.0333 0" quat="-0.69840 0.11062 -0.69840 -0.11062" size="0.007 0.0124" rgba="0.85 0.2 0.6 1" mass="0.004"/>
-      <geom name="ring_seg9" type="capsule" pos="0.0283 -0.0206 0" quat="-0.63004 0.32102 -0.63004 -0.32102" size="0.007 0.0124" rgba="0.85 0.2 0.6 1" mass="0.004"/>
+      <geom name="ring_seg0" type="capsule" pos="0.0350 0.0000 0" quat="0.50000 -0.50000 0.50000 0.50000" size="0.007 0.0124" rgba="0.85 0.2 0.6 1" mass="0.002"/>
+      <geom name="ring_seg1" type="capsule" pos="0.0283 0.0206 0" quat="0.32102 -0.63004 0.32102 0.63004" size="0.007 0.0124" rgba="0.85 0.2 0.6 1" mass="0.002"/>
+      <geom name="ring_seg2" type="capsule" pos="0.0108 0.0333 0" quat="0.11062 -0.69840 0.11062 0.69840" size="0.007 0.0124" rgba="0.85 0.2 0.6 1" mass="0.002"/>
+      <geom name="ring_seg3" type="capsule" pos="-0.0108 0.0333 0" quat="-0.11062 -0.69840 -0.11062 0.69840" size="0.007 0.0124" rgba="0.85 0.2 0.6 1" mass="0.002"/>
+      <geom name="ring_seg4" type="capsule" pos="-0.0283 0.0206 0" quat="-0.32102 -0.63004 -0.32102 0.63004" size="0.007 0.0124" rgba="0.85 0.2 0.6 1" mass="0.002"/>
+      <geom name="ring_seg5" type="capsule" pos="-0.0350 0.0000 0" quat="-0.50000 -0.50000 -0.50000 0.50000" size="0.007 0.0124" rgba="0.85 0.2 0.6 1" mass="0.002"/>
+      <geom name="ring_seg6" type="capsule" pos="-0.0283 -0.0206 0" quat="-0.63004 -0.32102 -0.63004 0.32102" size="0.007 0.0124" rgba="0.85 0.2 0.6 1" mass="0.002"/>
+      <geom name="ring_seg7" type="capsule" pos="-0.0108 -0.0333 0" quat="-0.69840 -0.11062 -0.69840 0.11062" size="0.007 0.0124" rgba="0.85 0.2 0.6 1" mass="0.002"/>
+      <geom name="ring_seg8" type="capsule" pos="0.0108 -0.0333 0" quat="-0.69840 0.11062 -0.69840 -0.11062" size="0.007 0.0124" rgba="0.85 0.2 0.6 1" mass="0.002"/>
+      <geom name="ring_tab" type="box" pos="0 -0.06 0.02" size="0.012 0.02 0.022" rgba="0.85 0.2 0.6 1" mass="0.003" condim="6" friction="2 0.1 0.01"/>
+      <geom name="ring_seg9" type="capsule" pos="0.0283 -0.0206 0" quat="-0.63004 0.32102 -0.63004 -0.32102" size="0.007 0.0124" rgba="0.85 0.2 0.6 1" mass="0.002"/>
     </body>
-    <body name="peg" pos="1.02 -0.15 0.76">
+    <body name="peg" pos="0.6 -0.2 0.76">
       <freejoint/>
       <geom name="peg_base" type="box" size="0.05 0.05 0.01" rgba="0.3 0.3 0.32 1" mass="0.3"/>
       <geom name="peg_post" type="cylinder" pos="0 0 0.05" size="0.012 0.04" rgba="0.2 0.6 0.9 1" mass="0.03"/>

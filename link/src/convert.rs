@@ -40,11 +40,17 @@ pub fn odometry(time_ns: u64, c: &ChassisState) -> Odometry {
         header: header(time_ns, "odom"),
         child_frame_id: "link_base".into(),
         pose: PoseWithCovariance {
-            pose: Pose { position: Point { x: c.x, y: c.y, z: 0.0 }, orientation: Quaternion { x: 0.0, y: 0.0, z: s, w: co } },
+            pose: Pose {
+                position: Point { x: c.x, y: c.y, z: 0.0 },
+                orientation: Quaternion { x: 0.0, y: 0.0, z: s, w: co },
+            },
             ..Default::default()
         },
         twist: TwistWithCovariance {
-            twist: Twist { linear: Vector3 { x: c.v, ..Default::default() }, angular: Vector3 { z: c.omega, ..Default::default() } },
+            twist: Twist {
+                linear: Vector3 { x: c.v, ..Default::default() },
+                angular: Vector3 { z: c.omega, ..Default::default() },
+            },
             ..Default::default()
         },
     }
@@ -115,10 +121,16 @@ pub fn apply_joint_command(cmd: &JointState, targets: &mut [f64; NUM_JOINTS]) ->
 /// Joint positions and velocities from a joint-state message, by name.
 pub fn positions_from_joint_state(js: &JointState) -> Result<([f64; NUM_JOINTS], [f64; NUM_JOINTS]), ConvertError> {
     let mut q = [0.0; NUM_JOINTS];
-    apply_joint_command(&JointState { name: js.name.clone(), position: js.position.clone(), ..Default::default() }, &mut q)?;
+    apply_joint_command(
+        &JointState { name: js.name.clone(), position: js.position.clone(), ..Default::default() },
+        &mut q,
+    )?;
     let mut v = [0.0; NUM_JOINTS];
     if js.velocity.len() == js.name.len() {
-        apply_joint_command(&JointState { name: js.name.clone(), position: js.velocity.clone(), ..Default::default() }, &mut v)?;
+        apply_joint_command(
+            &JointState { name: js.name.clone(), position: js.velocity.clone(), ..Default::default() },
+            &mut v,
+        )?;
     }
     Ok((q, v))
 }
@@ -147,10 +159,14 @@ mod tests {
         };
         assert_eq!(apply_joint_command(&bad, &mut t), Err(ConvertError::UnknownJoint("joint_nope".into())));
         assert_eq!(t[20], 0.0, "partial application must not happen");
-        let nan = JointState { name: vec!["joint_h2_head_pitch".into()], position: vec![f64::NAN], ..Default::default() };
+        let nan =
+            JointState { name: vec!["joint_h2_head_pitch".into()], position: vec![f64::NAN], ..Default::default() };
         assert!(matches!(apply_joint_command(&nan, &mut t), Err(ConvertError::NonFinite(_))));
         let short = JointState { name: vec!["joint_h2_head_pitch".into()], position: vec![], ..Default::default() };
         assert!(matches!(apply_joint_command(&short, &mut t), Err(ConvertError::Mismatch { .. })));
-        assert!(chassis_twist(&Twist { linear: Vector3 { x: f64::INFINITY, ..Default::default() }, ..Default::default() }).is_err());
+        assert!(
+            chassis_twist(&Twist { linear: Vector3 { x: f64::INFINITY, ..Default::default() }, ..Default::default() })
+                .is_err()
+        );
     }
 }

@@ -12,7 +12,7 @@ use asa_robot::robot::{
 };
 use zenoh::Wait;
 
-use crate::{convert, Endpoint, Topics};
+use crate::{Endpoint, Topics, convert};
 
 /// State older than this means the robot is gone (it publishes at 30 Hz).
 pub const STALE_AFTER: Duration = Duration::from_secs(1);
@@ -65,7 +65,10 @@ impl ZenohRobot {
                 return Ok(());
             }
             if Instant::now() > deadline {
-                return Err(RobotError::Link(format!("no joint states on {} within {timeout:?}", self.topics.joint_states)));
+                return Err(RobotError::Link(format!(
+                    "no joint states on {} within {timeout:?}",
+                    self.topics.joint_states
+                )));
             }
             std::thread::sleep(Duration::from_millis(20));
         }
@@ -92,9 +95,12 @@ impl Robot for ZenohRobot {
         let joints = session
             .declare_subscriber(self.topics.joint_states.clone())
             .callback(move |s| {
-                let decoded = msg::decode::<JointState>(&s.payload().to_bytes())
-                    .map_err(|e| e.to_string())
-                    .and_then(|js| convert::positions_from_joint_state(&js).map(|p| (p, js.header.stamp.as_nanos())).map_err(|e| e.to_string()));
+                let decoded =
+                    msg::decode::<JointState>(&s.payload().to_bytes()).map_err(|e| e.to_string()).and_then(|js| {
+                        convert::positions_from_joint_state(&js)
+                            .map(|p| (p, js.header.stamp.as_nanos()))
+                            .map_err(|e| e.to_string())
+                    });
                 if let Ok(mut l) = latest.lock() {
                     match decoded {
                         Ok(((q, v), t)) => l.joints = Some((q, v, t, Instant::now())),

@@ -111,14 +111,27 @@ pub struct BenchRecordReport {
 
 impl std::fmt::Display for BenchRecordReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        writeln!(f, "record bench: {} messages, {:.0} MB payload, compression {}, in {}", self.messages, self.payload_bytes as f64 / 1e6, self.compression, self.dir.display())?;
+        writeln!(
+            f,
+            "record bench: {} messages, {:.0} MB payload, compression {}, in {}",
+            self.messages,
+            self.payload_bytes as f64 / 1e6,
+            self.compression,
+            self.dir.display()
+        )?;
         writeln!(f, "  ours          {:>8.0} MB/s  ({:.2} s)", self.ours_mb_s, self.ours_s)?;
         match (self.python_mcap_mb_s, self.speedup) {
-            (Some(p), Some(s)) => writeln!(f, "  python mcap   {p:>8.0} MB/s  ({:.2} s)  speedup {s:.2}x", self.python_s.unwrap_or(0.0))?,
+            (Some(p), Some(s)) => {
+                writeln!(f, "  python mcap   {p:>8.0} MB/s  ({:.2} s)  speedup {s:.2}x", self.python_s.unwrap_or(0.0))?
+            }
             _ => writeln!(f, "  python mcap   (skipped)")?,
         }
         writeln!(f, "  dropped {}  finish {:.1} ms  (drain {:.1} ms)", self.dropped, self.finish_ms, self.drain_ms)?;
-        write!(f, "  enqueue p50 {:.2} µs  p99 {:.2} µs  max {:.1} µs", self.enqueue_p50_us, self.enqueue_p99_us, self.enqueue_max_us)
+        write!(
+            f,
+            "  enqueue p50 {:.2} µs  p99 {:.2} µs  max {:.1} µs",
+            self.enqueue_p50_us, self.enqueue_p99_us, self.enqueue_max_us
+        )
     }
 }
 
@@ -210,8 +223,11 @@ pub fn run(opts: &BenchRecordOptions) -> Result<BenchRecordReport> {
     for tick in 0..ticks {
         let t_ns = base_ns + tick * period_ns;
         for k in 0..=cameras {
-            let (topic, size, image) =
-                if k < cameras { (Topic::CAMERAS[k], opts.frame_bytes, true) } else { (Topic::JointStates, opts.state_bytes, false) };
+            let (topic, size, image) = if k < cameras {
+                (Topic::CAMERAS[k], opts.frame_bytes, true)
+            } else {
+                (Topic::JointStates, opts.state_bytes, false)
+            };
             let data = payload(writer.take_buffer(), &pool, n, size, image, t_ns);
             bytes += data.len() as u64;
             while writer.queued() + 1 >= cap {
@@ -292,8 +308,9 @@ fn run_python(opts: &BenchRecordOptions, dir: &Path, ticks: u64, cameras: usize)
     if !out.status.success() {
         return Err(RecorderError::Bench(format!("python peer failed: {}", String::from_utf8_lossy(&out.stderr))));
     }
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout)
-        .map_err(|e| RecorderError::Bench(format!("python peer output is not JSON ({e}): {}", String::from_utf8_lossy(&out.stdout))))?;
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).map_err(|e| {
+        RecorderError::Bench(format!("python peer output is not JSON ({e}): {}", String::from_utf8_lossy(&out.stdout)))
+    })?;
     let mb_s = v["mb_s"].as_f64().ok_or_else(|| RecorderError::Bench(format!("no mb_s in {v}")))?;
     let s = v["seconds"].as_f64().unwrap_or(0.0);
     Ok((mb_s, s))
@@ -337,7 +354,12 @@ mod tests {
     #[test]
     fn small_run_without_python_has_the_promised_keys() {
         let dir = tempfile::tempdir().unwrap();
-        let opts = BenchRecordOptions { episode_s: 2.0, dir: Some(dir.path().into()), skip_python: true, ..Default::default() };
+        let opts = BenchRecordOptions {
+            episode_s: 2.0,
+            dir: Some(dir.path().into()),
+            skip_python: true,
+            ..Default::default()
+        };
         let r = run(&opts).unwrap();
         assert_eq!(r.dropped, 0);
         assert_eq!(r.messages, 60 * 4);

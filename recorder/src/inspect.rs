@@ -126,7 +126,8 @@ fn build(
     let start = topics.iter().filter_map(|t| t.first_ns).min();
     let end = topics.iter().filter_map(|t| t.last_ns).max();
     let count_of = |t: Topic| topics.iter().find(|s| s.topic == t.name()).map(|s| s.count).unwrap_or(0);
-    let frames = Topic::CAMERAS.iter().map(|t| count_of(*t)).max().filter(|n| *n > 0).unwrap_or(count_of(Topic::JointStates));
+    let frames =
+        Topic::CAMERAS.iter().map(|t| count_of(*t)).max().filter(|n| *n > 0).unwrap_or(count_of(Topic::JointStates));
     EpisodeInfo {
         path: path.into(),
         size_bytes: size,
@@ -220,8 +221,16 @@ impl std::fmt::Display for EpisodeInfo {
         } else {
             writeln!(f, "metadata  (none)")?;
         }
-        writeln!(f, "duration  {:.2} s  messages {}  frames {}  dropped {}", self.duration_s, self.messages, self.frames, self.dropped)?;
-        writeln!(f, "attachments {}", if self.attachments.is_empty() { "-".into() } else { self.attachments.join(", ") })?;
+        writeln!(
+            f,
+            "duration  {:.2} s  messages {}  frames {}  dropped {}",
+            self.duration_s, self.messages, self.frames, self.dropped
+        )?;
+        writeln!(
+            f,
+            "attachments {}",
+            if self.attachments.is_empty() { "-".into() } else { self.attachments.join(", ") }
+        )?;
         writeln!(f, "{:<40} {:<34} {:>8} {:>9}", "topic", "type", "count", "rate Hz")?;
         for t in &self.topics {
             writeln!(f, "{:<40} {:<34} {:>8} {:>9.2}", t.topic, t.schema, t.count, t.rate_hz)?;

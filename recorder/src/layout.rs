@@ -28,7 +28,8 @@ pub fn trash_dir(data: &Path) -> PathBuf {
 
 /// Keeps file names portable: letters, digits, `-` and `_`; anything else becomes `-`.
 pub fn sanitize(s: &str) -> String {
-    let out: String = s.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '-' }).collect();
+    let out: String =
+        s.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '-' }).collect();
     if out.is_empty() { "unknown".into() } else { out }
 }
 
@@ -87,9 +88,10 @@ pub fn data_dir_of(path: &Path) -> Option<PathBuf> {
 /// Where `path` (inside `DIR/episodes/`) goes in the trash: the same relative path under
 /// `DIR/trash/`, with `-1`, `-2`, … appended if that name is taken (never overwrite).
 pub fn trash_path_for(data: &Path, path: &Path) -> PathBuf {
-    let rel = path.strip_prefix(episodes_dir(data)).map(Path::to_path_buf).unwrap_or_else(|_| {
-        PathBuf::from(path.file_name().map(|n| n.to_os_string()).unwrap_or_default())
-    });
+    let rel = path
+        .strip_prefix(episodes_dir(data))
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|_| PathBuf::from(path.file_name().map(|n| n.to_os_string()).unwrap_or_default()));
     unique(trash_dir(data).join(rel))
 }
 

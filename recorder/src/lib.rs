@@ -28,7 +28,10 @@ pub use inspect::{EpisodeInfo, TopicStats, inspect, summarize};
 pub use metadata::{EpisodeEvent, EpisodeMetadata, Outcome, ProtocolTimestamps};
 pub use recover::{RecoveryReport, recover_all, recover_file};
 pub use topics::Topic;
-pub use writer::{EpisodeSink, EpisodeWriter, EpisodeWriterOptions, FinishedEpisode, PendingFinish, StatusHandle, WriterState, WriterStatus};
+pub use writer::{
+    EpisodeSink, EpisodeWriter, EpisodeWriterOptions, FinishedEpisode, PendingFinish, StatusHandle, WriterState,
+    WriterStatus,
+};
 
 #[cfg(test)]
 mod smoke {

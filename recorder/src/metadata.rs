@@ -217,10 +217,16 @@ pub enum EpisodeEvent {
     RecordingStarted,
     ViewGranted,
     /// The operator marked the end of sub-task `index` (1-based).
-    SubtaskBoundary { index: u32 },
-    Outcome { outcome: Outcome },
+    SubtaskBoundary {
+        index: u32,
+    },
+    Outcome {
+        outcome: Outcome,
+    },
     /// Free text from the experimenter.
-    Note { text: String },
+    Note {
+        text: String,
+    },
 }
 
 impl EpisodeEvent {

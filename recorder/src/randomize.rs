@@ -205,9 +205,15 @@ mod tests {
 
     #[test]
     fn deterministic_for_a_seed() {
-        let a: Vec<_> = (0..50).scan(PermutedBlocks::for_task("can_disposal", 10, 7).unwrap(), |p, _| Some(p.next_draw().config)).collect();
-        let b: Vec<_> = (0..50).scan(PermutedBlocks::for_task("can_disposal", 10, 7).unwrap(), |p, _| Some(p.next_draw().config)).collect();
-        let c: Vec<_> = (0..50).scan(PermutedBlocks::for_task("can_disposal", 10, 8).unwrap(), |p, _| Some(p.next_draw().config)).collect();
+        let a: Vec<_> = (0..50)
+            .scan(PermutedBlocks::for_task("can_disposal", 10, 7).unwrap(), |p, _| Some(p.next_draw().config))
+            .collect();
+        let b: Vec<_> = (0..50)
+            .scan(PermutedBlocks::for_task("can_disposal", 10, 7).unwrap(), |p, _| Some(p.next_draw().config))
+            .collect();
+        let c: Vec<_> = (0..50)
+            .scan(PermutedBlocks::for_task("can_disposal", 10, 8).unwrap(), |p, _| Some(p.next_draw().config))
+            .collect();
         assert_eq!(a, b);
         assert_ne!(a, c);
         let mut p = PermutedBlocks::for_task("can_disposal", 10, 7).unwrap();
@@ -242,11 +248,13 @@ mod tests {
     #[test]
     fn order_within_blocks_is_random() {
         let mut p = PermutedBlocks::for_task("bottle_retrieval", 10, 3).unwrap();
-        let firsts: std::collections::BTreeSet<_> = (0..20).map(|_| {
-            let d = p.next_draw();
-            p.skip_to(d.draw_index + 10);
-            d.config
-        }).collect();
+        let firsts: std::collections::BTreeSet<_> = (0..20)
+            .map(|_| {
+                let d = p.next_draw();
+                p.skip_to(d.draw_index + 10);
+                d.config
+            })
+            .collect();
         assert_eq!(firsts.len(), 2, "both configs appear first in some block");
     }
 

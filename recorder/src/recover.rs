@@ -66,7 +66,8 @@ pub fn recover_file(path: &Path) -> Result<RecoveryReport> {
     let output = if layout::is_partial(path) {
         layout::unique(layout::finished_path(path))
     } else {
-        let stem = path.file_name().map(|n| n.to_string_lossy().trim_end_matches(".mcap").to_string()).unwrap_or_default();
+        let stem =
+            path.file_name().map(|n| n.to_string_lossy().trim_end_matches(".mcap").to_string()).unwrap_or_default();
         layout::unique(path.with_file_name(format!("{stem}.recovered.mcap")))
     };
     let tmp = output.with_file_name(format!(
@@ -272,7 +273,9 @@ pub(crate) fn rewrite_metadata(path: &Path, edit: &mut dyn FnMut(&mut EpisodeMet
                 reason: "file is not complete; run `asa episodes recover` first".into(),
             });
         }
-        report.metadata.ok_or_else(|| RecorderError::Metadata { path: path.into(), reason: format!("no {METADATA_NAME} record") })
+        report
+            .metadata
+            .ok_or_else(|| RecorderError::Metadata { path: path.into(), reason: format!("no {METADATA_NAME} record") })
     });
     match res {
         Ok(meta) => {

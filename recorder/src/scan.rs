@@ -55,7 +55,8 @@ pub fn scan(path: &Path, mut visit: impl FnMut(Record<'_>) -> Result<Flow>) -> R
         return Err(RecorderError::NotMcap { path: path.into(), reason: "the file is empty".into() });
     }
     let mut end = ScanEnd { bytes_total: total, ..Default::default() };
-    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| scan_inner(&mut file, &mut end, &mut visit)));
+    let outcome =
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| scan_inner(&mut file, &mut end, &mut visit)));
     let stop = match outcome {
         Ok(Ok(stop)) => stop,
         Ok(Err(e)) => return Err(e),
@@ -125,9 +126,5 @@ fn scan_inner(
 }
 
 fn describe(e: mcap::McapError, end: &ScanEnd) -> String {
-    if end.data_end {
-        format!("damaged summary section: {e}")
-    } else {
-        format!("{e}")
-    }
+    if end.data_end { format!("damaged summary section: {e}") } else { format!("{e}") }
 }

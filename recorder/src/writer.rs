@@ -281,7 +281,8 @@ impl EpisodeWriter {
         if let Some(parent) = partial.parent() {
             std::fs::create_dir_all(parent).map_err(|e| RecorderError::io(parent, e))?;
         }
-        let file = File::options().write(true).create_new(true).open(partial).map_err(|e| RecorderError::io(partial, e))?;
+        let file =
+            File::options().write(true).create_new(true).open(partial).map_err(|e| RecorderError::io(partial, e))?;
         let paths = FilePaths { partial: partial.to_path_buf(), data_dir: layout::data_dir_of(partial) };
         Self::start(file, Some(paths), meta, opts)
     }
@@ -291,7 +292,12 @@ impl EpisodeWriter {
         Self::start(sink, None, meta, opts)
     }
 
-    fn start<S: EpisodeSink>(sink: S, paths: Option<FilePaths>, meta: &EpisodeMetadata, opts: &EpisodeWriterOptions) -> Result<Self> {
+    fn start<S: EpisodeSink>(
+        sink: S,
+        paths: Option<FilePaths>,
+        meta: &EpisodeMetadata,
+        opts: &EpisodeWriterOptions,
+    ) -> Result<Self> {
         let shown = paths.as_ref().map(|p| p.partial.clone()).unwrap_or_else(|| PathBuf::from("<sink>"));
         let err = |e| RecorderError::mcap(&shown, e);
         let mut w = mcap::WriteOptions::new()
@@ -359,8 +365,15 @@ impl EpisodeWriter {
         let thread = std::thread::Builder::new()
             .name("episode-writer".into())
             .spawn(move || {
-                WriterThread { w: Some(w), shared: thread_shared, paths, sync, seq: [0; Topic::ALL.len()], recycle: recycle_tx }
-                    .run(rx, interval)
+                WriterThread {
+                    w: Some(w),
+                    shared: thread_shared,
+                    paths,
+                    sync,
+                    seq: [0; Topic::ALL.len()],
+                    recycle: recycle_tx,
+                }
+                .run(rx, interval)
             })
             .map_err(|e| RecorderError::io(&shown, e))?;
         Ok(Self {
@@ -413,7 +426,8 @@ impl EpisodeWriter {
     /// Encodes `msg` on the calling thread and queues it. Prefer [`Self::log`] with a reused
     /// encode buffer on the hottest paths.
     pub fn log_msg<T: RosMessage>(&self, topic: Topic, log_time: u64, publish_time: u64, msg: &T) -> Result<bool> {
-        let data = asa_robot::msg::encode(msg).map_err(|source| RecorderError::Encode { topic: topic.name(), source })?;
+        let data =
+            asa_robot::msg::encode(msg).map_err(|source| RecorderError::Encode { topic: topic.name(), source })?;
         Ok(self.log(topic, log_time, publish_time, data))
     }
 
@@ -570,7 +584,10 @@ impl<S: EpisodeSink> WriterThread<S> {
                     if last_msg.elapsed() < SPIN {
                         std::thread::yield_now();
                     } else {
-                        std::thread::sleep(POLL.min(next_flush.saturating_duration_since(Instant::now())).max(Duration::from_micros(50)));
+                        std::thread::sleep(
+                            POLL.min(next_flush.saturating_duration_since(Instant::now()))
+                                .max(Duration::from_micros(50)),
+                        );
                     }
                 }
                 Err(TryRecvError::Disconnected) => {
@@ -654,7 +671,11 @@ impl<S: EpisodeSink> WriterThread<S> {
         }
     }
 
-    fn finish_inner(&mut self, meta: &mut EpisodeMetadata, shown: &Path) -> std::result::Result<Option<PathBuf>, String> {
+    fn finish_inner(
+        &mut self,
+        meta: &mut EpisodeMetadata,
+        shown: &Path,
+    ) -> std::result::Result<Option<PathBuf>, String> {
         let Some(mut w) = self.w.take() else {
             let reason = self.shared.status().error.unwrap_or_else(|| "writer failed".into());
             return Err(reason);

@@ -46,7 +46,12 @@ print(json.dumps(out))
 
 fn read_with_python(path: &std::path::Path) -> serde_json::Value {
     let out = Command::new(python()).arg("-c").arg(READER).arg(path).output().expect("run python");
-    assert!(out.status.success(), "python reader failed on {}: {}", path.display(), String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "python reader failed on {}: {}",
+        path.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
     serde_json::from_slice(&out.stdout).expect("json")
 }
 

@@ -71,7 +71,11 @@ fn truncation_at_random_points_recovers_exactly_the_messages_before_the_cut() {
     std::fs::create_dir_all(&work).unwrap();
     let mut max_recovered = 0;
     for case in 0..150 {
-        let cut = if case < 10 { [0, 1, 7, 8, 9, 20, bytes.len() - 1, bytes.len() - 8, bytes.len() - 9, 100][case] } else { rng.below(bytes.len() as u64) as usize };
+        let cut = if case < 10 {
+            [0, 1, 7, 8, 9, 20, bytes.len() - 1, bytes.len() - 8, bytes.len() - 9, 100][case]
+        } else {
+            rng.below(bytes.len() as u64) as usize
+        };
         let src = work.join(format!("c{case}.mcap.partial"));
         std::fs::write(&src, &bytes[..cut]).unwrap();
         match recover_file(&src) {

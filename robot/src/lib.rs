@@ -3,22 +3,22 @@
 //! This crate sits at the bottom of the workspace: the simulator, the recorder and the server
 //! all speak in its types, so it carries no native dependency and builds in seconds.
 
+#[cfg(feature = "bench")]
+pub mod bench_ik;
+pub mod chain;
+pub mod control;
 pub mod description;
+pub mod frames;
 pub mod generate;
+pub mod ik;
+pub mod kinematics;
+pub mod limits;
 pub mod model;
 pub mod monte02;
 pub mod msg;
 pub mod pacer;
+pub mod rng;
 pub mod robot;
-pub mod tasks;
-pub mod frames;
-pub mod limits;
 pub mod rotation6d;
 pub mod se3;
-pub mod chain;
-pub mod kinematics;
-pub mod ik;
-pub mod rng;
-#[cfg(feature = "bench")]
-pub mod bench_ik;
-pub mod control;
+pub mod tasks;

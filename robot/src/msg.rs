@@ -10,7 +10,7 @@ mod cdr;
 mod covariance;
 mod types;
 
-pub use cdr::{decode, encode, encode_into, MsgError};
+pub use cdr::{MsgError, decode, encode, encode_into};
 pub use covariance::Covariance;
 pub use types::*;
 

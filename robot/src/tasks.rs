@@ -126,7 +126,8 @@ impl TaskCatalog {
     }
 
     pub fn load(path: &Path) -> Result<Self, CatalogError> {
-        let text = std::fs::read_to_string(path).map_err(|source| CatalogError::Io { path: path.to_owned(), source })?;
+        let text =
+            std::fs::read_to_string(path).map_err(|source| CatalogError::Io { path: path.to_owned(), source })?;
         let catalog: Self =
             serde_json::from_str(&text).map_err(|source| CatalogError::Parse { path: path.to_owned(), source })?;
         catalog.validate()?;
@@ -186,7 +187,8 @@ mod tests {
         let c = TaskCatalog::builtin().expect("catalog");
         let names: Vec<_> = c.tasks.iter().map(|t| t.name.as_str()).collect();
         assert_eq!(names, ["croissant_search", "can_disposal", "bottle_retrieval", "cylinder_hunt", "ring_peg"]);
-        let w = |task: &str, config: &str| c.task(task).and_then(|t| t.config(config)).map(|c| c.weight).expect("config");
+        let w =
+            |task: &str, config: &str| c.task(task).and_then(|t| t.config(config)).map(|c| c.weight).expect("config");
         assert_eq!(w("croissant_search", "left"), 0.492);
         assert_eq!(w("can_disposal", "right_back"), 0.436);
         assert_eq!(w("ring_peg", "far"), 0.508);

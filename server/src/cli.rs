@@ -138,7 +138,9 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 camera_fps: a.camera_fps,
                 robot: match a.robot {
                     RobotKind::Sim => crate::serve::RobotChoice::Sim,
-                    RobotKind::Zenoh => crate::serve::RobotChoice::Zenoh { connect: a.zenoh_connect, namespace: a.namespace },
+                    RobotKind::Zenoh => {
+                        crate::serve::RobotChoice::Zenoh { connect: a.zenoh_connect, namespace: a.namespace }
+                    }
                 },
             })?;
             Ok(ExitCode::SUCCESS)

@@ -90,7 +90,9 @@ async fn root(
     }
     let Ok(ws) = ws else { return Html(state.page.clone()).into_response() };
     let requested = match q.role.as_deref().map(Role::parse) {
-        Some(None) => return (StatusCode::BAD_REQUEST, "role must be operator, experimenter or observer\n").into_response(),
+        Some(None) => {
+            return (StatusCode::BAD_REQUEST, "role must be operator, experimenter or observer\n").into_response();
+        }
         Some(Some(r)) => Some(r),
         None => None,
     };
@@ -179,15 +181,20 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
 
     let robot: Box<dyn Robot> = match &opts.robot {
         RobotChoice::Sim => {
-            let mut r = SimRobot::new(SimRobotOptions { task: opts.task.clone(), camera_fps: opts.camera_fps, ..Default::default() })?;
+            let mut r = SimRobot::new(SimRobotOptions {
+                task: opts.task.clone(),
+                camera_fps: opts.camera_fps,
+                ..Default::default()
+            })?;
             r.connect().context("starting the simulated robot")?;
             Box::new(r)
         }
         RobotChoice::Zenoh { connect, namespace } => {
             let mut r = asa_link::robot::ZenohRobot::new(asa_link::Endpoint::Connect(connect.clone()), namespace);
             r.connect().with_context(|| format!("connecting to the robot at {connect}"))?;
-            r.wait_for_state(std::time::Duration::from_secs(20))
-                .with_context(|| format!("waiting for the robot at {connect} (is `asa sim --listen {connect}` running?)"))?;
+            r.wait_for_state(std::time::Duration::from_secs(20)).with_context(|| {
+                format!("waiting for the robot at {connect} (is `asa sim --listen {connect}` running?)")
+            })?;
             Box::new(r)
         }
     };

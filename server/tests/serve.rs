@@ -99,15 +99,20 @@ async fn a_vuer_client_gets_the_scene_and_camera_and_drives_the_twin() {
     assert_eq!(get(port, "/api/status").0, 401);
     assert_eq!(get(port, "/api/status?token=wrong-token-000").0, 403);
 
-    let (mut ws, _) = tokio_tungstenite::connect_async(format!("ws://127.0.0.1:{port}/?token={TOKEN}")).await.expect("connect");
-    ws.send(Message::Binary(pack(&Value::Map(vec![(Value::from("etype"), Value::from("INIT"))])).into())).await.expect("init");
+    let (mut ws, _) =
+        tokio_tungstenite::connect_async(format!("ws://127.0.0.1:{port}/?token={TOKEN}")).await.expect("connect");
+    ws.send(Message::Binary(pack(&Value::Map(vec![(Value::from("etype"), Value::from("INIT"))])).into()))
+        .await
+        .expect("init");
     // First the scene, then camera frames as ImageBackground with the JPEG as bin.
     let mut got_scene = false;
     let mut got_jpeg = false;
     let deadline = Instant::now() + Duration::from_secs(30);
     while !(got_scene && got_jpeg) {
         assert!(Instant::now() < deadline, "no scene/camera (scene {got_scene}, jpeg {got_jpeg})");
-        let Ok(Some(Ok(Message::Binary(b)))) = tokio::time::timeout(Duration::from_secs(5), ws.next()).await else { continue };
+        let Ok(Some(Ok(Message::Binary(b)))) = tokio::time::timeout(Duration::from_secs(5), ws.next()).await else {
+            continue;
+        };
         let v = rmpv::decode::read_value(&mut &b[..]).expect("server sends msgpack");
         let text = format!("{v:?}");
         if text.contains("\"SET\"") && text.contains("MotionControllers") {
@@ -119,7 +124,8 @@ async fn a_vuer_client_gets_the_scene_and_camera_and_drives_the_twin() {
     }
 
     // A second client without a role is an observer.
-    let (_observer, _) = tokio_tungstenite::connect_async(format!("ws://127.0.0.1:{port}/?token={TOKEN}")).await.expect("observer");
+    let (_observer, _) =
+        tokio_tungstenite::connect_async(format!("ws://127.0.0.1:{port}/?token={TOKEN}")).await.expect("observer");
 
     // Clutch in and move the right controller 6 cm forward: the twin's right hand follows.
     let deadline = Instant::now() + Duration::from_secs(10);
@@ -137,7 +143,9 @@ async fn a_vuer_client_gets_the_scene_and_camera_and_drives_the_twin() {
     let mut felt = false;
     while let Ok(Some(Ok(m))) = tokio::time::timeout(Duration::from_millis(200), ws.next()).await {
         if let Message::Binary(b) = m {
-            if format!("{:?}", rmpv::decode::read_value(&mut &b[..]).expect("msgpack")).contains("HAPTIC_ACTUATOR_PULSE") {
+            if format!("{:?}", rmpv::decode::read_value(&mut &b[..]).expect("msgpack"))
+                .contains("HAPTIC_ACTUATOR_PULSE")
+            {
                 felt = true;
                 break;
             }
@@ -170,7 +178,10 @@ async fn a_vuer_client_gets_the_scene_and_camera_and_drives_the_twin() {
             Value::from("value"),
             Value::Map(vec![(
                 Value::from("leftState"),
-                Value::Map(vec![(Value::from("thumbstickValue"), Value::Array(vec![Value::F64(0.0), Value::F64(1.0)]))]),
+                Value::Map(vec![(
+                    Value::from("thumbstickValue"),
+                    Value::Array(vec![Value::F64(0.0), Value::F64(1.0)]),
+                )]),
             )]),
         ),
     ]));
@@ -189,7 +200,11 @@ async fn a_vuer_client_gets_the_scene_and_camera_and_drives_the_twin() {
         if v.abs() < 0.03 {
             break;
         }
-        assert!(closed.elapsed() < Duration::from_millis(300), "the base still moves {v} m/s {:?} after the socket closed", closed.elapsed());
+        assert!(
+            closed.elapsed() < Duration::from_millis(300),
+            "the base still moves {v} m/s {:?} after the socket closed",
+            closed.elapsed()
+        );
         tokio::time::sleep(Duration::from_millis(10)).await;
     }
 }
@@ -200,7 +215,8 @@ fn tls_is_on_by_default_with_a_self_signed_certificate_kept_in_the_data_dir() {
     let port = free_port();
     let _server = start(port, true, dir.path());
     let curl = |url: String| {
-        let out = Command::new("curl").args(["-sk", "-o", "/dev/null", "-w", "%{http_code}", &url]).output().expect("curl");
+        let out =
+            Command::new("curl").args(["-sk", "-o", "/dev/null", "-w", "%{http_code}", &url]).output().expect("curl");
         String::from_utf8_lossy(&out.stdout).to_string()
     };
     assert_eq!(curl(format!("https://127.0.0.1:{port}/api/status?token={TOKEN}")), "200");
@@ -253,14 +269,18 @@ async fn the_server_drives_a_robot_on_the_zenoh_link() {
     }
 
     // Turn the operator's head 0.4 rad to the left; the simulated head follows over the link.
-    let (mut ws, _) = tokio_tungstenite::connect_async(format!("ws://127.0.0.1:{port}/?token={TOKEN}")).await.expect("connect");
+    let (mut ws, _) =
+        tokio_tungstenite::connect_async(format!("ws://127.0.0.1:{port}/?token={TOKEN}")).await.expect("connect");
     let head = |yaw: f64| {
         let (s, c) = yaw.sin_cos();
         // Rotation about WebXR +y, column-major.
         let m = [c, 0.0, -s, 0.0, 0.0, 1.0, 0.0, 0.0, s, 0.0, c, 0.0, 0.0, 1.6, 0.0, 1.0];
         pack(&Value::Map(vec![
             (Value::from("etype"), Value::from("HEAD_MOVE")),
-            (Value::from("value"), Value::Map(vec![(Value::from("matrix"), Value::Array(m.iter().map(|&v| Value::F64(v)).collect()))])),
+            (
+                Value::from("value"),
+                Value::Map(vec![(Value::from("matrix"), Value::Array(m.iter().map(|&v| Value::F64(v)).collect()))]),
+            ),
         ]))
     };
     let deadline = Instant::now() + Duration::from_secs(20);

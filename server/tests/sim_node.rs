@@ -7,8 +7,8 @@ use std::time::{Duration, Instant};
 use asa_link::convert;
 use asa_link::zenoh::Wait;
 use asa_link::{Endpoint, Topics};
-use asa_robot::msg::{self, CompressedImage, JointState, Odometry};
 use asa_robot::monte02::JOINT_NAMES;
+use asa_robot::msg::{self, CompressedImage, JointState, Odometry};
 
 struct Node(Child);
 

@@ -72,7 +72,10 @@ fn the_simulated_hand_follows_the_operators_controller_and_the_deadman_stops_the
     // it within their tracking error under gravity (a few cm on this arm).
     let sent = commands.build(&teleop.targets(now()), &obs.joint_positions);
     let commanded = commands.end_effectors(&sent.joint_targets)[1].translation.vector - ee0;
-    assert!((commanded.x - 0.08).abs() < 0.005 && commanded.y.abs() < 0.005 && commanded.z.abs() < 0.005, "commanded {commanded:?}");
+    assert!(
+        (commanded.x - 0.08).abs() < 0.005 && commanded.y.abs() < 0.005 && commanded.z.abs() < 0.005,
+        "commanded {commanded:?}"
+    );
     let moved = commands.end_effectors(&obs.joint_positions)[1].translation.vector - ee0;
     assert!(moved.x > 0.04 && moved.y.abs() < 0.02 && moved.z.abs() < 0.03, "hand moved {moved:?}");
     assert!(obs.chassis.v < -0.1, "the stick drives the base backwards: v = {}", obs.chassis.v);

@@ -7,7 +7,7 @@ use asa_robot::robot::CameraFrame;
 
 use crate::jpeg::{self, JpegError};
 use crate::render::{Gpu, Offscreen, RenderError, SceneRenderer};
-use crate::world::{now_ns, SimWorld};
+use crate::world::{SimWorld, now_ns};
 
 #[derive(Debug, thiserror::Error)]
 pub enum CameraError {

@@ -46,7 +46,10 @@ fn figures(results: &[&EpisodeResult]) -> ConfigFigures {
 }
 
 /// Runs the scripted expert; `progress` is told after each episode (for a progress bar).
-pub fn run_scripted(opts: &EvalOptions, mut progress: impl FnMut(&EpisodeResult, usize, usize)) -> Result<EvalReport, ExpertError> {
+pub fn run_scripted(
+    opts: &EvalOptions,
+    mut progress: impl FnMut(&EpisodeResult, usize, usize),
+) -> Result<EvalReport, ExpertError> {
     let catalog = TaskCatalog::builtin().map_err(|e| ExpertError::Setup(e.to_string()))?;
     let task = catalog.task(&opts.task).map_err(|e| ExpertError::Setup(e.to_string()))?;
     if !expert::has_expert(&task.name) {
@@ -89,7 +92,14 @@ impl std::fmt::Display for EvalReport {
         for (name, c) in &self.per_config {
             writeln!(f, "  {name:<12} {:>7} {:>8.1}% {:>16.1}", c.trials, c.success_rate * 100.0, c.search_time_s)?;
         }
-        writeln!(f, "  {:<12} {:>7} {:>8.1}% {:>16.1}", "all", self.trials, self.success_rate * 100.0, self.search_time_s)?;
+        writeln!(
+            f,
+            "  {:<12} {:>7} {:>8.1}% {:>16.1}",
+            "all",
+            self.trials,
+            self.success_rate * 100.0,
+            self.search_time_s
+        )?;
         for e in self.episodes.iter().filter(|e| !e.success) {
             writeln!(f, "  failed: {} seed {}: {}", e.config, e.seed, e.abort.as_deref().unwrap_or("did not finish"))?;
         }

@@ -105,7 +105,10 @@ pub fn run(opts: &NodeOptions) -> Result<NodeStats, NodeError> {
         }
         while let Ok(Some(sample)) = sub_vel.try_recv() {
             let bytes = sample.payload().to_bytes();
-            match msg::decode::<Twist>(&bytes).map_err(|e| e.to_string()).and_then(|t| convert::chassis_twist(&t).map_err(|e| e.to_string())) {
+            match msg::decode::<Twist>(&bytes)
+                .map_err(|e| e.to_string())
+                .and_then(|t| convert::chassis_twist(&t).map_err(|e| e.to_string()))
+            {
                 Ok(t) => {
                     twist = t;
                     twist_at = Some(Instant::now());

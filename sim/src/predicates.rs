@@ -186,7 +186,8 @@ pub fn progress(world: &mut SimWorld, done_before: usize) -> Progress {
             }
             let bottle = pos(world, "bottle");
             let aligned = ["left_tcp", "right_tcp"].iter().any(|s| {
-                site_position(world, s).is_some_and(|p| (p[2] - bottle[2]).abs() < 0.06 && (p[1] - bottle[1]).abs() < 0.1)
+                site_position(world, s)
+                    .is_some_and(|p| (p[2] - bottle[2]).abs() < 0.06 && (p[1] - bottle[1]).abs() < 0.1)
             });
             search_criterion = sight(world, "bottle").is_some() && aligned;
             if done == 1 && search_criterion {
@@ -232,17 +233,25 @@ pub fn success(world: &SimWorld) -> bool {
             let bin = pos(world, "dustbin");
             ["can_left", "can_right"].iter().all(|c| {
                 let p = pos(world, c);
-                (p[0] - bin[0]).abs() < 0.16 && (p[1] - bin[1]).abs() < 0.16 && p[2] < bin[2] + 0.42 && at_rest(world, c)
+                (p[0] - bin[0]).abs() < 0.16
+                    && (p[1] - bin[1]).abs() < 0.16
+                    && p[2] < bin[2] + 0.42
+                    && at_rest(world, c)
             })
         }
         "bottle_retrieval" => {
             let b = pos(world, "bottle");
             let t = [0.45, -0.85];
-            (b[0] - t[0]).abs() < 0.24 && (b[1] - t[1]).abs() < 0.24 && (b[2] - (TABLE_TOP + 0.07)).abs() < 0.02 && at_rest(world, "bottle")
+            (b[0] - t[0]).abs() < 0.24
+                && (b[1] - t[1]).abs() < 0.24
+                && (b[2] - (TABLE_TOP + 0.07)).abs() < 0.02
+                && at_rest(world, "bottle")
         }
         "cylinder_hunt" => {
             let c = pos(world, "cylinder");
-            dist_xy(c, [0.6, 0.0, 0.0]) < 0.05 && (c[2] - (TABLE_TOP + 0.035)).abs() < 0.015 && at_rest(world, "cylinder")
+            dist_xy(c, [0.6, 0.0, 0.0]) < 0.05
+                && (c[2] - (TABLE_TOP + 0.035)).abs() < 0.015
+                && at_rest(world, "cylinder")
         }
         "ring_peg" => {
             let (r, p) = (pos(world, "ring"), pos(world, "peg"));

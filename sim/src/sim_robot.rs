@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 
 use asa_robot::limits::Limits;
 use asa_robot::monte02::JOINT_NAMES;
-use asa_robot::robot::{Action, CameraFrame, Features, Observation, Robot, RobotError, NUM_JOINTS};
+use asa_robot::robot::{Action, CameraFrame, Features, NUM_JOINTS, Observation, Robot, RobotError};
 use asa_robot::tasks::TaskCatalog;
 
 use crate::camera::HeadCamera;
@@ -143,7 +143,11 @@ impl Robot for SimRobot {
     }
 
     fn observation_features(&self) -> Features {
-        Features { joints: &JOINT_NAMES, cameras: vec![("head_camera", HeadCamera::WIDTH, HeadCamera::HEIGHT)], chassis: true }
+        Features {
+            joints: &JOINT_NAMES,
+            cameras: vec![("head_camera", HeadCamera::WIDTH, HeadCamera::HEIGHT)],
+            chassis: true,
+        }
     }
 
     fn action_features(&self) -> Features {
@@ -173,7 +177,10 @@ impl Robot for SimRobot {
             .limits
             .clamp(&action.joint_targets, previous.as_ref().map(|(q, _)| &q[..]), previous.map_or(0.0, |(_, dt)| dt))
             .map_err(|e| RobotError::InvalidAction(e.to_string()))?;
-        let mut sent = Action { joint_targets: [0.0; NUM_JOINTS], chassis: asa_robot::robot::ChassisLimits::default().clamp(action.chassis) };
+        let mut sent = Action {
+            joint_targets: [0.0; NUM_JOINTS],
+            chassis: asa_robot::robot::ChassisLimits::default().clamp(action.chassis),
+        };
         sent.joint_targets.copy_from_slice(&clamped.sent);
         self.last_sent = Some((sent.joint_targets, now));
         self.lock()?.action = Some(sent);

@@ -78,7 +78,11 @@ pub fn log_ticks(w: &EpisodeWriter, t0: u64, ticks: u64) -> u64 {
         }
         assert!(w.log_msg(Topic::CmdVel, t, t, &msg::Twist::default()).unwrap());
         let tf = msg::TfMessage {
-            transforms: vec![msg::TransformStamped { header: header.clone(), child_frame_id: "base_link".into(), ..Default::default() }],
+            transforms: vec![msg::TransformStamped {
+                header: header.clone(),
+                child_frame_id: "base_link".into(),
+                ..Default::default()
+            }],
         };
         assert!(w.log_msg(Topic::Tf, t, t, &tf).unwrap());
         let pose = asa_recorder::topics::PoseStamped { header: header.clone(), pose: msg::Pose::default() };

@@ -12,7 +12,8 @@ macro_rules! ros_message {
     };
 }
 
-pub static TIME: MsgDef = MsgDef { name: "builtin_interfaces/msg/Time", text: "int32 sec\nuint32 nanosec\n", deps: &[] };
+pub static TIME: MsgDef =
+    MsgDef { name: "builtin_interfaces/msg/Time", text: "int32 sec\nuint32 nanosec\n", deps: &[] };
 pub static HEADER: MsgDef =
     MsgDef { name: "std_msgs/msg/Header", text: "builtin_interfaces/Time stamp\nstring frame_id\n", deps: &[&TIME] };
 pub static STRING: MsgDef = MsgDef { name: "std_msgs/msg/String", text: "string data\n", deps: &[] };
@@ -25,8 +26,11 @@ pub static QUATERNION: MsgDef = MsgDef {
     text: "float64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n",
     deps: &[],
 };
-pub static POSE: MsgDef =
-    MsgDef { name: "geometry_msgs/msg/Pose", text: "Point position\nQuaternion orientation\n", deps: &[&POINT, &QUATERNION] };
+pub static POSE: MsgDef = MsgDef {
+    name: "geometry_msgs/msg/Pose",
+    text: "Point position\nQuaternion orientation\n",
+    deps: &[&POINT, &QUATERNION],
+};
 pub static POSE_WITH_COVARIANCE: MsgDef = MsgDef {
     name: "geometry_msgs/msg/PoseWithCovariance",
     text: "Pose pose\nfloat64[36] covariance\n",
@@ -267,7 +271,10 @@ mod tests {
             transforms: vec![TransformStamped { header, child_frame_id: "link_h2_head".into(), ..Default::default() }],
         };
         assert_eq!(decode::<TfMessage>(&encode(&tf).expect("enc")).expect("dec"), tf);
-        let twist = Twist { linear: Vector3 { x: 0.1, ..Default::default() }, angular: Vector3 { z: -0.3, ..Default::default() } };
+        let twist = Twist {
+            linear: Vector3 { x: 0.1, ..Default::default() },
+            angular: Vector3 { z: -0.3, ..Default::default() },
+        };
         assert_eq!(decode::<Twist>(&encode(&twist).expect("enc")).expect("dec"), twist);
         assert_eq!(Time::from_nanos(1_700_000_000_123_456_789).as_nanos(), 1_700_000_000_123_456_789);
     }
@@ -290,10 +297,17 @@ mod tests {
     fn schema_text_lists_each_dependency_once_as_rosbag2_does() {
         let text = ODOMETRY.schema_text();
         assert!(text.starts_with("std_msgs/Header header\nstring child_frame_id\n"));
-        for dep in ["std_msgs/Header", "builtin_interfaces/Time", "geometry_msgs/PoseWithCovariance", "geometry_msgs/Pose",
-            "geometry_msgs/Point", "geometry_msgs/Quaternion", "geometry_msgs/TwistWithCovariance", "geometry_msgs/Twist",
-            "geometry_msgs/Vector3"]
-        {
+        for dep in [
+            "std_msgs/Header",
+            "builtin_interfaces/Time",
+            "geometry_msgs/PoseWithCovariance",
+            "geometry_msgs/Pose",
+            "geometry_msgs/Point",
+            "geometry_msgs/Quaternion",
+            "geometry_msgs/TwistWithCovariance",
+            "geometry_msgs/Twist",
+            "geometry_msgs/Vector3",
+        ] {
             assert_eq!(text.matches(&format!("\nMSG: {dep}\n")).count(), 1, "{dep} in\n{text}");
         }
         assert_eq!(text.matches(&"=".repeat(80)).count(), 9);

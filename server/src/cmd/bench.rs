@@ -49,11 +49,8 @@ pub enum Which {
 pub fn run(args: &BenchArgs) -> anyhow::Result<ExitCode> {
     match &args.which {
         Which::Ik { targets, seed, json } => {
-            let opts = asa_robot::bench_ik::BenchIkOptions {
-                targets_per_arm: *targets,
-                seed: *seed,
-                ..Default::default()
-            };
+            let opts =
+                asa_robot::bench_ik::BenchIkOptions { targets_per_arm: *targets, seed: *seed, ..Default::default() };
             let report = asa_robot::bench_ik::run(&opts)?;
             super::print(&report, *json)?;
         }

@@ -67,7 +67,8 @@ pub fn run(c: EpisodesCommand) -> anyhow::Result<ExitCode> {
             println!("{}: {outcome}", path.display());
         }
         EpisodesCommand::Delete { file, data } => {
-            let to = asa_recorder::delete(&file, data.as_deref()).with_context(|| format!("deleting {}", file.display()))?;
+            let to =
+                asa_recorder::delete(&file, data.as_deref()).with_context(|| format!("deleting {}", file.display()))?;
             println!("moved {} to {}", file.display(), to.display());
         }
         EpisodesCommand::Recover { file, data, json } => {

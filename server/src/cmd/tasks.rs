@@ -25,7 +25,8 @@ pub fn run(args: &TasksArgs) -> anyhow::Result<ExitCode> {
 fn table(catalog: &TaskCatalog) -> String {
     let mut out = String::new();
     for t in &catalog.tasks {
-        let paradigm = serde_json::to_value(t.paradigm).ok().and_then(|v| v.as_str().map(str::to_owned)).unwrap_or_default();
+        let paradigm =
+            serde_json::to_value(t.paradigm).ok().and_then(|v| v.as_str().map(str::to_owned)).unwrap_or_default();
         let _ = writeln!(out, "{} ({paradigm}) — {}", t.name, t.title);
         let _ = writeln!(out, "  protocol: {}", t.protocol);
         for (i, s) in t.subtasks.iter().enumerate() {

@@ -121,10 +121,20 @@ pub fn run(
             };
             st.robot = status::RobotStatus {
                 name: robot.name().to_owned(),
-                joint_positions: JOINT_NAMES.iter().zip(obs.joint_positions).map(|(n, q)| ((*n).to_owned(), q)).collect::<BTreeMap<_, _>>(),
+                joint_positions: JOINT_NAMES
+                    .iter()
+                    .zip(obs.joint_positions)
+                    .map(|(n, q)| ((*n).to_owned(), q))
+                    .collect::<BTreeMap<_, _>>(),
                 end_effectors: status::EndEffectors { left: e(&ee[0]), right: e(&ee[1]) },
                 head: status::Head { yaw: obs.joint_positions[19], pitch: obs.joint_positions[20] },
-                chassis: status::Chassis { x: obs.chassis.x, y: obs.chassis.y, theta: obs.chassis.theta, v: obs.chassis.v, omega: obs.chassis.omega },
+                chassis: status::Chassis {
+                    x: obs.chassis.x,
+                    y: obs.chassis.y,
+                    theta: obs.chassis.theta,
+                    v: obs.chassis.v,
+                    omega: obs.chassis.omega,
+                },
                 clutch,
             };
             st.episode = status::EpisodeStatus { state: "idle".into(), subtask_marks: marks, soft_stop };

@@ -5,8 +5,8 @@
 //! the newest one, and a frame is sent only after the previous send completed.
 
 use std::net::SocketAddr;
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 use axum::extract::ws::{Message, WebSocket};
@@ -14,9 +14,9 @@ use tokio::sync::{mpsc, watch};
 
 use asa_robot::kinematics::Side;
 
+use super::AppState;
 use super::control::{Input, InputEvent};
 use crate::teleop::mapping::TeleopEvent;
-use super::AppState;
 use crate::vuer::{decode, encode};
 
 /// A session's role.

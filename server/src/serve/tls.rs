@@ -21,7 +21,8 @@ pub fn load_or_create(data_dir: &Path, hosts: &[String]) -> anyhow::Result<CertP
         return load(&cert, &key);
     }
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    let generated = rcgen::generate_simple_self_signed(hosts.to_vec()).context("generating a self-signed certificate")?;
+    let generated =
+        rcgen::generate_simple_self_signed(hosts.to_vec()).context("generating a self-signed certificate")?;
     let cert_pem = generated.cert.pem().into_bytes();
     let key_pem = generated.signing_key.serialize_pem().into_bytes();
     write_private(&key, &key_pem)?;
@@ -32,7 +33,11 @@ pub fn load_or_create(data_dir: &Path, hosts: &[String]) -> anyhow::Result<CertP
 /// The operator's own certificate and key (`--cert`, `--key`).
 pub fn load(cert: &Path, key: &Path) -> anyhow::Result<CertPair> {
     let read = |p: &PathBuf| std::fs::read(p).with_context(|| format!("reading {}", p.display()));
-    Ok(CertPair { cert_pem: read(&cert.to_owned())?, key_pem: read(&key.to_owned())?, source: cert.display().to_string() })
+    Ok(CertPair {
+        cert_pem: read(&cert.to_owned())?,
+        key_pem: read(&key.to_owned())?,
+        source: cert.display().to_string(),
+    })
 }
 
 fn write_private(path: &Path, data: &[u8]) -> anyhow::Result<()> {

@@ -130,7 +130,8 @@ mod tests {
     fn the_pose_filter_keeps_unit_rotations_and_converges() {
         let mut f = PoseFilter::new(OneEuroParams::default());
         let a = Isometry3::identity();
-        let b = Isometry3::from_parts(Translation3::new(0.1, 0.0, 0.0), UnitQuaternion::from_euler_angles(0.0, 0.0, 0.5));
+        let b =
+            Isometry3::from_parts(Translation3::new(0.1, 0.0, 0.0), UnitQuaternion::from_euler_angles(0.0, 0.0, 0.5));
         f.filter(&a, 0.011);
         let mut out = a;
         for _ in 0..60 {

@@ -147,7 +147,14 @@ impl Teleop {
         out
     }
 
-    fn on_controller(&mut self, side: Side, c: &Controller, now_s: f64, ee_now: Isometry3<f64>, out: &mut Vec<TeleopEvent>) {
+    fn on_controller(
+        &mut self,
+        side: Side,
+        c: &Controller,
+        now_s: f64,
+        ee_now: Isometry3<f64>,
+        out: &mut Vec<TeleopEvent>,
+    ) {
         let i = idx(side);
         let before = self.buttons[i];
         let s = c.state;
@@ -174,7 +181,8 @@ impl Teleop {
 
         // Clutch with hysteresis.
         let engaged = self.clutch[i].is_some();
-        let squeeze_on = if engaged { s.squeeze > 0.8 * self.params.squeeze_engage } else { s.squeeze > self.params.squeeze_engage };
+        let squeeze_on =
+            if engaged { s.squeeze > 0.8 * self.params.squeeze_engage } else { s.squeeze > self.params.squeeze_engage };
         let dt = self.last_controller_s[i].map_or(1.0 / 90.0, |t| now_s - t);
         self.last_controller_s[i] = Some(now_s);
         let Some(pose) = c.pose.and_then(|m| self.to_robot(&m)) else {
@@ -238,7 +246,12 @@ impl Teleop {
         if !fresh {
             let mut ignored = Vec::new();
             self.release_all(&mut ignored);
-            return TeleopTargets { head: None, arms: [None; 2], grippers: [None; 2], chassis: ChassisTwist::default() };
+            return TeleopTargets {
+                head: None,
+                arms: [None; 2],
+                grippers: [None; 2],
+                chassis: ChassisTwist::default(),
+            };
         }
         let dz = |x: f64| {
             let d = self.params.stick_deadzone;
@@ -249,7 +262,12 @@ impl Teleop {
             v: -dz(self.stick[1]) * self.params.chassis.max_v,
             omega: -dz(self.stick[0]) * self.params.chassis.max_omega,
         };
-        TeleopTargets { head: self.head, arms: self.arms, grippers: self.grippers, chassis: self.params.chassis.clamp(chassis) }
+        TeleopTargets {
+            head: self.head,
+            arms: self.arms,
+            grippers: self.grippers,
+            chassis: self.params.chassis.clamp(chassis),
+        }
     }
 }
 
@@ -259,13 +277,17 @@ mod tests {
     use nalgebra::{Rotation3, Vector3};
 
     fn xr_pose(p: [f64; 3], r: Rotation3<f64>) -> Matrix16 {
-        let m = Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), UnitQuaternion::from_rotation_matrix(&r)).to_homogeneous();
+        let m = Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), UnitQuaternion::from_rotation_matrix(&r))
+            .to_homogeneous();
         let mut out = [0.0; 16];
         out.copy_from_slice(m.as_slice()); // nalgebra stores column-major, as Vuer does
         out
     }
 
-    fn controllers(right: Option<(Matrix16, ControllerState)>, left: Option<(Matrix16, ControllerState)>) -> ClientEvent {
+    fn controllers(
+        right: Option<(Matrix16, ControllerState)>,
+        left: Option<(Matrix16, ControllerState)>,
+    ) -> ClientEvent {
         let c = |x: Option<(Matrix16, ControllerState)>| x.map(|(pose, state)| Controller { pose: Some(pose), state });
         ClientEvent::Controllers { left: c(left), right: c(right) }
     }
@@ -287,7 +309,11 @@ mod tests {
         let mut now = 0.0;
         let ev = t.on_event(&controllers(Some((xr_pose([0.2, 1.0, -0.3], id), squeeze(1.0))), None), now, ee());
         assert_eq!(ev, vec![TeleopEvent::ClutchEngaged(Side::Right)]);
-        assert_eq!(t.targets(now).arms[1].map(|p| p.translation.vector), Some(Vector3::from(EE)), "engage holds where the hand is");
+        assert_eq!(
+            t.targets(now).arms[1].map(|p| p.translation.vector),
+            Some(Vector3::from(EE)),
+            "engage holds where the hand is"
+        );
         // 10 cm forward (WebXR −z), 5 cm right (+x), 2 cm up (+y), held until the filter settles.
         for _ in 0..90 {
             now += 1.0 / 90.0;
@@ -309,7 +335,11 @@ mod tests {
     fn a_controller_rotation_rotates_the_hand_about_the_same_axis() {
         let mut t = Teleop::new(TeleopParams::default());
         let mut now = 0.0;
-        t.on_event(&controllers(Some((xr_pose([0.2, 1.0, -0.3], Rotation3::identity()), squeeze(1.0))), None), now, ee());
+        t.on_event(
+            &controllers(Some((xr_pose([0.2, 1.0, -0.3], Rotation3::identity()), squeeze(1.0))), None),
+            now,
+            ee(),
+        );
         // Turn the controller 0.4 rad about WebXR +y (up): a yaw to the left in robot terms.
         let turned = Rotation3::from_axis_angle(&Vector3::y_axis(), 0.4);
         for _ in 0..120 {
@@ -325,14 +355,25 @@ mod tests {
     fn the_deadman_stops_the_chassis_and_holds_the_arms() {
         let mut t = Teleop::new(TeleopParams::default());
         let stick = ControllerState { thumbstick: [0.0, -1.0], squeeze: 1.0, ..Default::default() };
-        t.on_event(&controllers(Some((xr_pose([0.2, 1.0, -0.3], Rotation3::identity()), squeeze(1.0))), Some((xr_pose([-0.2, 1.0, -0.3], Rotation3::identity()), stick))), 1.0, ee());
+        t.on_event(
+            &controllers(
+                Some((xr_pose([0.2, 1.0, -0.3], Rotation3::identity()), squeeze(1.0))),
+                Some((xr_pose([-0.2, 1.0, -0.3], Rotation3::identity()), stick)),
+            ),
+            1.0,
+            ee(),
+        );
         let live = t.targets(1.1);
         assert!((live.chassis.v - 0.3).abs() < 1e-9 && live.arms[1].is_some());
         let stale = t.targets(1.0 + 0.26);
         assert_eq!(stale.chassis, ChassisTwist::default());
         assert!(stale.arms.iter().all(Option::is_none) && stale.head.is_none());
         // Clutches were released: fresh input starts a new engage from the robot's hand.
-        let ev = t.on_event(&controllers(Some((xr_pose([0.3, 1.0, -0.3], Rotation3::identity()), squeeze(1.0))), None), 2.0, ee());
+        let ev = t.on_event(
+            &controllers(Some((xr_pose([0.3, 1.0, -0.3], Rotation3::identity()), squeeze(1.0))), None),
+            2.0,
+            ee(),
+        );
         assert!(ev.contains(&TeleopEvent::ClutchEngaged(Side::Right)));
     }
 
@@ -350,7 +391,13 @@ mod tests {
     fn the_left_stick_drives_the_chassis_with_a_dead_zone() {
         let mut t = Teleop::new(TeleopParams::default());
         let left = |x: f64, y: f64| {
-            controllers(None, Some((xr_pose([0.0, 1.0, 0.0], Rotation3::identity()), ControllerState { thumbstick: [x, y], ..Default::default() })))
+            controllers(
+                None,
+                Some((
+                    xr_pose([0.0, 1.0, 0.0], Rotation3::identity()),
+                    ControllerState { thumbstick: [x, y], ..Default::default() },
+                )),
+            )
         };
         t.on_event(&left(1.0, 0.0), 0.0, ee());
         assert!((t.targets(0.0).chassis.omega + 0.6).abs() < 1e-9, "right push turns clockwise");
@@ -380,7 +427,8 @@ mod tests {
         t.on_event(&head(Rotation3::from_axis_angle(&Vector3::y_axis(), 1.0)), 0.0, ee());
         assert!(t.targets(0.0).head.is_some_and(|(y, p)| y.abs() < 1e-9 && p.abs() < 1e-9));
         // Turn 0.3 rad further left and look 0.2 rad down (WebXR: about +x is looking up).
-        let r = Rotation3::from_axis_angle(&Vector3::y_axis(), 1.3) * Rotation3::from_axis_angle(&Vector3::x_axis(), -0.2);
+        let r =
+            Rotation3::from_axis_angle(&Vector3::y_axis(), 1.3) * Rotation3::from_axis_angle(&Vector3::x_axis(), -0.2);
         t.on_event(&head(r), 0.01, ee());
         let (yaw, pitch) = t.targets(0.01).head.expect("head");
         assert!((yaw - 0.3).abs() < 1e-9 && (pitch - 0.2).abs() < 1e-9, "yaw {yaw} pitch {pitch}");

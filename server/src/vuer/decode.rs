@@ -50,13 +50,26 @@ pub struct Hand {
 /// What an operator's client said, in its own (WebXR) frame.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ClientEvent {
-    Init { client: Option<String>, version: Option<String> },
+    Init {
+        client: Option<String>,
+        version: Option<String>,
+    },
     /// Head pose (HEAD_MOVE of 0.0.98+, CAMERA_MOVE of older clients).
-    Head { matrix: Matrix16 },
-    Controllers { left: Option<Controller>, right: Option<Controller> },
-    Hands { left: Option<Hand>, right: Option<Hand> },
+    Head {
+        matrix: Matrix16,
+    },
+    Controllers {
+        left: Option<Controller>,
+        right: Option<Controller>,
+    },
+    Hands {
+        left: Option<Hand>,
+        right: Option<Hand>,
+    },
     /// An event a teleop server has no use for (KeyDown, BODY_MOVE, RPC replies, ...).
-    Ignored { etype: String },
+    Ignored {
+        etype: String,
+    },
 }
 
 /// An event with the client's timestamp normalised to seconds (unit guessed: > 1e11 is ms).
@@ -142,7 +155,13 @@ fn controller_state(v: Option<&Value>) -> ControllerState {
     let f = |n: &str| field(map, n);
     let analog = |value: &str, button: &str| {
         let a = unit(f(value));
-        if a > 0.0 { a } else if boolean(f(button)) { 1.0 } else { 0.0 }
+        if a > 0.0 {
+            a
+        } else if boolean(f(button)) {
+            1.0
+        } else {
+            0.0
+        }
     };
     let stick = f("thumbstickValue").and_then(Value::as_array).map_or([0.0; 2], |a| {
         let g = |i: usize| a.get(i).and_then(number).filter(|x| x.is_finite()).map_or(0.0, |x| x.clamp(-1.0, 1.0));
@@ -199,7 +218,10 @@ pub fn decode(bytes: &[u8]) -> Result<Decoded, DecodeError> {
     }
     let map = root.as_map().ok_or(DecodeError::NotAMap)?;
     let etype = field(map, "etype").and_then(Value::as_str).ok_or(DecodeError::NoEtype)?.to_owned();
-    let client_ts_s = field(map, "ts").and_then(number).filter(|t| t.is_finite() && *t > 0.0).map(|t| if t > 1e11 { t / 1000.0 } else { t });
+    let client_ts_s = field(map, "ts")
+        .and_then(number)
+        .filter(|t| t.is_finite() && *t > 0.0)
+        .map(|t| if t > 1e11 { t / 1000.0 } else { t });
     let value = field(map, "value");
     let bad = |what: String| DecodeError::Malformed { etype: etype.clone(), what };
     let value_map = || value.and_then(Value::as_map).map(Vec::as_slice).ok_or_else(|| bad("value is not a map".into()));
@@ -222,7 +244,10 @@ pub fn decode(bytes: &[u8]) -> Result<Decoded, DecodeError> {
         }
         "CONTROLLER_MOVE" => {
             let m = value_map()?;
-            ClientEvent::Controllers { left: controller(m, "left").map_err(bad)?, right: controller(m, "right").map_err(bad)? }
+            ClientEvent::Controllers {
+                left: controller(m, "left").map_err(bad)?,
+                right: controller(m, "right").map_err(bad)?,
+            }
         }
         "HAND_MOVE" => {
             let m = value_map()?;

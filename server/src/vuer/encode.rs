@@ -104,7 +104,9 @@ pub fn remove_camera(ts_s: f64) -> Vec<u8> {
 
 /// A haptic pulse on one or both controllers (strength 0..1, duration ms).
 pub fn haptic(ts_s: f64, left: Option<(f64, f64)>, right: Option<(f64, f64)>) -> Vec<u8> {
-    let pulse = |p: (f64, f64)| map(vec![("strength", Value::F32(p.0.clamp(0.0, 1.0) as f32)), ("duration", Value::F32(p.1.max(0.0) as f32))]);
+    let pulse = |p: (f64, f64)| {
+        map(vec![("strength", Value::F32(p.0.clamp(0.0, 1.0) as f32)), ("duration", Value::F32(p.1.max(0.0) as f32))])
+    };
     let mut data = Vec::new();
     if let Some(p) = left {
         data.push(("left", pulse(p)));

@@ -2,7 +2,7 @@
 
 use rmpv::Value;
 
-use super::decode::{decode, ClientEvent, DecodeError, MAX_MESSAGE_BYTES};
+use super::decode::{ClientEvent, DecodeError, MAX_MESSAGE_BYTES, decode};
 use super::encode;
 
 fn pack(v: &Value) -> Vec<u8> {
@@ -54,7 +54,15 @@ fn controller_move_of_0_0_98_with_seconds_and_undefined_sides() {
         ("ts", Value::F64(1_700_000_000.5)),
         ("etype", Value::from("CONTROLLER_MOVE")),
         ("key", Value::from("whatever-the-server-named-it")),
-        ("value", map(vec![("left", undefined()), ("leftState", map(vec![])), ("right", pose(0.2, 1.1, -0.3)), ("rightState", state)])),
+        (
+            "value",
+            map(vec![
+                ("left", undefined()),
+                ("leftState", map(vec![])),
+                ("right", pose(0.2, 1.1, -0.3)),
+                ("rightState", state),
+            ]),
+        ),
     ]);
     let d = decode(&pack(&msg)).expect("decode");
     assert_eq!(d.client_ts_s, Some(1_700_000_000.5));
@@ -74,7 +82,10 @@ fn controller_move_of_0_0_60_with_milliseconds_and_booleans_only() {
     let msg = map(vec![
         ("ts", Value::F64(1_700_000_000_500.0)),
         ("etype", Value::from("CONTROLLER_MOVE")),
-        ("value", map(vec![("left", pose(-0.2, 1.0, -0.3)), ("leftState", map(vec![("squeeze", Value::Boolean(true))]))])),
+        (
+            "value",
+            map(vec![("left", pose(-0.2, 1.0, -0.3)), ("leftState", map(vec![("squeeze", Value::Boolean(true))]))]),
+        ),
     ]);
     let d = decode(&pack(&msg)).expect("decode");
     assert_eq!(d.client_ts_s, Some(1_700_000_000.5), "ms normalised to s");
@@ -97,7 +108,16 @@ fn head_from_head_move_and_from_camera_move_with_odd_fields() {
         (
             "value",
             map(vec![
-                ("camera", map(vec![("matrix", pose(0.1, 1.5, 0.2)), ("rotation", Value::Array(vec![Value::from(0), Value::from(0), Value::from(0), Value::from("XYZ")]))])),
+                (
+                    "camera",
+                    map(vec![
+                        ("matrix", pose(0.1, 1.5, 0.2)),
+                        (
+                            "rotation",
+                            Value::Array(vec![Value::from(0), Value::from(0), Value::from(0), Value::from("XYZ")]),
+                        ),
+                    ]),
+                ),
                 ("world", map(vec![("anything", Value::Nil)])),
             ]),
         ),
@@ -108,18 +128,23 @@ fn head_from_head_move_and_from_camera_move_with_odd_fields() {
 
 #[test]
 fn hands_with_one_side_untracked() {
-    let joints: Vec<Value> = (0..25).flat_map(|j| match pose(0.0, 1.0 + j as f64 * 0.01, -0.3) {
-        Value::Array(a) => a,
-        _ => unreachable!(),
-    }).collect();
+    let joints: Vec<Value> = (0..25)
+        .flat_map(|j| match pose(0.0, 1.0 + j as f64 * 0.01, -0.3) {
+            Value::Array(a) => a,
+            _ => unreachable!(),
+        })
+        .collect();
     let msg = map(vec![
         ("etype", Value::from("HAND_MOVE")),
-        ("value", map(vec![
-            ("left", undefined()),
-            ("leftState", map(vec![])),
-            ("right", Value::Array(joints)),
-            ("rightState", map(vec![("pinchValue", Value::F64(0.02))])),
-        ])),
+        (
+            "value",
+            map(vec![
+                ("left", undefined()),
+                ("leftState", map(vec![])),
+                ("right", Value::Array(joints)),
+                ("rightState", map(vec![("pinchValue", Value::F64(0.02))])),
+            ]),
+        ),
     ]);
     let ClientEvent::Hands { left, right } = decode(&pack(&msg)).expect("decode").event else { panic!() };
     assert!(left.is_none());
@@ -167,7 +192,16 @@ fn malformed_poses_are_rejected_with_the_reason() {
 fn hostile_input_never_panics() {
     let mut rng = asa_robot::rng::SplitMix64::new(42);
     let real = [
-        pack(&map(vec![("etype", Value::from("CONTROLLER_MOVE")), ("value", map(vec![("right", pose(0.1, 1.0, -0.2)), ("rightState", map(vec![("squeezeValue", Value::F64(0.5))]))]))])),
+        pack(&map(vec![
+            ("etype", Value::from("CONTROLLER_MOVE")),
+            (
+                "value",
+                map(vec![
+                    ("right", pose(0.1, 1.0, -0.2)),
+                    ("rightState", map(vec![("squeezeValue", Value::F64(0.5))])),
+                ]),
+            ),
+        ])),
         pack(&map(vec![("etype", Value::from("HEAD_MOVE")), ("value", map(vec![("matrix", pose(0.0, 1.6, 0.0))]))])),
     ];
     for m in &real {
@@ -198,8 +232,13 @@ fn the_scene_turns_on_both_controllers_hands_and_head() {
     let v = rmpv::decode::read_value(&mut encode::set_scene(1.0).as_slice()).expect("msgpack");
     let text = format!("{v}");
     assert!(text.contains("\"SET\"") && text.contains("\"MotionControllers\"") && text.contains("\"Head\""), "{text}");
-    let scene = v.as_map().and_then(|m| m.iter().find(|(k, _)| k.as_str() == Some("data"))).map(|(_, d)| d).expect("data");
-    let children = scene.as_map().and_then(|m| m.iter().find(|(k, _)| k.as_str() == Some("children"))).and_then(|(_, c)| c.as_array()).expect("children");
+    let scene =
+        v.as_map().and_then(|m| m.iter().find(|(k, _)| k.as_str() == Some("data"))).map(|(_, d)| d).expect("data");
+    let children = scene
+        .as_map()
+        .and_then(|m| m.iter().find(|(k, _)| k.as_str() == Some("children")))
+        .and_then(|(_, c)| c.as_array())
+        .expect("children");
     let controllers = children[0].as_map().expect("map");
     for flag in ["left", "right", "stream"] {
         assert!(controllers.iter().any(|(k, v)| k.as_str() == Some(flag) && v.as_bool() == Some(true)), "{flag}");
@@ -216,6 +255,7 @@ fn the_camera_goes_out_as_binary_jpeg() {
     assert!(text.contains("UPSERT") && text.contains("bgChildren") && text.contains("ImageBackground"));
     let blank = rmpv::decode::read_value(&mut encode::remove_camera(3.0).as_slice()).expect("msgpack");
     assert!(format!("{blank}").contains("robot_camera"));
-    let pulse = rmpv::decode::read_value(&mut encode::haptic(3.0, None, Some((0.5, 40.0))).as_slice()).expect("msgpack");
+    let pulse =
+        rmpv::decode::read_value(&mut encode::haptic(3.0, None, Some((0.5, 40.0))).as_slice()).expect("msgpack");
     assert!(format!("{pulse}").contains("HAPTIC_ACTUATOR_PULSE"));
 }

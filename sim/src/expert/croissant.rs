@@ -4,7 +4,7 @@
 use asa_robot::kinematics::Side;
 use nalgebra::Vector3;
 
-use super::io::{at, top_down, Abort, Io, Step};
+use super::io::{Abort, Io, Step, at, top_down};
 
 /// This task's expert is written.
 pub const READY: bool = true;
@@ -147,7 +147,10 @@ mod tests {
             camera.render(&world).expect("render");
             let (n, col) = croissant_pixels(camera.rgba(), HeadCamera::WIDTH);
             assert!(n > 300, "{config}: only {n} croissant pixels after the scan");
-            assert!((col - f64::from(HeadCamera::WIDTH) / 2.0).abs() < 0.2 * f64::from(HeadCamera::WIDTH), "{config}: at column {col}");
+            assert!(
+                (col - f64::from(HeadCamera::WIDTH) / 2.0).abs() < 0.2 * f64::from(HeadCamera::WIDTH),
+                "{config}: at column {col}"
+            );
         }
     }
 }

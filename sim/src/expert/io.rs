@@ -13,7 +13,7 @@ use asa_robot::robot::{Action, ChassisLimits, ChassisTwist, NUM_JOINTS};
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, SVector, Translation3, UnitQuaternion, Vector3};
 
 use crate::predicates::{self, Progress, Sighting};
-use crate::world::{SimWorld, HEAD_PITCH, HEAD_YAW, LEFT_GRIPPER, RIGHT_GRIPPER};
+use crate::world::{HEAD_PITCH, HEAD_YAW, LEFT_GRIPPER, RIGHT_GRIPPER, SimWorld};
 
 /// The control rate of the expert, the teleop rate of the paper's recordings.
 pub const RATE_HZ: f64 = 30.0;
@@ -82,7 +82,8 @@ impl<'a> Io<'a> {
     /// One 30 Hz control step with the current command.
     pub fn step(&mut self) -> Step {
         let sent = self.limits.clamp(&self.targets, None, DT).map_err(|e| Abort::Failed(e.to_string()))?;
-        let mut action = Action { joint_targets: [0.0; NUM_JOINTS], chassis: ChassisLimits::default().clamp(self.twist) };
+        let mut action =
+            Action { joint_targets: [0.0; NUM_JOINTS], chassis: ChassisLimits::default().clamp(self.twist) };
         action.joint_targets.copy_from_slice(&sent.sent);
         self.world.apply(&action);
         self.world.step_for(DT);
@@ -236,10 +237,14 @@ impl<'a> Io<'a> {
             q = match ik::solve_tracking(chain, &goal, &q, &q, &self.ik) {
                 Ok(sol) => sol.q,
                 Err(e) if i == steps => match e.best() {
-                    Some(best) if {
-                        let got = torso * chain.fk(&best);
-                        (got.translation.vector - target.translation.vector).norm() < 0.004
-                    } => best,
+                    Some(best)
+                        if {
+                            let got = torso * chain.fk(&best);
+                            (got.translation.vector - target.translation.vector).norm() < 0.004
+                        } =>
+                    {
+                        best
+                    }
                     // The local solver got stuck: finish through a global solve.
                     _ => {
                         if std::env::var_os("ASA_EXPERT_TRACE").is_some() {
@@ -291,7 +296,8 @@ impl<'a> Io<'a> {
             }
         }
         let best = best.map(|(_, q)| q);
-        let to = best.ok_or_else(|| Abort::Failed(format!("{side:?} arm cannot reach {:?}", target.translation.vector)))?;
+        let to =
+            best.ok_or_else(|| Abort::Failed(format!("{side:?} arm cannot reach {:?}", target.translation.vector)))?;
         let largest = (to - from).amax();
         let n = ((largest / speed.max(0.05)) * RATE_HZ).ceil().max(1.0) as usize;
         for i in 1..=n {

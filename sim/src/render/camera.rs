@@ -59,10 +59,22 @@ impl CameraView {
         let f = 1.0 / (self.fovy_deg.to_radians() / 2.0).tan();
         let (n, fa) = (self.near, self.far);
         Matrix4::new(
-            f / aspect, 0.0, 0.0, 0.0, //
-            0.0, f, 0.0, 0.0, //
-            0.0, 0.0, fa / (n - fa), n * fa / (n - fa), //
-            0.0, 0.0, -1.0, 0.0,
+            f / aspect,
+            0.0,
+            0.0,
+            0.0, //
+            0.0,
+            f,
+            0.0,
+            0.0, //
+            0.0,
+            0.0,
+            fa / (n - fa),
+            n * fa / (n - fa), //
+            0.0,
+            0.0,
+            -1.0,
+            0.0,
         )
     }
 

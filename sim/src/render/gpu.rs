@@ -186,7 +186,9 @@ impl Offscreen {
         }
         gpu.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| RenderError::Readback(e.to_string()))?;
         for _ in 0..pending {
-            rx.recv().map_err(|e| RenderError::Readback(e.to_string()))?.map_err(|e| RenderError::Readback(e.to_string()))?;
+            rx.recv()
+                .map_err(|e| RenderError::Readback(e.to_string()))?
+                .map_err(|e| RenderError::Readback(e.to_string()))?;
         }
 
         let row = (self.width * 4) as usize;
@@ -206,9 +208,7 @@ impl Offscreen {
         if let Some((out, buf)) = depth_pair {
             out.clear();
             out.reserve((self.width * self.height) as usize);
-            unpad(buf, &mut |r| {
-                out.extend(r.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])))
-            })?;
+            unpad(buf, &mut |r| out.extend(r.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))))?;
         }
         Ok(())
     }

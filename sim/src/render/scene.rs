@@ -240,7 +240,11 @@ impl SceneRenderer {
             for (kind, batch) in self.kinds.iter().zip(&self.batches) {
                 let n = batch.len() as u32;
                 if n > 0 && kind.index_count > 0 {
-                    pass.draw_indexed(kind.first_index..kind.first_index + kind.index_count, kind.base_vertex, first..first + n);
+                    pass.draw_indexed(
+                        kind.first_index..kind.first_index + kind.index_count,
+                        kind.base_vertex,
+                        first..first + n,
+                    );
                 }
                 first += n;
             }
@@ -298,8 +302,14 @@ impl SceneRenderer {
 /// How each visible geom of the model is drawn. Height fields and SDFs are not drawn (our
 /// scenes use neither).
 fn geom_draws(model: &MjModel) -> Vec<GeomDraw> {
-    let (types, sizes, rgba, groups, matid, dataid) =
-        (model.geom_type(), model.geom_size(), model.geom_rgba(), model.geom_group(), model.geom_matid(), model.geom_dataid());
+    let (types, sizes, rgba, groups, matid, dataid) = (
+        model.geom_type(),
+        model.geom_size(),
+        model.geom_rgba(),
+        model.geom_group(),
+        model.geom_matid(),
+        model.geom_dataid(),
+    );
     let mat_rgba = model.mat_rgba();
     let nmesh = model.ffi().nmesh as usize;
     let mut out = Vec::new();
