@@ -6,7 +6,7 @@
 use asa_robot::control::chassis::PlanarPose;
 use asa_robot::kinematics::Side;
 use asa_robot::rng::SplitMix64;
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::Vector3;
 
 use super::io::{Abort, Io, Step, at, side_on};
 
@@ -63,12 +63,12 @@ pub fn run(io: &mut Io, _rng: &mut SplitMix64) -> Step {
     // 3. Tuck the arms in, drive between the open doors, align the right hand with the bottle.
     let side = Side::Right;
     let grasp_z = bottle.position[2] - 0.01;
-    servo_to(io, side, Vector3::new(0.35, -0.12, grasp_z), side_on(0.0), 0.2)?;
+    io.servo_to(side, Vector3::new(0.35, -0.12, grasp_z), side_on(0.0), 0.2)?;
     let goal_x = bottle.position[0] - 0.62;
     drive_straight(io, goal_x - io.chassis_pose().x)?;
     let b = io.world_to_base(bottle.position);
     io.grip(side, 0.09, 0.2)?;
-    servo_to(io, side, Vector3::new(b.x - 0.12, b.y, grasp_z), side_on(0.0), 0.1)?;
+    io.servo_to(side, Vector3::new(b.x - 0.12, b.y, grasp_z), side_on(0.0), 0.1)?;
     let off = io.tcp(side).translation.vector - Vector3::new(b.x - 0.12, b.y, grasp_z);
     io.move_tcp(side, at(Vector3::new(b.x + 0.015, b.y, grasp_z) + off, side_on(0.0)), 0.08)?;
     io.grip(side, 0.03, 0.8)?;
@@ -84,7 +84,7 @@ pub fn run(io: &mut Io, _rng: &mut SplitMix64) -> Step {
     let place = Vector3::new(TABLE[0], TABLE[1], BOTTLE_ON_TABLE_Z + 0.01);
     let pb = io.world_to_base([place.x, place.y, place.z]);
     let dest = Vector3::new(pb.x.min(0.55), pb.y, place.z);
-    servo_to(io, side, dest + Vector3::new(0.0, 0.0, 0.04), side_on(0.0), 0.1)?;
+    io.servo_to(side, dest + Vector3::new(0.0, 0.0, 0.04), side_on(0.0), 0.1)?;
     io.move_tcp(side, at(io.tcp(side).translation.vector - Vector3::new(0.0, 0.0, 0.04), side_on(0.0)), 0.05)?;
     io.grip(side, 0.09, 0.6)?;
     io.move_tcp(side, at(io.tcp(side).translation.vector - Vector3::new(0.12, 0.0, 0.0), side_on(0.0)), 0.1)?;
@@ -140,18 +140,4 @@ fn open_door(io: &mut Io, side: Side) -> Step {
     drive_straight(io, -0.2)?;
     io.arm_home(side)?;
     drive_straight(io, 0.2)
-}
-
-/// Moves the TCP so that the MEASURED position reaches `goal` (the servos sag under gravity).
-fn servo_to(io: &mut Io, side: Side, goal: Vector3<f64>, rot: UnitQuaternion<f64>, speed: f64) -> Step {
-    io.move_tcp(side, at(goal, rot), speed)?;
-    for _ in 0..3 {
-        let err = goal - io.tcp_measured(side).translation.vector;
-        if err.norm() < 0.003 {
-            break;
-        }
-        let cmd = io.tcp(side).translation.vector + err;
-        io.move_tcp(side, at(cmd, rot), 0.05)?;
-    }
-    Ok(())
 }

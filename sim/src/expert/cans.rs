@@ -126,7 +126,7 @@ pub fn run(io: &mut Io, _rng: &mut SplitMix64) -> Step {
     // Hands over the bin, side by side; release.
     let b = io.world_to_base(bin.position);
     for (side, s) in [(Side::Left, 1.0), (Side::Right, -1.0)] {
-        servo_to(io, side, Vector3::new(b.x, b.y + s * DROP_Y, DROP_Z), top_down(s * FRAC_PI_2), 0.2)?;
+        io.servo_to(side, Vector3::new(b.x, b.y + s * DROP_Y, DROP_Z), top_down(s * FRAC_PI_2), 0.2)?;
     }
     trace(|| format!("over bin: {:?} {:?}", io.world.object_pose("can_left"), io.world.object_pose("can_right")));
     io.grip(Side::Left, 0.09, 0.1)?;
@@ -135,21 +135,6 @@ pub fn run(io: &mut Io, _rng: &mut SplitMix64) -> Step {
         io.move_tcp(side, at(Vector3::new(b.x - 0.05, b.y + s * 0.2, CARRY_Z), top_down(s * FRAC_PI_2)), 0.25)?;
     }
     io.wait(1.0)
-}
-
-/// Moves the TCP so that the MEASURED position reaches `goal` (the servos sag under gravity):
-/// a straight move to the goal, then a few corrections by the remaining error. Free space only.
-fn servo_to(io: &mut Io, side: Side, goal: Vector3<f64>, rot: nalgebra::UnitQuaternion<f64>, speed: f64) -> Step {
-    io.move_tcp(side, at(goal, rot), speed)?;
-    for _ in 0..3 {
-        let err = goal - io.tcp_measured(side).translation.vector;
-        if err.norm() < 0.003 {
-            break;
-        }
-        let cmd = io.tcp(side).translation.vector + err;
-        io.move_tcp(side, at(cmd, rot), 0.05)?;
-    }
-    Ok(())
 }
 
 /// A top-down grasp of an upright can (centre in the base frame) with jaws along base x: the
@@ -161,7 +146,7 @@ fn pre_grasp(io: &mut Io, side: Side, p: Vector3<f64>) -> Step<Vector3<f64>> {
     io.grip(side, 0.09, 0.2)?;
     let above = p + Vector3::new(0.0, 0.0, 0.12);
     io.reach(side, at(above, down), 1.2)?;
-    servo_to(io, side, above, down, 0.1)?;
+    io.servo_to(side, above, down, 0.1)?;
     Ok(io.tcp(side).translation.vector - above)
 }
 

@@ -311,6 +311,22 @@ impl<'a> Io<'a> {
         self.settle(side, 1.0)
     }
 
+    /// Moves the TCP so that the MEASURED position reaches `goal` (the servos sag a few cm
+    /// under gravity): a straight move to the goal, then up to three corrections by the
+    /// remaining error. For free space only: a correction pushes into whatever is in the way.
+    pub fn servo_to(&mut self, side: Side, goal: Vector3<f64>, rot: UnitQuaternion<f64>, speed: f64) -> Step {
+        self.move_tcp(side, at(goal, rot), speed)?;
+        for _ in 0..3 {
+            let err = goal - self.tcp_measured(side).translation.vector;
+            if err.norm() < 0.003 {
+                break;
+            }
+            let cmd = self.tcp(side).translation.vector + err;
+            self.move_tcp(side, at(cmd, rot), 0.05)?;
+        }
+        Ok(())
+    }
+
     /// Waits until the measured arm is near its command (or `max` seconds).
     pub fn settle(&mut self, side: Side, max: f64) -> Step {
         for _ in 0..(max * RATE_HZ) as usize {
