@@ -161,17 +161,9 @@ fn grasp(io: &mut Io, side: Side, p: Vector3<f64>, off: Vector3<f64>) -> Step {
 
 #[cfg(test)]
 mod tests {
-    use crate::expert::{DEFAULT_MAX_TIME, ExpertKit, run_episode};
-    use crate::world::SimWorld;
-    use asa_robot::tasks::TaskCatalog;
-
     #[test]
     fn the_can_expert_solves_a_seeded_episode_of_each_config() {
-        let catalog = TaskCatalog::builtin().expect("catalog");
-        let kit = ExpertKit::load().expect("kit");
-        let mut world = SimWorld::new(catalog.task("can_disposal").expect("task")).expect("world");
-        for config in ["behind", "right", "right_back"] {
-            let r = run_episode(&mut world, &kit, config, 3, DEFAULT_MAX_TIME).expect("episode");
+        for r in crate::expert::seeded_episode_per_config("can_disposal", 3) {
             assert!(r.success, "{r:?}");
             assert!(r.search_time_s > 0.0 && r.search_time_s < 30.0, "{r:?}");
         }

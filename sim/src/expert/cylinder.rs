@@ -145,17 +145,9 @@ fn trace(io: &Io, what: &str) {
 
 #[cfg(test)]
 mod tests {
-    use crate::expert::{DEFAULT_MAX_TIME, ExpertKit, run_episode};
-    use crate::world::SimWorld;
-    use asa_robot::tasks::TaskCatalog;
-
     #[test]
     fn the_cylinder_expert_solves_a_seeded_episode_of_each_config() {
-        let catalog = TaskCatalog::builtin().expect("catalog");
-        let kit = ExpertKit::load().expect("kit");
-        let mut world = SimWorld::new(catalog.task("cylinder_hunt").expect("task")).expect("world");
-        for config in ["left", "right"] {
-            let r = run_episode(&mut world, &kit, config, 3, DEFAULT_MAX_TIME).expect("episode");
+        for r in crate::expert::seeded_episode_per_config("cylinder_hunt", 3) {
             assert!(r.success, "{r:?}");
             // The right bowl is always lifted first: a cylinder under the left one takes longer.
             assert!(r.search_time_s > 0.0 && r.search_time_s < 60.0, "{r:?}");

@@ -130,18 +130,24 @@ pub fn run_episode(
     })
 }
 
+/// One seeded episode of every config of a task, for the experts' tests.
+#[cfg(test)]
+pub(crate) fn seeded_episode_per_config(task: &str, seed: u64) -> Vec<EpisodeResult> {
+    let catalog = asa_robot::tasks::TaskCatalog::builtin().expect("catalog");
+    let task = catalog.task(task).expect("task");
+    let kit = ExpertKit::load().expect("kit");
+    let mut world = SimWorld::new(task).expect("world");
+    task.configs
+        .iter()
+        .map(|c| run_episode(&mut world, &kit, &c.name, seed, DEFAULT_MAX_TIME).expect("episode"))
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
-    use super::*;
-    use asa_robot::tasks::TaskCatalog;
-
     #[test]
     fn the_croissant_expert_solves_a_seeded_episode_of_each_config() {
-        let catalog = TaskCatalog::builtin().expect("catalog");
-        let kit = ExpertKit::load().expect("kit");
-        let mut world = SimWorld::new(catalog.task("croissant_search").expect("task")).expect("world");
-        for config in ["left", "right"] {
-            let r = run_episode(&mut world, &kit, config, 3, DEFAULT_MAX_TIME).expect("episode");
+        for r in super::seeded_episode_per_config("croissant_search", 3) {
             assert!(r.success, "{r:?}");
             assert!(r.search_time_s > 0.0 && r.search_time_s < 20.0, "{r:?}");
         }

@@ -137,20 +137,12 @@ fn trace(io: &Io, what: &str) {
 
 #[cfg(test)]
 mod tests {
-    use crate::expert::{DEFAULT_MAX_TIME, ExpertKit, run_episode};
-    use crate::world::SimWorld;
-    use asa_robot::tasks::TaskCatalog;
-
     #[test]
     fn the_ring_expert_solves_a_seeded_episode_of_each_config() {
-        let catalog = TaskCatalog::builtin().expect("catalog");
-        let kit = ExpertKit::load().expect("kit");
-        let mut world = SimWorld::new(catalog.task("ring_peg").expect("task")).expect("world");
-        for config in ["near", "far"] {
-            let r = run_episode(&mut world, &kit, config, 3, DEFAULT_MAX_TIME).expect("episode");
+        for r in crate::expert::seeded_episode_per_config("ring_peg", 3) {
             assert!(r.success, "{r:?}");
             // A far peg is brought within reach first (the drive); a near one already is.
-            assert_eq!(r.search_time_s < 1.0, config == "near", "{r:?}");
+            assert_eq!(r.search_time_s < 1.0, r.config == "near", "{r:?}");
         }
     }
 }
