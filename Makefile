@@ -10,12 +10,12 @@ export XDG_RUNTIME_DIR ?= /tmp/asa-runtime-$(shell id -u)
 ## make run: build ASA and start `asa serve` with the embedded sim on the default task.
 run: setup
 	cd client_web && npm run --silent build
-	cargo run --release -p asa-server --bin asa -- serve $(ARGS)
+	cargo run --release --locked -p asa-server --bin asa -- serve $(ARGS)
 
 ## make test: the whole test suite (Rust unit, property, smoke and cross-component tests;
 ## the web client's tests and build).
 test: setup
-	cargo test --workspace
+	cargo test --workspace --locked
 	cd client_web && npm test && npm run --silent build
 
 setup:
