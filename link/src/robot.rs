@@ -39,6 +39,29 @@ pub struct ZenohRobot {
     chassis_limits: ChassisLimits,
 }
 
+/// Subscribes to one key: each sample is decoded as `T` and handed to `update` under the lock;
+/// one that does not decode, or that `update` rejects, is counted as dropped.
+fn subscribe<T: msg::RosMessage + Send + 'static>(
+    session: &zenoh::Session,
+    key: &str,
+    latest: &Arc<Mutex<Latest>>,
+    update: impl Fn(&mut Latest, T) -> Result<(), ()> + Send + Sync + 'static,
+) -> Result<zenoh::pubsub::Subscriber<()>, RobotError> {
+    let latest = latest.clone();
+    session
+        .declare_subscriber(key.to_owned())
+        .callback(move |s| {
+            let decoded = msg::decode::<T>(&s.payload().to_bytes());
+            if let Ok(mut l) = latest.lock() {
+                if decoded.map_err(|_| ()).and_then(|m| update(&mut l, m)).is_err() {
+                    l.dropped += 1;
+                }
+            }
+        })
+        .wait()
+        .map_err(link_err)
+}
+
 fn link_err<E: std::fmt::Display>(e: E) -> RobotError {
     RobotError::Link(e.to_string())
 }
@@ -91,64 +114,27 @@ impl Robot for ZenohRobot {
         }
         let config = crate::session_config(&self.endpoint).map_err(link_err)?;
         let session = zenoh::open(config).wait().map_err(link_err)?;
-        let latest = self.latest.clone();
-        let joints = session
-            .declare_subscriber(self.topics.joint_states.clone())
-            .callback(move |s| {
-                let decoded =
-                    msg::decode::<JointState>(&s.payload().to_bytes()).map_err(|e| e.to_string()).and_then(|js| {
-                        convert::positions_from_joint_state(&js)
-                            .map(|p| (p, js.header.stamp.as_nanos()))
-                            .map_err(|e| e.to_string())
-                    });
-                if let Ok(mut l) = latest.lock() {
-                    match decoded {
-                        Ok(((q, v), t)) => l.joints = Some((q, v, t, Instant::now())),
-                        Err(_) => l.dropped += 1,
-                    }
-                }
-            })
-            .wait()
-            .map_err(link_err)?;
-        let latest = self.latest.clone();
-        let odom = session
-            .declare_subscriber(self.topics.odom.clone())
-            .callback(move |s| {
-                let decoded = msg::decode::<Odometry>(&s.payload().to_bytes());
-                if let Ok(mut l) = latest.lock() {
-                    match decoded {
-                        Ok(o) => l.chassis = Some(convert::chassis_from_odometry(&o)),
-                        Err(_) => l.dropped += 1,
-                    }
-                }
-            })
-            .wait()
-            .map_err(link_err)?;
-        let latest = self.latest.clone();
-        let image = session
-            .declare_subscriber(self.topics.head_camera.clone())
-            .callback(move |s| {
-                let decoded = msg::decode::<CompressedImage>(&s.payload().to_bytes());
-                if let Ok(mut l) = latest.lock() {
-                    match decoded {
-                        Ok(img) => {
-                            l.frames += 1;
-                            let seq = l.frames;
-                            l.frame = Some(CameraFrame {
-                                jpeg: Arc::new(img.data),
-                                // The link carries no size; the head camera's is 640×480.
-                                width: 640,
-                                height: 480,
-                                capture_time_ns: img.header.stamp.as_nanos(),
-                                sequence: seq,
-                            });
-                        }
-                        Err(_) => l.dropped += 1,
-                    }
-                }
-            })
-            .wait()
-            .map_err(link_err)?;
+        let joints = subscribe(&session, &self.topics.joint_states, &self.latest, |l, js: JointState| {
+            let (q, v) = convert::positions_from_joint_state(&js).map_err(|_| ())?;
+            l.joints = Some((q, v, js.header.stamp.as_nanos(), Instant::now()));
+            Ok(())
+        })?;
+        let odom = subscribe(&session, &self.topics.odom, &self.latest, |l, o: Odometry| {
+            l.chassis = Some(convert::chassis_from_odometry(&o));
+            Ok(())
+        })?;
+        let image = subscribe(&session, &self.topics.head_camera, &self.latest, |l, img: CompressedImage| {
+            l.frames += 1;
+            l.frame = Some(CameraFrame {
+                jpeg: Arc::new(img.data),
+                // The link carries no size; the head camera's is 640×480.
+                width: 640,
+                height: 480,
+                capture_time_ns: img.header.stamp.as_nanos(),
+                sequence: l.frames,
+            });
+            Ok(())
+        })?;
         let cmd = session.declare_publisher(self.topics.joint_command.clone()).wait().map_err(link_err)?;
         let vel = session.declare_publisher(self.topics.cmd_vel.clone()).wait().map_err(link_err)?;
         self.subscribers = vec![joints, odom, image];
