@@ -4,6 +4,7 @@
 
 mod auth;
 mod control;
+mod pages;
 mod session;
 mod status;
 mod tls;
@@ -17,7 +18,7 @@ use anyhow::Context as _;
 use axum::extract::ws::WebSocketUpgrade;
 use axum::extract::{ConnectInfo, Query, State};
 use axum::http::{HeaderMap, StatusCode};
-use axum::response::{Html, IntoResponse, Response};
+use axum::response::{IntoResponse, Response};
 use axum::routing::get;
 use axum::{Json, Router};
 use serde::Deserialize;
@@ -61,7 +62,6 @@ pub struct AppState {
     status: Arc<RwLock<Status>>,
     clients: Mutex<Vec<ClientEntry>>,
     next_id: AtomicU64,
-    page: String,
 }
 
 impl AppState {
@@ -88,7 +88,7 @@ async fn root(
     if let Err(code) = auth::check(&state.token, q.token.as_deref(), &headers) {
         return (code, "a valid ?token= is required (printed by `asa serve`)\n").into_response();
     }
-    let Ok(ws) = ws else { return Html(state.page.clone()).into_response() };
+    let Ok(ws) = ws else { return pages::page(&pages::dist_dir(), pages::Page::Operator, &state.token).await };
     let requested = match q.role.as_deref().map(Role::parse) {
         Some(None) => {
             return (StatusCode::BAD_REQUEST, "role must be operator, experimenter or observer\n").into_response();
@@ -149,18 +149,6 @@ async fn api_status(State(state): State<Arc<AppState>>, Query(q): Query<Access>,
     Json(st).into_response()
 }
 
-/// The operator page: the built web client when present, else a minimal page that says how
-/// to build it.
-fn operator_page() -> String {
-    let built = asa_robot::model::assets_dir().join("../client_web/dist/index.html");
-    std::fs::read_to_string(&built).unwrap_or_else(|_| {
-        "<!doctype html><title>ASA</title><p>ASA is running. Build the operator client with \
-         <code>cd client_web && npm run build</code>, or open the official Vuer client with the \
-         <code>?ws=</code> URL printed by <code>asa serve</code>.</p>"
-            .to_owned()
-    })
-}
-
 /// Starts the robot, the control loop and the server; returns when the process is asked to
 /// stop (Ctrl-C).
 pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
@@ -218,9 +206,12 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
         status,
         clients: Mutex::new(Vec::new()),
         next_id: AtomicU64::new(1),
-        page: operator_page(),
     });
-    let app = Router::new().route("/", get(root)).route("/api/status", get(api_status)).with_state(state);
+    let app = Router::new()
+        .route("/", get(root))
+        .route("/api/status", get(api_status))
+        .merge(pages::router(token.clone(), pages::dist_dir()))
+        .with_state(state);
     let addr = SocketAddr::new(opts.bind, opts.port);
     let runtime = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build()?;
     let result = runtime.block_on(async {
@@ -282,6 +273,8 @@ fn print_urls(http: &str, ws: &str, host: &str, port: u16, token: &str, tls: &st
     println!("ASA is serving ({tls}).");
     println!("  operator (ASA client):   {base}/?token={token}");
     println!("  operator (Vuer client):  https://vuer.ai/?ws={encoded}");
+    println!("  experimenter:            {base}/experimenter?token={token}");
+    println!("  observer:                {base}/observer?token={token}");
     println!("  status API:              {base}/api/status?token={token}");
     println!("Stop with Ctrl-C.");
 }

@@ -1,0 +1,24 @@
+import { defineConfig } from "vite";
+
+// Three pages, one build: the operator's (served at `/`), the experimenter's and the observer's.
+// `asa serve` serves dist/*.html and dist/assets/*; assets are addressed from the root because
+// the pages live at `/`, `/experimenter` and `/observer`.
+export default defineConfig({
+  base: "/",
+  build: {
+    outDir: "dist",
+    emptyOutDir: true,
+    // three.js alone is ~700 kB; it is one file the headset caches, not a problem to warn about.
+    chunkSizeWarningLimit: 1500,
+    rollupOptions: {
+      input: {
+        index: "index.html",
+        experimenter: "experimenter.html",
+        observer: "observer.html",
+      },
+    },
+  },
+  test: {
+    include: ["src/**/*.test.ts"],
+  },
+});
