@@ -13,10 +13,12 @@ run: setup
 	cargo run --release --locked -p asa-server --bin asa -- serve $(ARGS)
 
 ## make test: the whole test suite (Rust unit, property, smoke and cross-component tests;
-## the web client's tests and build).
+## the web client's tests and build; the browser tests: headless Chromium with an emulated
+## Quest 3 against a real `asa serve`, screenshots in artifacts/browser/).
 test: setup
 	cargo test --workspace --locked
-	cd client_web && npm test && npm run --silent build
+	cargo build --locked -p asa-server --bin asa
+	cd client_web && npm test && npm run --silent build && npm run --silent test:browser
 
 setup:
 	@mkdir -p -m 700 "$(XDG_RUNTIME_DIR)"

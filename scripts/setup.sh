@@ -7,7 +7,8 @@
 #   mujoco    libmujoco.so from the PyPI `mujoco` wheel, at the version mujoco-rs binds
 #   npm       client_web's packages, from its committed lockfile
 #   venv      a Python virtual environment for interop tests (requirements-interop.txt)
-# Usage: scripts/setup.sh [apt|mujoco|npm|venv ...]   (no argument: all of them)
+#   vuer      the official Vuer web client (from the PyPI `vuer` wheel) for the browser tests
+# Usage: scripts/setup.sh [apt|mujoco|npm|venv|vuer ...]   (no argument: all of them)
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$root"
@@ -19,6 +20,7 @@ APT_PACKAGES=(
   mesa-vulkan-drivers libvulkan1          # wgpu on CPU: Vulkan through lavapipe
   libegl1 libegl-mesa0 libgl1-mesa-dri    # wgpu's GL fallback
   curl                                    # TLS checks of `asa serve` in the tests
+  chromium                                # the browser tests (driven by playwright-core)
 )
 
 step_apt() {
@@ -97,11 +99,44 @@ step_venv() {
   echo "$sha" >"$stamp"
 }
 
+# The official Vuer client ships only inside the Python package: take its client_build/ out of
+# the wheel (no dependencies installed) for the browser tests to serve.
+VUER_VERSION=0.1.6
+step_vuer() {
+  local dest=client_web/.cache/vuer-$VUER_VERSION
+  [ -f "$dest/client_build/index.html" ] && return 0
+  log "vuer: fetching the client bundle of vuer $VUER_VERSION from its PyPI wheel"
+  local tmp
+  tmp=$(mktemp -d)
+  python3 -m pip download --quiet --no-deps "vuer==$VUER_VERSION" -d "$tmp" --only-binary=:all:
+  rm -rf "$dest"
+  mkdir -p "$dest"
+  python3 - "$tmp" "$dest" "$VUER_VERSION" <<'PY'
+import glob, os, sys, zipfile
+tmp, dest, version = sys.argv[1:]
+wheels = glob.glob(f"{tmp}/vuer-{version}-*.whl")
+if not wheels:
+    sys.exit(f"no vuer {version} wheel downloaded")
+prefix = "vuer/client_build/"
+with zipfile.ZipFile(wheels[0]) as z:
+    for name in z.namelist():
+        rel = name[len("vuer/"):]
+        if not name.startswith(prefix) or name.endswith("/") or ".." in rel.split("/"):
+            continue
+        out = os.path.join(dest, rel)
+        os.makedirs(os.path.dirname(out), exist_ok=True)
+        with z.open(name) as src, open(out, "wb") as f:
+            f.write(src.read())
+PY
+  rm -rf "$tmp"
+  [ -f "$dest/client_build/index.html" ] || { log "vuer: no client_build/index.html in the wheel"; exit 1; }
+}
+
 steps=("$@")
-[ ${#steps[@]} -gt 0 ] || steps=(apt mujoco npm venv)
+[ ${#steps[@]} -gt 0 ] || steps=(apt mujoco npm venv vuer)
 for s in "${steps[@]}"; do
   case "$s" in
-    apt|mujoco|npm|venv) "step_$s" ;;
-    *) log "unknown step '$s' (expected apt, mujoco, npm or venv)"; exit 2 ;;
+    apt|mujoco|npm|venv|vuer) "step_$s" ;;
+    *) log "unknown step '$s' (expected apt, mujoco, npm, venv or vuer)"; exit 2 ;;
   esac
 done

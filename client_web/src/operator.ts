@@ -37,7 +37,7 @@ const debug = {
   xr: false,
   desktop: false,
   sent: { head: 0, controllers: 0, hands: 0, dropped: 0 },
-  camera: { received: 0, shown: 0, skipped: 0, stereo: false },
+  camera: { received: 0, shown: 0, skipped: 0, stereo: false, visible: false },
   xrFrames: 0,
   hud: "",
   status: null as Status | null,
@@ -126,6 +126,7 @@ class CameraPlanes {
       const hasImage = m.material.map?.image != null && this.keys[layer] !== null;
       m.visible = hasImage && (layer === 0 ? !this.stereo : this.stereo);
     });
+    debug.camera.visible = this.group.visible && this.meshes.some((m) => m.visible);
   }
 
   remove(keys: string[]): void {
@@ -143,6 +144,8 @@ const hudCanvas = document.createElement("canvas");
 hudCanvas.width = 1024;
 hudCanvas.height = 320;
 hudCanvas.id = "hud-canvas";
+hudCanvas.style.display = "none"; // in the DOM only so that it can be read back (tests, debugging)
+document.body.appendChild(hudCanvas);
 const hudCtx = hudCanvas.getContext("2d");
 const hudTexture = new THREE.CanvasTexture(hudCanvas);
 hudTexture.colorSpace = THREE.SRGBColorSpace;
@@ -212,6 +215,7 @@ function updateHud() {
   const model = hudModel({ conn: link?.state ?? "connecting", status, rttMs, cameraFps: planes.meter.rate() });
   // Blind protocol: nothing of the robot's view while the experimenter sets the scene up.
   planes.group.visible = !model.blind;
+  debug.camera.visible = planes.group.visible && debug.camera.shown > 0;
   const text = hudText(model);
   debug.hud = text;
   if (text === lastHud || !hudCtx) return;

@@ -68,13 +68,14 @@ export async function waitFor(what, probe, ms = 20000, everyMs = 100) {
 
 /** A running `asa serve`. */
 export class Server {
-  static async start() {
+  /** `cameraFps` 0 renders no camera at all (the cheapest server, for pose-only tests). */
+  static async start({ cameraFps = 2 } = {}) {
     const port = await freePort();
     const token = `browser-test-${Math.random().toString(16).slice(2, 10)}`;
     const data = fs.mkdtempSync(path.join(os.tmpdir(), "asa-browser-"));
     const runtime = process.env.XDG_RUNTIME_DIR ?? path.join(os.tmpdir(), `asa-runtime-${process.getuid?.() ?? 0}`);
     fs.mkdirSync(runtime, { recursive: true, mode: 0o700 });
-    const args = ["serve", "--no-tls", "--bind", "127.0.0.1", "--port", String(port), "--token", token, "--camera-fps", "2", "--data", data, "--log", "warn"];
+    const args = ["serve", "--no-tls", "--bind", "127.0.0.1", "--port", String(port), "--token", token, "--camera-fps", String(cameraFps), "--data", data, "--log", "warn"];
     const proc = spawn(asaBinary(), args, { stdio: ["ignore", "pipe", "pipe"], env: { ...process.env, XDG_RUNTIME_DIR: runtime } });
     const s = new Server(proc, port, token, data);
     proc.stdout.on("data", (d) => (s.log += d));

@@ -98,13 +98,9 @@ fn refused(code: StatusCode) -> Response {
 /// cookie. Without a built client it says how to build one instead of failing.
 pub async fn page(dist: &Path, which: Page, token: &str) -> Response {
     let html = read(dist.join(which.file())).await.unwrap_or_else(|| NOT_BUILT.as_bytes().to_vec());
-    let mut resp = (
-        [(header::CONTENT_TYPE, "text/html; charset=utf-8"), (header::CACHE_CONTROL, "no-cache")],
-        html,
-    )
+    let mut resp = ([(header::CONTENT_TYPE, "text/html; charset=utf-8"), (header::CACHE_CONTROL, "no-cache")], html)
         .into_response();
-    if let Ok(v) = HeaderValue::from_str(&format!("{COOKIE}={}; Path=/assets; HttpOnly; SameSite=Strict", hex(token)))
-    {
+    if let Ok(v) = HeaderValue::from_str(&format!("{COOKIE}={}; Path=/assets; HttpOnly; SameSite=Strict", hex(token))) {
         resp.headers_mut().insert(header::SET_COOKIE, v);
     }
     resp
@@ -128,7 +124,10 @@ async fn asset(
     match read(file.clone()).await {
         // Vite names assets by content hash, so a name never changes meaning: cache for good.
         Some(bytes) => (
-            [(header::CONTENT_TYPE, content_type(&file)), (header::CACHE_CONTROL, "private, max-age=31536000, immutable")],
+            [
+                (header::CONTENT_TYPE, content_type(&file)),
+                (header::CACHE_CONTROL, "private, max-age=31536000, immutable"),
+            ],
             bytes,
         )
             .into_response(),

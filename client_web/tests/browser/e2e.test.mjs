@@ -1,0 +1,220 @@
+// The browser tests: ASA's pages and the official Vuer client against a real `asa serve`, in
+// headless Chromium with an emulated Meta Quest 3 (IWER). Run by `npm run test:browser`
+// (and so by `make test`). Screenshots go to artifacts/browser/.
+//
+// Mapping checked (DESIGN.md, server/src/teleop/mapping.rs): with squeeze held, a controller
+// moved 10 cm forward (WebXR −z) moves the end-effector +10 cm along the robot's x, and 5 cm up
+// (+y) moves it +5 cm along z, in the base frame.
+import assert from "node:assert/strict";
+import fs from "node:fs";
+import { after, before, describe, test } from "node:test";
+import { Server, fmt, launchBrowser, near, saveArtifact, staticServer, sub, vuerClientDir, waitFor, xrPage } from "./harness.mjs";
+
+/** How close the end-effector must come to the commanded displacement (m). */
+const TOL = 0.015;
+const MOVE = [0.1, 0, 0.05]; // expected EE displacement in the base frame
+
+let server;
+let browser;
+
+before(async () => {
+  [server, browser] = await Promise.all([Server.start(), launchBrowser()]);
+});
+
+after(async () => {
+  await browser?.close();
+  await server?.stop();
+});
+
+const rightEe = (st) => st.robot.end_effectors.right.position;
+const operators = (st) => st.clients.filter((c) => c.role === "operator");
+
+/**
+ * The operator's drill on the emulated headset: squeeze the right grip, move the controller
+ * 10 cm forward and 5 cm up, and see the right end-effector follow; release. Returns the
+ * displacement seen.
+ */
+async function clutchAndMove(server, page) {
+  await page.evaluate(() => window.xrDevice.controllers.right.updateButtonValue("squeeze", 1));
+  await server.waitStatus("the right clutch to engage", (st) => st.robot.clutch[1] === true);
+  // Engaging holds the hand where it is; that pose, once the arm has settled, is the origin.
+  const p0 = await settledEe(server);
+  await page.evaluate(() => {
+    const p = window.xrDevice.controllers.right.position;
+    p.set(p.x, p.y + 0.05, p.z - 0.1);
+  });
+  const moved = await server.waitStatus(
+    `the right end-effector to move by ${fmt(MOVE)} from ${fmt(p0)}`,
+    (st) => st.robot.clutch[1] && near(sub(rightEe(st), p0), MOVE, TOL),
+    30000,
+  );
+  await page.evaluate(() => window.xrDevice.controllers.right.updateButtonValue("squeeze", 0));
+  await server.waitStatus("the right clutch to release", (st) => st.robot.clutch[1] === false);
+  // Released: the hand holds (no drift back, no follow).
+  await page.evaluate(() => {
+    const p = window.xrDevice.controllers.right.position;
+    p.set(p.x, p.y, p.z + 0.1);
+  });
+  const held = await settledEe(server);
+  assert.ok(near(sub(held, p0), MOVE, TOL), `the released hand did not hold: ${fmt(sub(held, p0))}`);
+  return sub(rightEe(moved), p0);
+}
+
+/** The right end-effector once it has moved less than 2 mm over 0.4 s. */
+async function settledEe(server) {
+  let prev = rightEe(await server.status());
+  return waitFor("the right end-effector to settle", async () => {
+    await new Promise((r) => setTimeout(r, 400));
+    const now = rightEe(await server.status());
+    const still = near(sub(now, prev), [0, 0, 0], 0.002);
+    prev = now;
+    return still ? now : false;
+  }, 10000, 0);
+}
+
+describe("ASA's operator page on an emulated Quest 3", () => {
+  let page;
+
+  test("the pages and their assets need the token", async () => {
+    for (const p of ["/", "/experimenter", "/observer", "/api/status"]) {
+      assert.equal((await fetch(`${server.base}${p}`)).status, 401, p);
+      assert.equal((await fetch(`${server.base}${p}?token=wrong-token`)).status, 403, p);
+    }
+    const html = await (await fetch(server.url("/"))).text();
+    const asset = html.match(/\/assets\/[^"]+\.js/)?.[0];
+    assert.ok(asset, "the operator page names its script");
+    assert.equal((await fetch(`${server.base}${asset}`)).status, 401, "an asset without token or cookie");
+    assert.equal((await fetch(server.url(asset))).status, 200);
+  });
+
+  test("enters VR and streams head, controllers and gamepads", async () => {
+    page = await xrPage(browser);
+    await page.goto(server.url("/"));
+    await waitFor("the operator socket to open", () => page.evaluate(() => window.__asa?.conn === "open"));
+    await page.locator("#enter-vr").click({ timeout: 10000 });
+    await waitFor("XR frames to stream poses", () => page.evaluate(() => window.__asa.xr && window.__asa.sent.controllers > 3 && window.__asa.sent.head > 3));
+    const st = await server.waitStatus("operator input at the server", (s) => s.rates.operator_input_hz > 0 && operators(s).some((c) => c.messages > 3));
+    const op = operators(st)[0];
+    assert.equal(op.dropped, 0, "the server dropped none of the page's messages as malformed");
+  });
+
+  test("with squeeze held the right end-effector follows the controller", async () => {
+    const d = await clutchAndMove(server, page);
+    console.log(`# ASA client: end-effector moved ${fmt(d)} for ${fmt(MOVE)}`);
+  });
+
+  test("the HUD shows the clutch, and A marks a sub-task", async () => {
+    await page.evaluate(() => window.xrDevice.controllers.right.updateButtonValue("squeeze", 1));
+    await waitFor("the HUD to show the right clutch on", () => page.evaluate(() => window.__asa.hud.includes("R on")));
+    await page.evaluate(() => window.xrDevice.controllers.right.updateButtonValue("squeeze", 0));
+    await waitFor("the HUD to show the right clutch off", () => page.evaluate(() => window.__asa.hud.includes("R off")));
+
+    const before = (await server.status()).episode.subtask_marks;
+    await page.evaluate(() => window.xrDevice.controllers.right.updateButtonValue("a-button", 1));
+    await server.waitStatus("a sub-task mark", (st) => st.episode.subtask_marks === before + 1);
+    // One press, one mark: holding A for more frames does not repeat it.
+    const sent = await page.evaluate(() => window.__asa.sent.controllers);
+    await waitFor("more frames with A held", () => page.evaluate((n) => window.__asa.sent.controllers >= n + 10, sent));
+    await server.waitStatus("the server to take those frames", () => true);
+    assert.equal((await server.status()).episode.subtask_marks, before + 1);
+    await page.evaluate(() => window.xrDevice.controllers.right.updateButtonValue("a-button", 0));
+  });
+
+  test("the camera plane shows the robot's frames; HUD screenshot saved", async () => {
+    const cam = await waitFor("two camera frames on the plane", () =>
+      page.evaluate(() => (window.__asa.camera.shown >= 2 && window.__asa.camera.visible ? window.__asa.camera : false)),
+    );
+    assert.equal(cam.stereo, false, "the server sends one image for both eyes");
+    const hud = await page.evaluate(() => window.__asa.hud);
+    assert.match(hud, /connected/);
+    assert.match(hud, /in→cmd [\d.]+ ms/, "the HUD shows latency in ms");
+    assert.match(hud, /IDLE|PROMPT|READY|RUNNING/, "the HUD shows the episode state");
+    const view = saveArtifact("operator-xr-view.png", await page.screenshot());
+    const png = await page.evaluate(() => document.getElementById("hud-canvas").toDataURL("image/png"));
+    const file = saveArtifact("operator-hud.png", Buffer.from(png.split(",")[1], "base64"));
+    assert.ok(fs.statSync(file).size > 2000 && fs.statSync(view).size > 2000);
+    console.log(`# screenshots: ${view}, ${file}`);
+    assert.deepEqual(page.errors.filter((e) => !/favicon|status of 404/.test(e)), [], "no page errors");
+    await page.context().close();
+    await server.waitStatus("the operator seat to be free", (st) => operators(st).length === 0);
+  });
+});
+
+describe("the official Vuer client (0.1.6) against asa serve", () => {
+  test("its controller data arrives and drives the robot", async (t) => {
+    assert.ok(fs.existsSync(`${vuerClientDir}/index.html`), `no Vuer client at ${vuerClientDir}: run scripts/setup.sh vuer`);
+    // Its own server without a camera, and a small window: the official client is heavy
+    // (React, and a texture upload per camera frame), and on two cores its XR loop must still
+    // beat the server's 250 ms deadman or every gap re-engages the clutch.
+    const server = await Server.start({ cameraFps: 0 });
+    t.after(() => server.stop());
+    const { server: files, port } = await staticServer(vuerClientDir);
+    t.after(() => files.close());
+    const page = await xrPage(browser, { viewport: { width: 320, height: 240 } });
+    t.after(() => page.context().close());
+    const ws = encodeURIComponent(`ws://127.0.0.1:${server.port}/?token=${server.token}`);
+    await page.goto(`http://127.0.0.1:${port}/?ws=${ws}`);
+    // Without ?role= the first client takes the free operator seat.
+    await server.waitStatus("the Vuer client to connect as the operator", (st) => operators(st).length === 1, 30000);
+    // Its own overlay covers the button in a small window: click it as a script would.
+    const enter = page.getByText("Virtual Reality").first();
+    await enter.waitFor({ timeout: 20000 });
+    await enter.evaluate((b) => b.click());
+    await server.waitStatus("its poses at the server", (st) => st.rates.operator_input_hz > 0 && operators(st)[0].messages > 10, 30000);
+    const d = await clutchAndMove(server, page);
+    console.log(`# Vuer client: end-effector moved ${fmt(d)} for ${fmt(MOVE)}`);
+    saveArtifact("vuer-client-xr-view.png", await page.screenshot());
+  });
+});
+
+describe("the experimenter's and the observer's pages", () => {
+  test("the experimenter sees camera, telemetry and counts; buttons reach the episode API", async () => {
+    const page = await xrPage(browser, { viewport: { width: 1200, height: 900 } });
+    await page.goto(server.url("/experimenter"));
+    await waitFor("a camera frame on the experimenter's page", () => page.evaluate(() => window.__asa.camera.shown >= 1));
+    await waitFor("telemetry from /api/status", () => page.evaluate(() => window.__asa.polls >= 2));
+    // It joins as the experimenter, never in the operator's seat (which is free now).
+    const st = await server.waitStatus("an experimenter client", (s) => s.clients.some((c) => c.role === "experimenter"));
+    assert.equal(operators(st).length, 0, "the experimenter's socket took the operator seat");
+    assert.match(await page.locator("#telemetry").innerText(), /control\s+\d+ Hz/);
+
+    // Next: the server either starts a set-up (prompt) or says it has no episode API yet;
+    // either way the page shows the answer and stays up.
+    await page.getByRole("button", { name: "Next" }).click();
+    const action = await waitFor("the answer to Next", () => page.evaluate(() => window.__asa.actions[0]));
+    const message = await page.locator("#message").innerText();
+    if (action.status === 200) {
+      assert.equal(action.body.state, "prompt", JSON.stringify(action.body));
+      await waitFor("the prompt in plain words", async () => (await page.locator("#prompt").innerText()).length > 10);
+      await waitFor("the counts table", async () => (await page.locator("#counts tbody tr").count()) > 0);
+    } else if (action.status === 404) {
+      assert.match(message, /no such action/);
+    } else {
+      assert.equal(action.status, 409, JSON.stringify(action));
+      assert.match(message, /not now/);
+    }
+    saveArtifact("experimenter.png", await page.screenshot({ fullPage: true }));
+
+    // Soft stop, from any role: engaged at the server when it has the API.
+    await page.getByRole("button", { name: "SOFT STOP" }).click();
+    const stop = await waitFor("the answer to soft stop", () => page.evaluate(() => window.__asa.actions[1]));
+    if (stop.status === 200) {
+      await server.waitStatus("the soft stop", (s) => s.episode.soft_stop === true);
+    } else {
+      assert.equal(stop.status, 404, JSON.stringify(stop));
+    }
+    assert.deepEqual(page.errors.filter((e) => !/favicon|status of 40[49]/.test(e)), [], "no page errors");
+    await page.context().close();
+  });
+
+  test("the observer sees camera and state, read-only", async () => {
+    const page = await xrPage(browser, { viewport: { width: 1000, height: 700 } });
+    await page.goto(server.url("/observer"));
+    await waitFor("a camera frame on the observer's page", () => page.evaluate(() => window.__asa.camera.shown >= 1));
+    await server.waitStatus("an observer client", (s) => s.clients.some((c) => c.role === "observer"));
+    await waitFor("the episode state", async () => (await page.locator("#state").innerText()) !== "—");
+    assert.equal(await page.locator("button").count(), 0, "the observer's page has no controls");
+    saveArtifact("observer.png", await page.screenshot({ fullPage: true }));
+    await page.context().close();
+  });
+});
