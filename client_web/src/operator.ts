@@ -172,6 +172,7 @@ scene.add(deskMarkers.left, deskMarkers.right);
 // ------------------------------------------------------------------------------- server links
 
 let status: Status | null = null;
+let connState: ConnState = "connecting";
 let rttMs: number | null = null;
 let lastHud = "";
 
@@ -188,6 +189,8 @@ function pulse(side: "left" | "right", p: Pulse | undefined) {
 const link = new Link(socketUrl(page, "operator"), {
   onOpen: (l) => l.send(encodeInit({ pkg: "asa-client-web", pkgVersion: "0.1.0", userAgent: navigator.userAgent })),
   onState: (s) => {
+    // Called from the constructor too, before `link` is assigned: keep the state here.
+    connState = s;
     debug.conn = s;
     const conn = $("conn");
     if (conn) conn.textContent = s === "open" ? "connected" : s === "refused" ? "refused: is another operator connected?" : `${s}…`;
@@ -212,7 +215,7 @@ pollStatus(page, 300, (s, rtt) => {
 });
 
 function updateHud() {
-  const model = hudModel({ conn: link?.state ?? "connecting", status, rttMs, cameraFps: planes.meter.rate() });
+  const model = hudModel({ conn: connState, status, rttMs, cameraFps: planes.meter.rate() });
   // Blind protocol: nothing of the robot's view while the experimenter sets the scene up.
   planes.group.visible = !model.blind;
   debug.camera.visible = planes.group.visible && debug.camera.shown > 0;

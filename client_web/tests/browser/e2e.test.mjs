@@ -13,6 +13,7 @@ import { Server, fmt, launchBrowser, near, saveArtifact, staticServer, sub, vuer
 /** How close the end-effector must come to the commanded displacement (m). */
 const TOL = 0.015;
 const MOVE = [0.1, 0, 0.05]; // expected EE displacement in the base frame
+const STEPS = 10;
 
 let server;
 let browser;
@@ -39,10 +40,17 @@ async function clutchAndMove(server, page) {
   await server.waitStatus("the right clutch to engage", (st) => st.robot.clutch[1] === true);
   // Engaging holds the hand where it is; that pose, once the arm has settled, is the origin.
   const p0 = await settledEe(server);
-  await page.evaluate(() => {
-    const p = window.xrDevice.controllers.right.position;
-    p.set(p.x, p.y + 0.05, p.z - 0.1);
-  });
+  // In ten steps, each seen by the server before the next: a stall of the emulated XR loop
+  // past the server's 250 ms deadman releases the clutch, and the motion made during it is
+  // (rightly) never replayed; stepping bounds that loss to one step, within TOL.
+  for (let i = 0; i < STEPS; i++) {
+    const before = operators(await server.status())[0]?.messages ?? 0;
+    await page.evaluate(([dy, dz]) => {
+      const p = window.xrDevice.controllers.right.position;
+      p.set(p.x, p.y + dy, p.z + dz);
+    }, [MOVE[2] / STEPS, -MOVE[0] / STEPS]);
+    await server.waitStatus("the step to reach the server", (st) => (operators(st)[0]?.messages ?? 0) >= before + 6);
+  }
   const moved = await server.waitStatus(
     `the right end-effector to move by ${fmt(MOVE)} from ${fmt(p0)}`,
     (st) => st.robot.clutch[1] && near(sub(rightEe(st), p0), MOVE, TOL),
@@ -135,7 +143,62 @@ describe("ASA's operator page on an emulated Quest 3", () => {
     assert.ok(fs.statSync(file).size > 2000 && fs.statSync(view).size > 2000);
     console.log(`# screenshots: ${view}, ${file}`);
     assert.deepEqual(page.errors.filter((e) => !/favicon|status of 404/.test(e)), [], "no page errors");
+  });
+
+  test("tracked hands stream as HAND_MOVE and the server accepts them", async () => {
+    const before = operators(await server.status())[0];
+    await page.evaluate(() => (window.xrDevice.primaryInputMode = "hand"));
+    await waitFor("hand frames from the page", () => page.evaluate(() => window.__asa.sent.hands > 10));
+    const st = await server.waitStatus("the hand frames at the server", (s) => operators(s)[0]?.messages > before.messages + 20);
+    assert.equal(operators(st)[0].dropped, before.dropped, "the server dropped none of the 25-joint hand messages");
+    await page.evaluate(() => (window.xrDevice.primaryInputMode = "controller"));
+  });
+
+  test("the view blanks while the episode keeps the operator blind", async () => {
+    // The episode workflow's `episode.blind` (the documented /api/status contract), added to
+    // the real server's answers on their way to the page.
+    let blind = true;
+    await page.route("**/api/status*", async (route) => {
+      const res = await route.fetch();
+      const st = await res.json();
+      st.episode = { ...st.episode, state: "prompt", blind, prompt: "Place the croissant on the LEFT side of the table" };
+      await route.fulfill({ response: res, json: st });
+    });
+    await waitFor("the camera plane to hide", () => page.evaluate(() => !window.__asa.camera.visible && window.__asa.hud.includes("BLIND")));
+    const hud = await page.evaluate(() => window.__asa.hud);
+    assert.doesNotMatch(hud, /LEFT|croissant/, "the HUD never shows the set-up to the operator");
+    saveArtifact("operator-blind.png", await page.screenshot());
+    blind = false;
+    await waitFor("the camera plane to come back", () => page.evaluate(() => window.__asa.camera.visible));
+    await page.unroute("**/api/status*");
     await page.context().close();
+    await server.waitStatus("the operator seat to be free", (st) => operators(st).length === 0);
+  });
+
+  test("without WebXR, mouse and keyboard stand in for the headset", async () => {
+    const context = await browser.newContext({ viewport: { width: 640, height: 400 } });
+    const page = await context.newPage();
+    try {
+      await page.goto(server.url("/"));
+      await waitFor("the operator socket to open", () => page.evaluate(() => window.__asa?.conn === "open"));
+      assert.equal(await page.locator("#enter-vr").isVisible(), false, "no Enter VR without immersive-vr");
+      await page.locator("#desktop-control").click();
+      await server.waitStatus("desktop poses at the server", (st) => st.rates.operator_input_hz > 0 && operators(st).length === 1);
+      await page.keyboard.down("KeyG");
+      await server.waitStatus("the right clutch to engage", (st) => st.robot.clutch[1] === true);
+      const p0 = await settledEe(server);
+      await page.keyboard.down("KeyI"); // forward, at 0.25 m/s while held
+      await server.waitStatus("the hand to move forward", (st) => rightEe(st)[0] - p0[0] > 0.03, 20000);
+      await page.keyboard.up("KeyI");
+      const d = sub(await settledEe(server), p0);
+      await page.keyboard.up("KeyG");
+      await server.waitStatus("the right clutch to release", (st) => st.robot.clutch[1] === false);
+      // Forward only (the twin's arm sags a little under gravity as it reaches out: 3 cm in z).
+      assert.ok(d[0] > 0.03 && d[0] < 0.3 && Math.abs(d[1]) < TOL && Math.abs(d[2]) < 0.03, `forward only: ${fmt(d)}`);
+      console.log(`# desktop: end-effector moved ${fmt(d)} forward`);
+    } finally {
+      await context.close();
+    }
     await server.waitStatus("the operator seat to be free", (st) => operators(st).length === 0);
   });
 });
@@ -205,6 +268,51 @@ describe("the experimenter's and the observer's pages", () => {
     }
     assert.deepEqual(page.errors.filter((e) => !/favicon|status of 40[49]/.test(e)), [], "no page errors");
     await page.context().close();
+  });
+
+  test("the experimenter's page follows the episode API's contract (mocked answers)", async () => {
+    // The lead's documented contract: POST /api/episode/<action> answers the new episode or
+    // 409 {error}; /api/status's episode carries prompt, config, counts, recording, ...
+    const page = await xrPage(browser, { viewport: { width: 1200, height: 900 } });
+    const episode = {
+      state: "prompt", task: "croissant_search", config: "left", blind: true, recording: false, elapsed_s: null,
+      prompt: "Place the croissant on the LEFT side of the table", subtask_index: null, subtask_instruction: null, subtask_marks: 0,
+      counts: { left: { done: 2, target: 0.5 }, right: { done: 1, target: 0.5 } }, last: { file: "ep-0003.mcap", outcome: "success" },
+      recorder: { dropped: 0, queued: 1, bytes_written: 12_500_000, disk_free_bytes: 80_000_000_000 }, error: null,
+    };
+    await page.route("**/api/status*", async (route) => {
+      const res = await route.fetch();
+      const st = await res.json();
+      await route.fulfill({ response: res, json: { ...st, episode: { ...st.episode, ...episode } } });
+    });
+    const posted = [];
+    await page.route("**/api/episode/*", async (route) => {
+      const action = new URL(route.request().url()).pathname.split("/").pop();
+      posted.push({ action, body: route.request().postDataJSON() });
+      if (action === "start") await route.fulfill({ status: 409, json: { error: "not ready: press Ready first" } });
+      else await route.fulfill({ json: { ...episode, state: action === "ready" ? "ready" : episode.state } });
+    });
+    try {
+      await page.goto(server.url("/experimenter"));
+      await waitFor("the prompt in plain words", async () => (await page.locator("#prompt").innerText()) === episode.prompt);
+      assert.equal(await page.locator("#config").innerText(), "left");
+      assert.equal(await page.locator("#blind").isVisible(), true);
+      await waitFor("Ready highlighted as the next step", () => page.locator('button[data-action="ready"].expected').count());
+      const counts = await page.locator("#counts tbody").innerText();
+      assert.match(counts, /left\s+2\s+67 %\s+50 %/);
+      assert.match(counts, /right\s+1\s+33 %\s+50 %/);
+      assert.match(await page.locator("#telemetry").innerText(), /disk free\s+80 GB/);
+      assert.match(await page.locator("#last").innerText(), /success → ep-0003\.mcap/);
+
+      await page.getByRole("button", { name: "Start" }).click();
+      await waitFor("the 409's reason on the page", async () => /not now — not ready: press Ready first/.test(await page.locator("#message").innerText()));
+      await page.getByRole("button", { name: "End: failure" }).click();
+      await waitFor("the end posted", () => posted.find((p) => p.action === "end"));
+      assert.deepEqual(posted.find((p) => p.action === "end").body, { outcome: "failure" });
+      saveArtifact("experimenter-episode.png", await page.screenshot({ fullPage: true }));
+    } finally {
+      await page.context().close();
+    }
   });
 
   test("the observer sees camera and state, read-only", async () => {

@@ -106,12 +106,21 @@ export class Server {
     return res.json();
   }
 
-  /** Waits until `pred(status)` holds; returns that status. */
-  waitStatus(what, pred, ms = 20000) {
-    return waitFor(what, async () => {
-      const st = await this.status();
-      return pred(st) ? st : false;
-    }, ms, 150);
+  /**
+   * Waits until `pred(status)` holds; returns that status. On a time-out the error shows
+   * `show(last status)` (by default the robot's clutch, right hand and input rate).
+   */
+  async waitStatus(what, pred, ms = 20000, show = summary) {
+    let last = null;
+    try {
+      return await waitFor(what, async () => {
+        const st = await this.status();
+        last = st;
+        return pred(st) ? st : false;
+      }, ms, 150);
+    } catch (e) {
+      throw new Error(`${e.message}\n  last status: ${last ? show(last) : "none"}\n  server log: ${this.log.slice(-1500)}`);
+    }
   }
 
   async stop() {
@@ -175,6 +184,18 @@ export function staticServer(dir) {
     fs.createReadStream(file).pipe(res);
   });
   return new Promise((resolve) => server.listen(0, "127.0.0.1", () => resolve({ server, port: server.address().port })));
+}
+
+function summary(st) {
+  const op = st.clients?.find((c) => c.role === "operator");
+  return JSON.stringify({
+    clutch: st.robot?.clutch,
+    right: st.robot?.end_effectors?.right?.position?.map((x) => +x.toFixed(4)),
+    input_hz: st.rates?.operator_input_hz,
+    control_hz: st.rates?.control_hz,
+    operator: op && { messages: op.messages, dropped: op.dropped },
+    episode: st.episode,
+  });
 }
 
 export function sub(a, b) {
