@@ -39,6 +39,8 @@ const debug = {
   sent: { head: 0, controllers: 0, hands: 0, dropped: 0 },
   camera: { received: 0, shown: 0, skipped: 0, stereo: false, visible: false },
   xrFrames: 0,
+  /** Gaps between frames longer than the server's 250 ms deadman (each releases the clutches). */
+  longGaps: 0,
   hud: "",
   status: null as Status | null,
 };
@@ -294,6 +296,7 @@ function jointPoses(frame: XRFrame, hand: XRHand, ref: XRReferenceSpace, out: Fl
 // --------------------------------------------------------------------------------- desktop mode
 
 const rig = new DesktopRig();
+(debug as typeof debug & { rig: DesktopRig }).rig = rig;
 let desktopOn = false;
 
 function setDesktop(on: boolean) {
@@ -380,6 +383,7 @@ async function setupXr() {
 void setupXr();
 
 renderer.setAnimationLoop((time, frame) => {
+  if ((frame || desktopOn) && time - lastFrameMs > 250) debug.longGaps++;
   if (frame) {
     streamXr(frame);
   } else {

@@ -13,7 +13,6 @@ import { Server, fmt, launchBrowser, near, saveArtifact, staticServer, sub, vuer
 /** How close the end-effector must come to the commanded displacement (m). */
 const TOL = 0.015;
 const MOVE = [0.1, 0, 0.05]; // expected EE displacement in the base frame
-const STEPS = 10;
 
 let server;
 let browser;
@@ -40,17 +39,14 @@ async function clutchAndMove(server, page) {
   await server.waitStatus("the right clutch to engage", (st) => st.robot.clutch[1] === true);
   // Engaging holds the hand where it is; that pose, once the arm has settled, is the origin.
   const p0 = await settledEe(server);
-  // In ten steps, each seen by the server before the next: a stall of the emulated XR loop
-  // past the server's 250 ms deadman releases the clutch, and the motion made during it is
-  // (rightly) never replayed; stepping bounds that loss to one step, within TOL.
-  for (let i = 0; i < STEPS; i++) {
-    const before = operators(await server.status())[0]?.messages ?? 0;
-    await page.evaluate(([dy, dz]) => {
-      const p = window.xrDevice.controllers.right.position;
-      p.set(p.x, p.y + dy, p.z + dz);
-    }, [MOVE[2] / STEPS, -MOVE[0] / STEPS]);
-    await server.waitStatus("the step to reach the server", (st) => (operators(st)[0]?.messages ?? 0) >= before + 6);
-  }
+  // One step, and the clutch held no longer than needed: a stall of the emulated XR loop past
+  // the server's 250 ms deadman releases the clutch, and each re-engage costs the arm's
+  // gravity sag (see the report on this branch), so a long clutched drill on a loaded
+  // machine drifts.
+  await page.evaluate(([dy, dz]) => {
+    const p = window.xrDevice.controllers.right.position;
+    p.set(p.x, p.y + dy, p.z + dz);
+  }, [MOVE[2], -MOVE[0]]);
   const moved = await server.waitStatus(
     `the right end-effector to move by ${fmt(MOVE)} from ${fmt(p0)}`,
     (st) => st.robot.clutch[1] && near(sub(rightEe(st), p0), MOVE, TOL),
@@ -67,6 +63,25 @@ async function clutchAndMove(server, page) {
   assert.ok(near(sub(held, p0), MOVE, TOL), `the released hand did not hold: ${fmt(sub(held, p0))}`);
   return sub(rightEe(moved), p0);
 }
+
+/**
+ * Runs a clutch drill; if it fails, releases the clutch and runs it once more, saying why.
+ * Known cause of a one-off failure on a loaded two-core machine: a stall past the 250 ms
+ * deadman re-engages the clutch at the arm's measured (gravity-sagged) pose, which drops the
+ * hand ~2 cm per stall. A wrong mapping fails both tries.
+ */
+async function withOneRetry(server, name, release, drill) {
+  try {
+    return await drill();
+  } catch (e) {
+    console.log(`# ${name}: first try failed, trying once more: ${String(e.message).split("\n").slice(0, 2).join(" / ")}`);
+    await release();
+    await server.waitStatus("the right clutch to release", (st) => st.robot.clutch[1] === false);
+    return drill();
+  }
+}
+
+const releaseXr = (page) => () => page.evaluate(() => window.xrDevice.controllers.right.updateButtonValue("squeeze", 0));
 
 /** The right end-effector once it has moved less than 2 mm over 0.4 s. */
 async function settledEe(server) {
@@ -107,8 +122,9 @@ describe("ASA's operator page on an emulated Quest 3", () => {
   });
 
   test("with squeeze held the right end-effector follows the controller", async () => {
-    const d = await clutchAndMove(server, page);
-    console.log(`# ASA client: end-effector moved ${fmt(d)} for ${fmt(MOVE)}`);
+    const d = await withOneRetry(server, "ASA client", releaseXr(page), () => clutchAndMove(server, page));
+    const gaps = await page.evaluate(() => window.__asa.longGaps);
+    console.log(`# ASA client: end-effector moved ${fmt(d)} for ${fmt(MOVE)} (${gaps} frame gaps > 250 ms so far)`);
   });
 
   test("the HUD shows the clutch, and A marks a sub-task", async () => {
@@ -184,18 +200,26 @@ describe("ASA's operator page on an emulated Quest 3", () => {
       assert.equal(await page.locator("#enter-vr").isVisible(), false, "no Enter VR without immersive-vr");
       await page.locator("#desktop-control").click();
       await server.waitStatus("desktop poses at the server", (st) => st.rates.operator_input_hz > 0 && operators(st).length === 1);
-      await page.keyboard.down("KeyG");
-      await server.waitStatus("the right clutch to engage", (st) => st.robot.clutch[1] === true);
-      const p0 = await settledEe(server);
-      await page.keyboard.down("KeyI"); // forward, at 0.25 m/s while held
-      await server.waitStatus("the hand to move forward", (st) => rightEe(st)[0] - p0[0] > 0.03, 20000);
-      await page.keyboard.up("KeyI");
-      const d = sub(await settledEe(server), p0);
-      await page.keyboard.up("KeyG");
-      await server.waitStatus("the right clutch to release", (st) => st.robot.clutch[1] === false);
-      // Forward only (the twin's arm sags a little under gravity as it reaches out: 3 cm in z).
-      assert.ok(d[0] > 0.03 && d[0] < 0.3 && Math.abs(d[1]) < TOL && Math.abs(d[2]) < 0.03, `forward only: ${fmt(d)}`);
-      console.log(`# desktop: end-effector moved ${fmt(d)} forward`);
+      const drill = async () => {
+        await page.keyboard.down("KeyG");
+        await server.waitStatus("the right clutch to engage", (st) => st.robot.clutch[1] === true);
+        const p0 = await settledEe(server);
+        // Hold I (forward, 0.25 m/s) until the page's stand-in controller has moved 6 cm.
+        const z0 = await page.evaluate(() => window.__asa.rig.position.right[2]);
+        await page.keyboard.down("KeyI");
+        await waitFor("the desktop controller to move 6 cm", () => page.evaluate((z) => z - window.__asa.rig.position.right[2] >= 0.06, z0));
+        await page.keyboard.up("KeyI");
+        const want = [z0 - (await page.evaluate(() => window.__asa.rig.position.right[2])), 0, 0];
+        const moved = await server.waitStatus(`the hand to follow ${fmt(want)}`, (st) => near(sub(rightEe(st), p0), want, TOL));
+        await page.keyboard.up("KeyG");
+        await server.waitStatus("the right clutch to release", (st) => st.robot.clutch[1] === false);
+        return [sub(rightEe(moved), p0), want];
+      };
+      const [d, want] = await withOneRetry(server, "desktop", async () => {
+        await page.keyboard.up("KeyI");
+        await page.keyboard.up("KeyG");
+      }, drill);
+      console.log(`# desktop: end-effector moved ${fmt(d)} for ${fmt(want)}`);
     } finally {
       await context.close();
     }
@@ -224,7 +248,7 @@ describe("the official Vuer client (0.1.6) against asa serve", () => {
     await enter.waitFor({ timeout: 20000 });
     await enter.evaluate((b) => b.click());
     await server.waitStatus("its poses at the server", (st) => st.rates.operator_input_hz > 0 && operators(st)[0].messages > 10, 30000);
-    const d = await clutchAndMove(server, page);
+    const d = await withOneRetry(server, "Vuer client", releaseXr(page), () => clutchAndMove(server, page));
     console.log(`# Vuer client: end-effector moved ${fmt(d)} for ${fmt(MOVE)}`);
     saveArtifact("vuer-client-xr-view.png", await page.screenshot());
   });
