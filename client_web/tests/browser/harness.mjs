@@ -66,6 +66,12 @@ export async function waitFor(what, probe, ms = 20000, everyMs = 100) {
   }
 }
 
+/** Servers still running; killed when this process exits, however it exits. */
+const running = new Set();
+process.on("exit", () => {
+  for (const p of running) p.kill("SIGKILL");
+});
+
 /** A running `asa serve`. */
 export class Server {
   /** `cameraFps` 0 renders no camera at all (the cheapest server, for pose-only tests). */
@@ -77,6 +83,8 @@ export class Server {
     fs.mkdirSync(runtime, { recursive: true, mode: 0o700 });
     const args = ["serve", "--no-tls", "--bind", "127.0.0.1", "--port", String(port), "--token", token, "--camera-fps", String(cameraFps), "--data", data, "--log", "warn"];
     const proc = spawn(asaBinary(), args, { stdio: ["ignore", "pipe", "pipe"], env: { ...process.env, XDG_RUNTIME_DIR: runtime } });
+    running.add(proc);
+    proc.once("exit", () => running.delete(proc));
     const s = new Server(proc, port, token, data);
     proc.stdout.on("data", (d) => (s.log += d));
     proc.stderr.on("data", (d) => (s.log += d));
