@@ -109,6 +109,33 @@ pub trait Robot: Send {
     /// position, velocity and chassis limits.
     fn send_action(&mut self, action: &Action) -> Result<Action, RobotError>;
     fn disconnect(&mut self) -> Result<(), RobotError>;
+    /// Sets the task scene to a drawn randomization config during the blind phase of an
+    /// episode. The twin does it itself and returns the joint positions it reset to (what the
+    /// robot must hold until the operator gets the view); a real robot cannot move a
+    /// croissant, so the default says a person must set it up (the experimenter page shows
+    /// what).
+    fn set_up_scene(&mut self, _config: &str, _seed: u64) -> Result<SceneSetUp, RobotError> {
+        Ok(SceneSetUp::ByPerson)
+    }
+}
+
+/// Who put the scene into its drawn config (see [`Robot::set_up_scene`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SceneSetUp {
+    /// The robot (the twin) set the scene and reset itself to these joint positions.
+    Done { home: [f64; NUM_JOINTS] },
+    /// A person has to set the scene up.
+    ByPerson,
+}
+
+impl SceneSetUp {
+    /// `sim` or `person`, as recorded in an episode's metadata.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            SceneSetUp::Done { .. } => "sim",
+            SceneSetUp::ByPerson => "person",
+        }
+    }
 }
 
 /// The chassis' speed limits for any command (teleop, policy, controller).

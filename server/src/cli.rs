@@ -81,6 +81,13 @@ pub struct ServeArgs {
     /// The robot's namespace on the link.
     #[arg(long, default_value = asa_link::topics::DEFAULT_NAMESPACE)]
     pub namespace: String,
+    /// Seed of the episodes' balanced config draws (default: a fresh one; each episode
+    /// records it, so a session can be audited or repeated).
+    #[arg(long)]
+    pub episode_seed: Option<u64>,
+    /// The operator's name, recorded in each episode's metadata.
+    #[arg(long, default_value = "")]
+    pub operator: String,
 }
 
 /// `--robot` of `asa serve`.
@@ -142,6 +149,8 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                         crate::serve::RobotChoice::Zenoh { connect: a.zenoh_connect, namespace: a.namespace }
                     }
                 },
+                episode_seed: a.episode_seed,
+                operator: a.operator,
             })?;
             Ok(ExitCode::SUCCESS)
         }

@@ -3,6 +3,7 @@
 
 pub mod cli;
 pub mod cmd;
+pub mod episode;
 pub mod serve;
 pub mod teleop;
 pub mod vuer;

@@ -2,6 +2,7 @@
 //! the websocket both at `/`), token-protected, driving the robot through the `Robot`
 //! interface (the in-process MuJoCo twin by default).
 
+mod api;
 mod auth;
 mod control;
 mod session;
@@ -18,7 +19,7 @@ use axum::extract::ws::WebSocketUpgrade;
 use axum::extract::{ConnectInfo, Query, State};
 use axum::http::{HeaderMap, StatusCode};
 use axum::response::{Html, IntoResponse, Response};
-use axum::routing::get;
+use axum::routing::{get, post};
 use axum::{Json, Router};
 use serde::Deserialize;
 use tokio::sync::{broadcast, mpsc, watch};
@@ -26,6 +27,7 @@ use tokio::sync::{broadcast, mpsc, watch};
 use asa_robot::robot::{CameraFrame, Robot};
 use asa_sim::sim_robot::{SimRobot, SimRobotOptions};
 
+use crate::episode::{EpisodeFlow, FlowOptions};
 use session::{ClientEntry, Counters, Role};
 pub use status::Status;
 
@@ -41,6 +43,10 @@ pub struct ServeOptions {
     pub no_tls: bool,
     pub camera_fps: f64,
     pub robot: RobotChoice,
+    /// Seed of the episodes' permuted-block draws (default: from the clock; always recorded).
+    pub episode_seed: Option<u64>,
+    /// The operator's name, recorded in each episode.
+    pub operator: String,
 }
 
 /// Which robot `asa serve` drives.
@@ -62,6 +68,12 @@ pub struct AppState {
     clients: Mutex<Vec<ClientEntry>>,
     next_id: AtomicU64,
     page: String,
+    /// The blind protocol's state (shared with the control loop).
+    flow: Arc<Mutex<EpisodeFlow>>,
+    /// Set while the operator must not see the scene; read for every camera frame.
+    blind: Arc<AtomicBool>,
+    requests: Arc<api::Requests>,
+    data: PathBuf,
 }
 
 impl AppState {
@@ -127,6 +139,7 @@ async fn api_status(State(state): State<Arc<AppState>>, Query(q): Query<Access>,
         Ok(s) => s.clone(),
         Err(_) => return StatusCode::INTERNAL_SERVER_ERROR.into_response(),
     };
+    st.episode = state.flow.lock().ok().map(|f| f.view());
     if let Ok(clients) = state.clients.lock() {
         st.clients = clients
             .iter()
@@ -198,16 +211,40 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
             Box::new(r)
         }
     };
+    // Partial files left by a crash are made whole before anything new is written.
+    for report in asa_recorder::recover_all(&opts.data) {
+        match report {
+            Ok(r) => tracing::warn!("recovered a crashed episode: {r}"),
+            Err(e) => tracing::error!("could not recover a crashed episode: {e}"),
+        }
+    }
+    let task = catalog.task(&opts.task)?.clone();
+    let mut flow_opts = FlowOptions::new(opts.data.clone(), task, robot.name().to_owned());
+    if let Some(seed) = opts.episode_seed {
+        flow_opts.seed = seed;
+    }
+    flow_opts.operator = opts.operator.clone();
+    let flow = EpisodeFlow::new(flow_opts)?;
+    let blind = flow.blind_flag();
+    let flow = Arc::new(Mutex::new(flow));
+    let requests = Arc::new(api::Requests::default());
     let (input_tx, input_rx) = mpsc::channel(1024);
     let (frame_tx, frame_rx) = watch::channel(None);
     let (event_tx, _) = broadcast::channel(64);
     let status = Arc::new(RwLock::new(Status::default()));
     let stop = Arc::new(AtomicBool::new(false));
     let control = {
-        let (status, stop, task, events) = (status.clone(), stop.clone(), opts.task.clone(), event_tx.clone());
-        std::thread::Builder::new()
-            .name("asa-control".into())
-            .spawn(move || control::run(robot, input_rx, status, frame_tx, events, stop, task))?
+        let links = control::Links {
+            inputs: input_rx,
+            status: status.clone(),
+            frames: frame_tx,
+            events: event_tx.clone(),
+            flow: flow.clone(),
+            requests: requests.clone(),
+            stop: stop.clone(),
+            task: opts.task.clone(),
+        };
+        std::thread::Builder::new().name("asa-control".into()).spawn(move || control::run(robot, links))?
     };
 
     let state = Arc::new(AppState {
@@ -219,8 +256,17 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
         clients: Mutex::new(Vec::new()),
         next_id: AtomicU64::new(1),
         page: operator_page(),
+        flow,
+        blind,
+        requests,
+        data: opts.data.clone(),
     });
-    let app = Router::new().route("/", get(root)).route("/api/status", get(api_status)).with_state(state);
+    let app = Router::new()
+        .route("/", get(root))
+        .route("/api/status", get(api_status))
+        .route("/api/episode/{action}", post(api::episode_action))
+        .route("/api/soft_stop", post(api::soft_stop))
+        .with_state(state);
     let addr = SocketAddr::new(opts.bind, opts.port);
     let runtime = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build()?;
     let result = runtime.block_on(async {

@@ -1,91 +1,17 @@
 //! `asa serve` as a user meets it: a real process, a real websocket speaking Vuer's protocol,
 //! real TLS (checked with curl), the token enforced, the twin driven from the socket.
 
-use std::io::{Read, Write};
+mod common;
+
 use std::net::TcpStream;
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
+
+use common::{Server, TOKEN, controller_move, free_port, get, pack, start, status};
 
 use futures_util::{SinkExt, StreamExt};
 use rmpv::Value;
 use tokio_tungstenite::tungstenite::Message;
-
-struct Server(Child);
-
-impl Drop for Server {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0").and_then(|l| l.local_addr()).map(|a| a.port()).expect("port")
-}
-
-const TOKEN: &str = "test-token-1234";
-
-fn start(port: u16, tls: bool, data: &std::path::Path) -> Server {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_asa"));
-    cmd.args(["serve", "--bind", "127.0.0.1", "--port", &port.to_string(), "--token", TOKEN, "--camera-fps", "5"])
-        .arg("--data")
-        .arg(data)
-        .args(["--log", "warn"])
-        .stdout(Stdio::null());
-    if !tls {
-        cmd.arg("--no-tls");
-    }
-    let server = Server(cmd.spawn().expect("spawn asa serve"));
-    let deadline = Instant::now() + Duration::from_secs(60);
-    while TcpStream::connect(("127.0.0.1", port)).is_err() {
-        assert!(Instant::now() < deadline, "asa serve did not start listening");
-        std::thread::sleep(Duration::from_millis(100));
-    }
-    server
-}
-
-/// A plain HTTP GET on loopback: status code and body.
-fn get(port: u16, path: &str) -> (u16, String) {
-    let mut s = TcpStream::connect(("127.0.0.1", port)).expect("connect");
-    write!(s, "GET {path} HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n").expect("write");
-    let mut out = String::new();
-    s.read_to_string(&mut out).expect("read");
-    let code = out.get(9..12).and_then(|c| c.parse().ok()).unwrap_or(0);
-    let body = out.split("\r\n\r\n").nth(1).unwrap_or("").to_owned();
-    (code, body)
-}
-
-fn status(port: u16) -> serde_json::Value {
-    let (code, body) = get(port, &format!("/api/status?token={TOKEN}"));
-    assert_eq!(code, 200, "{body}");
-    // Chunked or not, the JSON object is the part between the outer braces.
-    let start = body.find('{').expect("json");
-    let end = body.rfind('}').expect("json");
-    serde_json::from_str(&body[start..=end]).expect("status json")
-}
-
-fn pack(v: &Value) -> Vec<u8> {
-    let mut out = Vec::new();
-    rmpv::encode::write_value(&mut out, v).expect("pack");
-    out
-}
-
-fn controller_move(z: f64, squeeze: f64) -> Vec<u8> {
-    let m = [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.2, 1.0, z, 1.0];
-    let pose = Value::Array(m.iter().map(|&v| Value::F64(v)).collect());
-    pack(&Value::Map(vec![
-        (Value::from("etype"), Value::from("CONTROLLER_MOVE")),
-        (Value::from("ts"), Value::F64(1.7e9)),
-        (
-            Value::from("value"),
-            Value::Map(vec![
-                (Value::from("right"), pose),
-                (Value::from("rightState"), Value::Map(vec![(Value::from("squeezeValue"), Value::F64(squeeze))])),
-                (Value::from("left"), Value::Ext(0, vec![0])),
-            ]),
-        ),
-    ]))
-}
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_vuer_client_gets_the_scene_and_camera_and_drives_the_twin() {

@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 
 use asa_robot::limits::Limits;
 use asa_robot::monte02::JOINT_NAMES;
-use asa_robot::robot::{Action, CameraFrame, Features, NUM_JOINTS, Observation, Robot, RobotError};
+use asa_robot::robot::{Action, CameraFrame, Features, NUM_JOINTS, Observation, Robot, RobotError, SceneSetUp};
 use asa_robot::tasks::TaskCatalog;
 
 use crate::camera::HeadCamera;
@@ -55,6 +55,8 @@ struct Mailbox {
     reset: Option<(String, u64)>,
     error: Option<String>,
     steps: u64,
+    /// Resets the physics thread has carried out, so `set_up_scene` knows when its one is done.
+    resets_done: u64,
 }
 
 struct Shared {
@@ -187,6 +189,35 @@ impl Robot for SimRobot {
         Ok(sent)
     }
 
+    /// Resets the scene to `config` and waits (at most 2 s; a reset takes milliseconds) until
+    /// the physics thread has done it, so the caller holds the robot at the new home pose
+    /// rather than at a pre-reset target.
+    fn set_up_scene(&mut self, config: &str, seed: u64) -> Result<SceneSetUp, RobotError> {
+        if !self.is_connected() {
+            return Err(RobotError::NotConnected);
+        }
+        let before = self.lock()?.resets_done;
+        self.reset_scene(config, seed)?;
+        let deadline = Instant::now() + Duration::from_secs(2);
+        loop {
+            {
+                let mut m = self.lock()?;
+                if let Some(e) = m.error.take() {
+                    return Err(RobotError::Sim(e));
+                }
+                if m.resets_done > before {
+                    if let Some(obs) = m.observation.as_ref() {
+                        return Ok(SceneSetUp::Done { home: obs.joint_positions });
+                    }
+                }
+            }
+            if Instant::now() > deadline {
+                return Err(RobotError::Sim(format!("the scene reset to {config:?} did not happen within 2 s")));
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+    }
+
     fn disconnect(&mut self) -> Result<(), RobotError> {
         self.shared.stop.store(true, Ordering::SeqCst);
         if let Some(t) = self.thread.take() {
@@ -220,6 +251,7 @@ fn physics_loop(mut world: SimWorld, mut camera: Option<HeadCamera>, opts: &SimR
             Ok(mut m) => (m.action.take(), m.reset.take()),
             Err(_) => return,
         };
+        let reset_done = reset.is_some();
         if let Some((config, seed)) = reset {
             if let Err(e) = world.reset(&config, seed) {
                 if let Ok(mut m) = shared.mailbox.lock() {
@@ -227,7 +259,8 @@ fn physics_loop(mut world: SimWorld, mut camera: Option<HeadCamera>, opts: &SimR
                 }
             }
         }
-        if let Some(a) = action {
+        // An action taken together with a reset was meant for the old scene.
+        if let Some(a) = action.filter(|_| !reset_done) {
             world.apply(&a);
         }
         world.step_for(period);
@@ -242,6 +275,10 @@ fn physics_loop(mut world: SimWorld, mut camera: Option<HeadCamera>, opts: &SimR
         if let Ok(mut m) = shared.mailbox.lock() {
             m.observation = Some(world.observation());
             m.steps += 1;
+            if reset_done {
+                // Counted with the first observation after the reset, so a waiter sees both.
+                m.resets_done += 1;
+            }
             match frame {
                 Some(Ok(f)) => m.frame = Some(f),
                 Some(Err(e)) => m.error = Some(e.to_string()),

@@ -3,15 +3,18 @@
 
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, RwLock};
+use std::sync::{Arc, Mutex, RwLock};
 use std::time::{Duration, Instant};
 
 use asa_robot::kinematics::Monte02;
 use asa_robot::monte02::JOINT_NAMES;
-use asa_robot::robot::{Action, CameraFrame, Robot};
+use asa_robot::robot::{Action, CameraFrame, Robot, SceneSetUp};
 use tokio::sync::{broadcast, mpsc, watch};
 
+use super::api::Requests;
 use super::status::{self, Status};
+use crate::episode::EpisodeFlow;
+use crate::episode::logger::{EpisodeLogger, Tick};
 use crate::teleop::command::CommandBuilder;
 use crate::teleop::mapping::{Teleop, TeleopEvent, TeleopParams};
 use crate::vuer::decode::ClientEvent;
@@ -33,16 +36,21 @@ pub enum InputEvent {
 /// The control rate: the headset's 90 Hz, so that no pose is left waiting.
 pub const CONTROL_HZ: f64 = 90.0;
 
+/// What the control loop shares with the server.
+pub struct Links {
+    pub inputs: mpsc::Receiver<Input>,
+    pub status: Arc<RwLock<Status>>,
+    pub frames: watch::Sender<Option<CameraFrame>>,
+    pub events: broadcast::Sender<TeleopEvent>,
+    pub flow: Arc<Mutex<EpisodeFlow>>,
+    pub requests: Arc<Requests>,
+    pub stop: Arc<AtomicBool>,
+    pub task: String,
+}
+
 /// Runs the loop until `stop` is set; returns when the robot is disconnected.
-pub fn run(
-    mut robot: Box<dyn Robot>,
-    mut inputs: mpsc::Receiver<Input>,
-    status: Arc<RwLock<Status>>,
-    frames: watch::Sender<Option<CameraFrame>>,
-    events: broadcast::Sender<TeleopEvent>,
-    stop: Arc<AtomicBool>,
-    task: String,
-) -> anyhow::Result<()> {
+pub fn run(mut robot: Box<dyn Robot>, links: Links) -> anyhow::Result<()> {
+    let Links { mut inputs, status, frames, events, flow, requests, stop, task } = links;
     let kin = Monte02::load()?;
     let mut commands = CommandBuilder::new(kin);
     let mut teleop = Teleop::new(TeleopParams::default());
@@ -50,26 +58,77 @@ pub fn run(
     let mut pacer = asa_robot::pacer::Pacer::new(CONTROL_HZ);
     let (mut last_frame, mut frames_in_window, mut inputs_in_window, mut ticks) = (0u64, 0u32, 0u32, 0u32);
     let mut window = Instant::now();
-    let (mut marks, mut soft_stop, mut clutch) = (0u64, false, [false; 2]);
+    let (mut soft_stop, mut clutch) = (false, [false; 2]);
     let (mut latency_us, mut latency_max_us, mut window_max) = (0.0f64, 0.0f64, 0.0f64);
     let mut rates = status::Rates::default();
+    let mut logger = EpisodeLogger::new(CONTROL_HZ);
+    let (mut was_recording, mut was_blind) = (false, false);
+    // The wall clock of `start`, to stamp inputs in Unix time for the episode file.
+    let start_ns = asa_recorder::layout::now_ns();
+    let unix_ns = |t: Instant| start_ns + t.duration_since(start).as_nanos() as u64;
     while !stop.load(Ordering::Relaxed) {
+        // The blind phase: set the drawn scene up (the twin does it itself) before anything
+        // else this tick, so the observation below is already the new scene.
+        let (scene, blind) = match flow.lock() {
+            Ok(mut f) => (f.take_scene_request(), f.is_blind()),
+            Err(_) => anyhow::bail!("the episode state is poisoned"),
+        };
+        if let Some((config, seed)) = scene {
+            let outcome = robot.set_up_scene(&config, seed);
+            let mut f = flow.lock().map_err(|_| anyhow::anyhow!("the episode state is poisoned"))?;
+            match outcome {
+                Ok(SceneSetUp::Done { home }) => {
+                    commands.hold_at(home);
+                    f.scene_set_up("sim", true);
+                    tracing::info!(%config, seed, "scene set up for the next episode");
+                }
+                Ok(SceneSetUp::ByPerson) => f.scene_set_up("person", false),
+                Err(e) => {
+                    tracing::error!(%config, "scene set-up failed: {e}");
+                    f.scene_set_up_failed(e.to_string());
+                }
+            }
+        }
+        if blind && !was_blind {
+            // Nothing the operator did before the view went dark carries over into the episode.
+            for e in teleop.operator_gone() {
+                let _ = events.send(e);
+                if let TeleopEvent::ClutchReleased(s) = e {
+                    clutch[s as usize] = false;
+                }
+            }
+        }
+        was_blind = blind;
+        match requests.soft_stop.swap(0, Ordering::SeqCst) {
+            1 if !soft_stop => {
+                soft_stop = true;
+                let _ = events.send(TeleopEvent::SoftStop);
+            }
+            2 => soft_stop = false,
+            _ => {}
+        }
         let obs = robot.get_observation()?;
+        let received_ns = asa_recorder::layout::now_ns();
         let ee_now = commands.end_effectors(&obs.joint_positions);
         let now_s = start.elapsed().as_secs_f64();
         let mut newest_input: Option<Instant> = None;
+        let mut new_marks = 0u32;
         while let Ok(input) = inputs.try_recv() {
             inputs_in_window += 1;
             let at = input.received.duration_since(start).as_secs_f64();
             let happened = match &input.event {
-                InputEvent::Client(e) => teleop.on_event(e, at, ee_now),
+                InputEvent::Client(e) => {
+                    logger.observe_input(e, unix_ns(input.received));
+                    // While blind the operator drives nothing: the scene is being set up.
+                    if blind { Vec::new() } else { teleop.on_event(e, at, ee_now) }
+                }
                 InputEvent::OperatorGone => teleop.operator_gone(),
             };
             for e in happened {
                 // Sessions turn these into haptics and HUD updates; none listening is fine.
                 let _ = events.send(e);
                 match e {
-                    TeleopEvent::SubtaskMark => marks += 1,
+                    TeleopEvent::SubtaskMark => new_marks += 1,
                     TeleopEvent::SoftStop => soft_stop = true,
                     TeleopEvent::Recentered => soft_stop = false,
                     TeleopEvent::ClutchEngaged(s) => clutch[s as usize] = true,
@@ -81,15 +140,15 @@ pub fn run(
             }
         }
         let t_map = Instant::now();
-        let action = if soft_stop {
-            // Soft stop: everything holds where it is; recenter (a single stick press) resumes.
-            commands.reset();
-            Action::hold(&obs.joint_positions)
+        let action = if soft_stop || blind {
+            // Soft stop or blind phase: everything holds at its last command (not at the
+            // measured pose, which sags under gravity); recenter resumes from there.
+            Action::hold(&commands.held(&obs.joint_positions))
         } else {
             commands.build(&teleop.targets(now_s), &obs.joint_positions)
         };
         let t_send = Instant::now();
-        robot.send_action(&action)?;
+        let sent = robot.send_action(&action)?;
         let map_ik_us = t_send.duration_since(t_map).as_secs_f64() * 1e6;
         let send_us = t_send.elapsed().as_secs_f64() * 1e6;
         if let Some(t) = newest_input {
@@ -100,6 +159,24 @@ pub fn run(
             last_frame = f.sequence;
             frames_in_window += 1;
             frames.send_replace(Some(f.clone()));
+        }
+        if let Ok(mut f) = flow.lock() {
+            for _ in 0..new_marks {
+                let _ = f.mark(asa_recorder::layout::now_ns(), false);
+            }
+            f.set_soft_stop(soft_stop);
+            if ticks % 9 == 0 {
+                f.reap();
+            }
+            let recording = f.writer().is_some();
+            if recording && !was_recording {
+                logger.restart();
+            }
+            was_recording = recording;
+            if let Some(w) = f.writer() {
+                let head = commands.head_in_base(&obs.joint_positions);
+                logger.log(w, &Tick { obs: &obs, received_ns, sent: &sent, end_effectors: &ee_now, head: &head });
+            }
         }
         ticks += 1;
         if window.elapsed() >= Duration::from_secs(1) {
@@ -137,7 +214,6 @@ pub fn run(
                 },
                 clutch,
             };
-            st.episode = status::EpisodeStatus { state: "idle".into(), subtask_marks: marks, soft_stop };
             st.rates = rates.clone();
             st.latency_us = status::Latency {
                 input_to_command_us: latency_us,

@@ -90,6 +90,7 @@ pub async fn run(mut socket: WebSocket, state: Arc<AppState>, role: Role, id: u6
     let inputs: mpsc::Sender<Input> = state.inputs.clone();
     let mut events = state.events.subscribe();
     let mut last_drop_log = Instant::now() - std::time::Duration::from_secs(10);
+    let mut blanked = false;
     loop {
         tokio::select! {
             msg = socket.recv() => {
@@ -137,6 +138,17 @@ pub async fn run(mut socket: WebSocket, state: Arc<AppState>, role: Role, id: u6
                     break;
                 }
                 let frame = frames.borrow_and_update().clone();
+                // The blind protocol: while the scene is set up the operator sees nothing.
+                if role == Role::Operator && state.blind.load(Ordering::SeqCst) {
+                    if !blanked {
+                        blanked = true;
+                        if socket.send(Message::Binary(encode::remove_camera(ts()).into())).await.is_err() {
+                            break;
+                        }
+                    }
+                    continue;
+                }
+                blanked = false;
                 if let Some(f) = frame {
                     let aspect = f64::from(f.width) / f64::from(f.height.max(1));
                     let placement = encode::ImagePlacement { aspect, ..Default::default() };

@@ -46,14 +46,6 @@ pub struct RobotStatus {
 }
 
 #[derive(Debug, Clone, Default, Serialize)]
-pub struct EpisodeStatus {
-    /// `idle` until the episode workflow lands.
-    pub state: String,
-    pub subtask_marks: u64,
-    pub soft_stop: bool,
-}
-
-#[derive(Debug, Clone, Default, Serialize)]
 pub struct ClientInfo {
     pub id: u64,
     /// Last decode time of this client's messages (µs).
@@ -93,7 +85,8 @@ pub struct Latency {
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct Status {
     pub robot: RobotStatus,
-    pub episode: EpisodeStatus,
+    /// Filled from the episode workflow when `/api/status` is served.
+    pub episode: Option<crate::episode::flow::EpisodeView>,
     pub clients: Vec<ClientInfo>,
     pub rates: Rates,
     pub latency_us: Latency,

@@ -88,6 +88,23 @@ impl CommandBuilder {
     pub fn reset(&mut self) {
         self.last = None;
     }
+
+    /// What holding still means: the last command (or, before any, the measured joints),
+    /// kept as the last command so teleop resumes from it without a jump.
+    pub fn held(&mut self, measured: &[f64; NUM_JOINTS]) -> [f64; NUM_JOINTS] {
+        *self.last.get_or_insert(*measured)
+    }
+
+    /// Holds at `q` from now on (the pose a scene reset put the robot in).
+    pub fn hold_at(&mut self, q: [f64; NUM_JOINTS]) {
+        self.last = Some(q);
+    }
+
+    /// The head frame in the base frame for a joint vector (for `/tf`).
+    pub fn head_in_base(&self, q: &[f64; NUM_JOINTS]) -> Isometry3<f64> {
+        let waist = SVector::<f64, 3>::from_row_slice(&q[2..5]);
+        self.kin.head_in_base(&waist, &SVector::<f64, 2>::new(q[HEAD_YAW], q[HEAD_PITCH]))
+    }
 }
 
 #[cfg(test)]

@@ -1,0 +1,170 @@
+use std::time::Duration;
+
+use super::*;
+use asa_recorder::{EpisodeWriterOptions, Topic};
+use asa_robot::tasks::TaskCatalog;
+
+fn flow(dir: &Path, task: &str, seed: u64) -> EpisodeFlow {
+    let task = TaskCatalog::builtin().expect("catalog").task(task).expect("task").clone();
+    let mut o = FlowOptions::new(dir.to_path_buf(), task, "test-robot".into());
+    o.seed = seed;
+    o.writer = EpisodeWriterOptions { sync_on_finish: false, urdf: None, ..Default::default() };
+    EpisodeFlow::new(o).expect("flow")
+}
+
+/// What the HTTP handler does for start, without the HTTP.
+fn start(f: &mut EpisodeFlow, t: u64) {
+    let meta = f.begin_start(t).expect("begin start");
+    let w = EpisodeWriter::create(&f.options().data, &meta, &f.options().writer).map_err(|e| e.to_string());
+    f.finish_start(w, meta, t + 1).expect("finish start");
+}
+
+fn end(f: &mut EpisodeFlow, outcome: Outcome, t: u64) {
+    let (w, meta) = f.end(outcome, t, true).expect("end");
+    f.finishing(w.finish_in_background(meta));
+}
+
+fn wait_finished(f: &mut EpisodeFlow) {
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while f.finishing_count() > 0 {
+        assert!(Instant::now() < deadline, "finish did not complete");
+        std::thread::sleep(Duration::from_millis(5));
+        f.reap();
+    }
+}
+
+#[test]
+fn one_episode_through_the_protocol_is_recorded_with_its_draw_and_marks() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let mut f = flow(dir.path(), "croissant_search", 7);
+    assert_eq!(f.phase(), Phase::Idle);
+    assert!(!f.view().blind);
+
+    f.next(100).expect("next");
+    let v = f.view();
+    assert_eq!((v.state, v.blind, v.recording), (Phase::Prompt, true, false));
+    let config = v.config.clone().expect("a drawn config");
+    assert!(v.prompt.as_deref().is_some_and(|p| p.contains(&config.to_uppercase())), "{:?}", v.prompt);
+    assert!(f.blind_flag().load(Ordering::SeqCst));
+    let (scene, _seed) = f.take_scene_request().expect("the twin is asked to set the scene up");
+    assert_eq!(scene, config);
+    assert!(f.take_scene_request().is_none(), "taken once");
+    f.scene_set_up("sim", true);
+    // A second `next` while prompting changes nothing (no draw is thrown away).
+    f.next(101).expect("idempotent");
+    assert_eq!(f.view().draw_index, Some(0));
+
+    f.ready(200).expect("ready");
+    start(&mut f, 300);
+    let v = f.view();
+    assert_eq!((v.state, v.blind, v.recording), (Phase::Running, false, true));
+    assert!(!f.blind_flag().load(Ordering::SeqCst), "the view is granted with the recording");
+    assert_eq!(v.subtask_instruction.as_deref(), Some(v.subtasks[0].as_str()));
+    f.mark(400, true).expect("mark");
+    assert_eq!(f.view().subtask_index, 1);
+    end(&mut f, Outcome::Success, 500);
+
+    // The next prompt follows at once, without waiting on the finish.
+    let v = f.view();
+    assert_eq!((v.state, v.blind, v.draw_index), (Phase::Prompt, true, Some(1)));
+    assert_eq!(v.counts[&config].done, 1);
+    wait_finished(&mut f);
+    let last = f.view().last.expect("last episode");
+    assert!(last.finished && last.error.is_none(), "{last:?}");
+    let file = last.file.expect("file");
+    assert!(file.starts_with(dir.path().join("episodes/croissant_search")), "{}", file.display());
+    assert_eq!(file.extension().and_then(|e| e.to_str()), Some("mcap"));
+
+    let info = asa_recorder::inspect(&file).expect("inspect");
+    let m = info.metadata.expect("metadata");
+    assert_eq!((m.task.as_str(), m.config.as_str(), m.seed, m.draw_index), ("croissant_search", config.as_str(), 7, 0));
+    assert_eq!(m.outcome, Some(Outcome::Success));
+    assert!(m.complete);
+    assert_eq!(m.timestamps.prompt_ns, Some(100));
+    assert_eq!(m.timestamps.ready_ns, Some(200));
+    assert_eq!(m.timestamps.start_ns, m.timestamps.view_granted_ns, "view granted at the instant recording starts");
+    assert_eq!(m.timestamps.marks_ns, vec![400]);
+    assert_eq!(m.extra["set_up_by"], "sim");
+    let events = info.topics.iter().find(|t| t.topic == Topic::EpisodeEvents.name()).expect("events topic");
+    assert_eq!(events.count, 4, "recording started, view granted, boundary, outcome");
+}
+
+#[test]
+fn steps_out_of_order_are_refused_and_change_nothing() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let mut f = flow(dir.path(), "ring_peg", 1);
+    for r in [f.ready(1), f.begin_start(1).map(|_| ()), f.mark(1, true), f.end(Outcome::Success, 1, true).map(|_| ())] {
+        assert!(matches!(r, Err(FlowError::NotNow { phase: "idle", .. })), "{r:?}");
+    }
+    // The A button outside an episode is counted, never refused.
+    f.mark(1, false).expect("A in free teleop");
+    assert_eq!(f.view().subtask_marks, 1);
+    f.next(2).expect("next");
+    assert!(matches!(f.begin_start(3), Err(FlowError::NotNow { phase: "prompt", .. })), "start needs ready");
+    f.ready(3).expect("ready");
+    start(&mut f, 4);
+    assert!(matches!(f.next(5), Err(FlowError::NotNow { phase: "running", .. })));
+    assert!(matches!(f.ready(5), Err(FlowError::NotNow { .. })));
+    assert_eq!(f.phase(), Phase::Running);
+}
+
+#[test]
+fn a_discarded_episode_goes_to_the_trash_and_is_not_counted_done() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let mut f = flow(dir.path(), "cylinder_hunt", 3);
+    f.next(1).expect("next");
+    f.ready(2).expect("ready");
+    start(&mut f, 3);
+    end(&mut f, Outcome::Discard, 4);
+    wait_finished(&mut f);
+    let last = f.view().last.expect("last");
+    let file = last.file.expect("file");
+    assert!(file.starts_with(dir.path().join("trash")), "{}", file.display());
+    assert!(file.exists());
+    assert!(f.view().counts.values().all(|c| c.done == 0));
+    assert_eq!(f.view().episodes_ended, 1);
+}
+
+#[test]
+fn a_writer_that_cannot_be_created_leaves_the_flow_ready_with_the_error_shown() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let mut f = flow(dir.path(), "croissant_search", 5);
+    f.next(1).expect("next");
+    f.ready(2).expect("ready");
+    let meta = f.begin_start(3).expect("begin");
+    let r = f.finish_start(Err("disk full".into()), meta, 4);
+    assert!(matches!(r, Err(FlowError::Recorder(_))));
+    let v = f.view();
+    assert_eq!(v.state, Phase::Ready);
+    assert!(v.blind);
+    assert!(v.error.as_deref().is_some_and(|e| e.contains("disk full")));
+}
+
+/// The realised distribution of prompted configs tracks the target within one block.
+#[test]
+fn forty_prompts_match_the_target_distribution_within_one_block() {
+    let dir = tempfile::tempdir().expect("tmp");
+    for task in ["croissant_search", "can_disposal", "ring_peg"] {
+        let mut f = flow(dir.path(), task, 11);
+        for i in 0..40 {
+            f.next(i).expect("next");
+            f.ready(i).expect("ready");
+            let meta = f.begin_start(i).expect("begin");
+            // No disk needed to count draws: an in-memory writer.
+            let w = EpisodeWriter::with_sink(std::io::Cursor::new(Vec::new()), &meta, &f.options().writer)
+                .map_err(|e| e.to_string());
+            f.finish_start(w, meta, i).expect("start");
+            let (w, meta) = f.end(Outcome::Failure, i, false).expect("end");
+            drop(w.finish_in_background(meta));
+        }
+        let v = f.view();
+        let block = f.options().block_size as f64;
+        for (config, c) in &v.counts {
+            let expected = c.target * 40.0;
+            assert!((c.drawn as f64 - expected).abs() <= block, "{task}/{config}: {} vs {expected}", c.drawn);
+            // With 40 = 4 whole blocks, largest remainder keeps it within one episode.
+            assert!((c.drawn as f64 - expected).abs() <= 1.0, "{task}/{config}: {} vs {expected}", c.drawn);
+        }
+        assert_eq!(v.counts.values().map(|c| c.drawn).sum::<u64>(), 40);
+    }
+}

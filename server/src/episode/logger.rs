@@ -1,0 +1,206 @@
+//! What the control loop writes into the running episode: the robot link's topics, `/tf`, and
+//! the operator's raw input, at the paper's 30 Hz, with every camera frame as it arrives.
+//!
+//! Log time is when the server received the data, publish time when it was captured (the
+//! robot's sample time, the camera's capture time, the operator message's arrival): a reader
+//! can measure every latency afterwards. Logging only queues (see `EpisodeWriter::log`), so
+//! it costs the control loop microseconds.
+
+use asa_link::convert;
+use asa_recorder::topics::{Joy, PoseStamped};
+use asa_recorder::{EpisodeWriter, Topic};
+use asa_robot::msg::{self, Header, Time};
+use asa_robot::robot::{Action, Observation};
+use nalgebra::{Isometry3, Matrix3, Rotation3, UnitQuaternion};
+
+use crate::vuer::decode::{ClientEvent, ControllerState, Matrix16};
+
+/// The recording rate of state topics (DESIGN.md: 30 Hz).
+pub const RECORD_HZ: f64 = 30.0;
+
+/// The newest operator input, with the time it arrived (Unix ns).
+#[derive(Debug, Clone, Default)]
+struct OperatorInput {
+    head: Option<(Matrix16, u64)>,
+    controllers: [Option<(Matrix16, u64)>; 2],
+    buttons: Option<([ControllerState; 2], u64)>,
+    /// Something arrived since the last write.
+    fresh: bool,
+}
+
+/// Everything the control loop knows at one tick.
+pub struct Tick<'a> {
+    pub obs: &'a Observation,
+    /// When the observation reached the server (Unix ns).
+    pub received_ns: u64,
+    /// The action actually sent (after clipping).
+    pub sent: &'a Action,
+    /// End-effector (TCP) poses in the base frame, [left, right].
+    pub end_effectors: &'a [Isometry3<f64>; 2],
+    pub head: &'a Isometry3<f64>,
+}
+
+/// Decimates the control rate to the recording rate and turns robot and operator state into
+/// ROS 2 messages.
+pub struct EpisodeLogger {
+    every: u32,
+    tick: u32,
+    last_frame: Option<u64>,
+    operator: OperatorInput,
+    /// Messages that could not be encoded (never expected; counted, not fatal).
+    pub encode_errors: u64,
+}
+
+impl EpisodeLogger {
+    pub fn new(control_hz: f64) -> Self {
+        let every = (control_hz / RECORD_HZ).round().max(1.0) as u32;
+        Self { every, tick: 0, last_frame: None, operator: OperatorInput::default(), encode_errors: 0 }
+    }
+
+    /// Starts a new episode: the first tick writes at once.
+    pub fn restart(&mut self) {
+        self.tick = 0;
+        self.last_frame = None;
+        self.operator.fresh = true;
+    }
+
+    /// Keeps the operator's newest raw input for the next write.
+    pub fn observe_input(&mut self, event: &ClientEvent, received_ns: u64) {
+        match event {
+            ClientEvent::Head { matrix } => {
+                self.operator.head = Some((*matrix, received_ns));
+                self.operator.fresh = true;
+            }
+            ClientEvent::Controllers { left, right } => {
+                let mut states = self.operator.buttons.map(|b| b.0).unwrap_or_default();
+                for (i, c) in [left, right].into_iter().enumerate() {
+                    if let Some(c) = c {
+                        states[i] = c.state;
+                        if let Some(m) = c.pose {
+                            self.operator.controllers[i] = Some((m, received_ns));
+                        }
+                    }
+                }
+                self.operator.buttons = Some((states, received_ns));
+                self.operator.fresh = true;
+            }
+            _ => {}
+        }
+    }
+
+    /// Writes this tick's messages when it falls on the recording rate; the head camera's
+    /// frame whenever a new one arrived.
+    pub fn log(&mut self, w: &EpisodeWriter, t: &Tick<'_>) {
+        if let Some(f) = t.obs.head_camera.as_ref().filter(|f| Some(f.sequence) != self.last_frame) {
+            self.last_frame = Some(f.sequence);
+            self.put(w, Topic::HeadCamera, t.received_ns, f.capture_time_ns, &convert::compressed_image(f));
+        }
+        let due = self.tick % self.every == 0;
+        self.tick = self.tick.wrapping_add(1);
+        if !due {
+            return;
+        }
+        let (rx, sample) = (t.received_ns, t.obs.time_ns);
+        self.put(w, Topic::JointStates, rx, sample, &convert::joint_state(t.obs));
+        self.put(w, Topic::Odom, rx, sample, &convert::odometry(sample, &t.obs.chassis));
+        self.put(w, Topic::JointCommand, rx, rx, &convert::joint_command(rx, t.sent));
+        self.put(w, Topic::CmdVel, rx, rx, &convert::twist(&t.sent.chassis));
+        self.put(w, Topic::Tf, rx, sample, &tf(sample, t));
+        if self.operator.fresh {
+            self.operator.fresh = false;
+            let op = self.operator.clone();
+            if let Some((m, at)) = op.head {
+                self.put(w, Topic::OperatorHead, rx, at, &pose_stamped(&m, at));
+            }
+            for (topic, c) in
+                [Topic::OperatorLeftController, Topic::OperatorRightController].into_iter().zip(op.controllers)
+            {
+                if let Some((m, at)) = c {
+                    self.put(w, topic, rx, at, &pose_stamped(&m, at));
+                }
+            }
+            if let Some((states, at)) = op.buttons {
+                self.put(w, Topic::OperatorButtons, rx, at, &joy(&states, at));
+            }
+        }
+    }
+
+    fn put<T: msg::RosMessage>(&mut self, w: &EpisodeWriter, topic: Topic, log: u64, publish: u64, m: &T) {
+        // A full queue is counted by the writer itself (and shown live); only an encode
+        // failure is ours to count.
+        if w.log_msg(topic, log, publish, m).is_err() {
+            self.encode_errors += 1;
+        }
+    }
+}
+
+/// `/tf`: odom → base (the chassis), base → head, base → both TCPs.
+fn tf(sample_ns: u64, t: &Tick<'_>) -> msg::TfMessage {
+    let c = &t.obs.chassis;
+    let odom = Isometry3::new(nalgebra::Vector3::new(c.x, c.y, 0.0), nalgebra::Vector3::z() * c.theta);
+    let stamped = |parent: &str, child: &str, p: &Isometry3<f64>| msg::TransformStamped {
+        header: Header { stamp: Time::from_nanos(sample_ns), frame_id: parent.to_owned() },
+        child_frame_id: child.to_owned(),
+        transform: msg::Transform {
+            translation: msg::Vector3 { x: p.translation.x, y: p.translation.y, z: p.translation.z },
+            rotation: quaternion(&p.rotation),
+        },
+    };
+    msg::TfMessage {
+        transforms: vec![
+            stamped("odom", "link_base", &odom),
+            stamped("link_base", "link_h2_head", t.head),
+            stamped("link_base", "link_l_tcp", &t.end_effectors[0]),
+            stamped("link_base", "link_r_tcp", &t.end_effectors[1]),
+        ],
+    }
+}
+
+fn quaternion(q: &UnitQuaternion<f64>) -> msg::Quaternion {
+    msg::Quaternion { x: q.i, y: q.j, z: q.k, w: q.w }
+}
+
+/// A raw WebXR pose (column-major 4×4, `local-floor`) as a PoseStamped in frame `webxr`.
+fn pose_stamped(m: &Matrix16, at_ns: u64) -> PoseStamped {
+    let r = Matrix3::new(m[0], m[4], m[8], m[1], m[5], m[9], m[2], m[6], m[10]);
+    let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix(&r));
+    PoseStamped {
+        header: Header { stamp: Time::from_nanos(at_ns), frame_id: "webxr".into() },
+        pose: msg::Pose { position: msg::Point { x: m[12], y: m[13], z: m[14] }, orientation: quaternion(&q) },
+    }
+}
+
+/// Buttons and axes, left then right: axes [trigger, squeeze, stick x, stick y] per hand,
+/// buttons [A/X, B/Y, stick press] per hand.
+fn joy(s: &[ControllerState; 2], at_ns: u64) -> Joy {
+    let mut axes = Vec::with_capacity(8);
+    let mut buttons = Vec::with_capacity(6);
+    for c in s {
+        axes.extend([c.trigger as f32, c.squeeze as f32, c.thumbstick[0] as f32, c.thumbstick[1] as f32]);
+        buttons.extend([i32::from(c.a), i32::from(c.b), i32::from(c.thumbstick_pressed)]);
+    }
+    Joy { header: Header { stamp: Time::from_nanos(at_ns), frame_id: "webxr".into() }, axes, buttons }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn raw_poses_and_buttons_convert() {
+        // A yaw of +90° about WebXR's y, at (1, 2, 3).
+        let m: Matrix16 = [0.0, 0.0, -1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 2.0, 3.0, 1.0];
+        let p = pose_stamped(&m, 5);
+        assert_eq!((p.pose.position.x, p.pose.position.y, p.pose.position.z), (1.0, 2.0, 3.0));
+        let q = p.pose.orientation;
+        let half = std::f64::consts::FRAC_PI_4;
+        assert!((q.y - half.sin()).abs() < 1e-9 && (q.w - half.cos()).abs() < 1e-9, "{q:?}");
+        let s = [
+            ControllerState { trigger: 0.5, a: true, ..Default::default() },
+            ControllerState { squeeze: 1.0, ..Default::default() },
+        ];
+        let j = joy(&s, 7);
+        assert_eq!(j.axes, vec![0.5, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0]);
+        assert_eq!(j.buttons, vec![1, 0, 0, 0, 0, 0]);
+    }
+}
