@@ -247,3 +247,82 @@ fn walk(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
     }
     out
 }
+
+/// Every file under `dir` with a hash of its bytes.
+fn snapshot(dir: &std::path::Path) -> BTreeMap<std::path::PathBuf, u64> {
+    use std::hash::{Hash, Hasher};
+    walk(dir)
+        .into_iter()
+        .map(|p| {
+            let mut h = std::collections::hash_map::DefaultHasher::new();
+            std::fs::read(&p).expect("read").hash(&mut h);
+            (p, h.finish())
+        })
+        .collect()
+}
+
+/// SIGKILL in the middle of an episode: `asa episodes recover` makes the partial file whole,
+/// at most the last second is lost, and no other file is touched.
+#[test]
+fn a_killed_recording_is_recovered_losing_at_most_a_second_and_touching_nothing_else() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let port = free_port();
+    let mut server = start_with(port, false, dir.path(), 10.0, &["--episode-seed", "5"]);
+    wait_for(port, "the robot", Duration::from_secs(20), |s| {
+        s["robot"]["name"].as_str().is_some_and(|n| !n.is_empty())
+    });
+    // One finished episode and an unrelated file, which must stay as they are.
+    for step in ["next", "ready", "start"] {
+        assert_eq!(episode(port, step, "").0, 200, "{step}");
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    assert_eq!(episode(port, "end", r#"{"outcome": "success"}"#).0, 200);
+    wait_for(port, "the first file", Duration::from_secs(20), |s| s["episode"]["last"]["finished"] == true);
+    std::fs::write(dir.path().join("notes.txt"), "operator: A. Tester\n").expect("write");
+
+    // The second episode records for 3 s, then the process is killed without warning.
+    for step in ["ready", "start"] {
+        assert_eq!(episode(port, step, "").0, 200, "{step}");
+    }
+    let partial = {
+        let st = wait_for(port, "recording", Duration::from_secs(10), |s| {
+            s["episode"]["recorder"]["written_messages"].as_u64() > Some(0)
+        });
+        std::path::PathBuf::from(st["episode"]["recorder"]["file"].as_str().expect("partial file"))
+    };
+    std::thread::sleep(Duration::from_secs(3));
+    let before: BTreeMap<_, _> = snapshot(dir.path()).into_iter().filter(|(p, _)| *p != partial).collect();
+    let killed_ns = asa_recorder::layout::now_ns();
+    server.0.kill().expect("SIGKILL");
+    server.0.wait().expect("reap");
+    assert!(partial.exists() && partial.to_string_lossy().ends_with(".mcap.partial"), "{}", partial.display());
+
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_asa"))
+        .args(["episodes", "recover", "--json", "--data"])
+        .arg(dir.path())
+        .output()
+        .expect("recover");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let after = snapshot(dir.path());
+    for (p, h) in &before {
+        assert_eq!(after.get(p), Some(h), "{} was touched by the recovery", p.display());
+    }
+    let recovered = asa_recorder::layout::finished_path(&partial);
+    let new: Vec<_> = after.keys().filter(|p| !before.contains_key(*p)).collect();
+    assert!(new.contains(&&recovered), "recovered file missing; new files: {new:?}");
+    assert!(new.iter().all(|p| **p == recovered || p.starts_with(dir.path().join("trash/recovered"))), "{new:?}");
+
+    let info = asa_recorder::inspect(&recovered).expect("inspect recovered");
+    // Readable to the end; the episode itself stays marked incomplete (it never got an outcome).
+    assert!(info.stop_reason.is_none(), "{:?}", info.stop_reason);
+    let meta = info.metadata.expect("metadata");
+    assert!(meta.recovery.is_some() && meta.outcome.is_none() && !meta.complete);
+    assert!(meta.timestamps.view_granted_ns.is_some(), "protocol moments rebuilt from /episode/events");
+    for topic in ["/joint_states", "/head_camera/image/compressed"] {
+        let t = info.topics.iter().find(|t| t.topic == topic).expect(topic);
+        let last = t.last_ns.expect("last log time");
+        let lost_s = killed_ns.saturating_sub(last) as f64 / 1e9;
+        eprintln!("{topic}: {:.3} s lost to the kill ({} messages kept)", lost_s, t.count);
+        assert!(lost_s <= 1.0, "{topic}: the last {lost_s:.2} s were lost");
+    }
+}

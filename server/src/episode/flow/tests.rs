@@ -168,3 +168,63 @@ fn forty_prompts_match_the_target_distribution_within_one_block() {
         assert_eq!(v.counts.values().map(|c| c.drawn).sum::<u64>(), 40);
     }
 }
+
+/// A disk that fills up after `room` bytes.
+struct FullDisk {
+    inner: std::io::Cursor<Vec<u8>>,
+    room: usize,
+}
+
+impl std::io::Write for FullDisk {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        if self.inner.get_ref().len() + buf.len() > self.room {
+            return Err(std::io::Error::new(std::io::ErrorKind::StorageFull, "No space left on device"));
+        }
+        self.inner.write(buf)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+impl std::io::Seek for FullDisk {
+    fn seek(&mut self, pos: std::io::SeekFrom) -> std::io::Result<u64> {
+        self.inner.seek(pos)
+    }
+}
+
+impl asa_recorder::EpisodeSink for FullDisk {}
+
+/// A full disk mid-episode: the flow shows the error to the pages (and so the operator's
+/// HUD), the episode ends as incomplete, and the protocol goes on to the next prompt.
+#[test]
+fn a_full_disk_marks_the_episode_incomplete_and_the_protocol_goes_on() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let mut f = flow(dir.path(), "croissant_search", 2);
+    f.next(1).expect("next");
+    f.ready(2).expect("ready");
+    let meta = f.begin_start(3).expect("begin");
+    let sink = FullDisk { inner: std::io::Cursor::new(Vec::new()), room: 64 << 10 };
+    let w = EpisodeWriter::with_sink(sink, &meta, &f.options().writer).map_err(|e| e.to_string());
+    f.finish_start(w, meta, 4).expect("start");
+    let frame = vec![0xAB; 20_000];
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while f.view().error.is_none() {
+        assert!(Instant::now() < deadline, "the write error never showed");
+        if let Some(w) = f.writer() {
+            w.log(Topic::HeadCamera, 10, 10, frame.clone());
+            w.phase_boundary();
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let v = f.view();
+    assert!(v.error.as_deref().is_some_and(|e| e.contains("No space left")), "{:?}", v.error);
+    assert_eq!(v.recorder.state, Some(WriterState::Failed));
+    end(&mut f, Outcome::Success, 5);
+    wait_finished(&mut f);
+    let v = f.view();
+    assert_eq!(v.state, Phase::Prompt, "the next prompt follows");
+    let last = v.last.expect("last");
+    assert!(last.finished && last.error.is_some(), "{last:?}");
+    assert!(v.error.as_deref().is_some_and(|e| e.contains("incomplete")), "{:?}", v.error);
+}
