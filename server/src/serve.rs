@@ -88,6 +88,8 @@ impl AppState {
 struct Access {
     token: Option<String>,
     role: Option<String>,
+    /// `takeover=1` with `role=operator`: take the seat from the connected operator.
+    takeover: Option<String>,
 }
 
 async fn root(
@@ -108,13 +110,27 @@ async fn root(
         Some(Some(r)) => Some(r),
         None => None,
     };
+    let mut took_over = false;
     let (id, role, counters) = {
         let Ok(mut clients) = state.clients.lock() else { return StatusCode::INTERNAL_SERVER_ERROR.into_response() };
-        let has_operator = clients.iter().any(|c| c.role == Role::Operator);
+        let has_operator = clients.iter().any(|c| c.role.get() == Role::Operator);
+        let takeover = q.takeover.as_deref().is_some_and(|v| matches!(v, "1" | "true" | "yes"));
         // Without a role (the official Vuer client cannot send one): operator if the seat is free.
         let role = match requested {
+            Some(Role::Operator) if has_operator && takeover => {
+                for c in clients.iter().filter(|c| c.role.get() == Role::Operator) {
+                    c.role.set(Role::Observer);
+                }
+                took_over = true;
+                tracing::warn!(%peer, "operator seat taken over explicitly");
+                Role::Operator
+            }
             Some(Role::Operator) if has_operator => {
-                return (StatusCode::CONFLICT, "an operator is already connected\n").into_response();
+                return (
+                    StatusCode::CONFLICT,
+                    "an operator is already connected; add &takeover=1 to take control explicitly\n",
+                )
+                    .into_response();
             }
             Some(r) => r,
             None if has_operator => Role::Observer,
@@ -122,10 +138,16 @@ async fn root(
         };
         let id = state.next_id.fetch_add(1, Ordering::Relaxed);
         let counters = Arc::new(Counters::default());
-        clients.push(ClientEntry { id, role, peer, counters: counters.clone() });
-        (id, role, counters)
+        let cell = Arc::new(session::RoleCell::new(role));
+        clients.push(ClientEntry { id, role: cell.clone(), peer, counters: counters.clone() });
+        (id, cell, counters)
     };
-    tracing::info!(client = id, role = role.as_str(), %peer, "websocket connected");
+    if took_over {
+        // Whatever the previous operator was doing stops before the new one's first message.
+        let gone = control::Input { event: control::InputEvent::OperatorGone, received: std::time::Instant::now() };
+        let _ = state.inputs.send(gone).await;
+    }
+    tracing::info!(client = id, role = role.get().as_str(), %peer, "websocket connected");
     let state2 = state.clone();
     ws.max_message_size(crate::vuer::decode::MAX_MESSAGE_BYTES)
         .on_upgrade(move |socket| session::run(socket, state2, role, id, counters))
@@ -147,14 +169,14 @@ async fn api_status(State(state): State<Arc<AppState>>, Query(q): Query<Access>,
                 id: c.id,
                 decode_us: c.counters.decode_ns.load(Ordering::Relaxed) as f64 / 1e3,
                 camera_to_socket_us: c.counters.camera_to_socket_us.load(Ordering::Relaxed) as f64,
-                role: c.role.as_str().into(),
+                role: c.role.get().as_str().into(),
                 peer: c.peer.to_string(),
                 messages: c.counters.messages.load(Ordering::Relaxed),
                 dropped: c.counters.dropped.load(Ordering::Relaxed),
                 frames_sent: c.counters.frames_sent.load(Ordering::Relaxed),
             })
             .collect();
-        if let Some(op) = clients.iter().find(|c| c.role == Role::Operator) {
+        if let Some(op) = clients.iter().find(|c| c.role.get() == Role::Operator) {
             st.latency_us.decode_us = op.counters.decode_ns.load(Ordering::Relaxed) as f64 / 1e3;
             st.latency_us.camera_to_socket_us = op.counters.camera_to_socket_us.load(Ordering::Relaxed) as f64;
         }

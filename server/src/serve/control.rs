@@ -213,6 +213,7 @@ pub fn run(mut robot: Box<dyn Robot>, links: Links) -> anyhow::Result<()> {
                     omega: obs.chassis.omega,
                 },
                 clutch,
+                chassis_command: status::ChassisCommand { v: sent.chassis.v, omega: sent.chassis.omega },
             };
             st.rates = rates.clone();
             st.latency_us = status::Latency {

@@ -6,7 +6,7 @@
 
 use std::net::SocketAddr;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU8, AtomicU64, Ordering};
 use std::time::Instant;
 
 use axum::extract::ws::{Message, WebSocket};
@@ -23,10 +23,10 @@ use crate::vuer::{decode, encode};
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Role {
     /// In control; one at a time.
-    Operator,
-    Experimenter,
+    Operator = 0,
+    Experimenter = 1,
     /// Read-only.
-    Observer,
+    Observer = 2,
 }
 
 impl Role {
@@ -47,6 +47,27 @@ impl Role {
     }
 }
 
+/// A session's role, changeable while it runs: an explicit takeover turns the previous
+/// operator into an observer without closing its socket.
+#[derive(Debug)]
+pub struct RoleCell(AtomicU8);
+
+impl RoleCell {
+    pub fn new(role: Role) -> Self {
+        Self(AtomicU8::new(role as u8))
+    }
+    pub fn get(&self) -> Role {
+        match self.0.load(Ordering::SeqCst) {
+            0 => Role::Operator,
+            1 => Role::Experimenter,
+            _ => Role::Observer,
+        }
+    }
+    pub fn set(&self, role: Role) {
+        self.0.store(role as u8, Ordering::SeqCst);
+    }
+}
+
 /// Per-session counters, shown in `/api/status`.
 #[derive(Debug, Default)]
 pub struct Counters {
@@ -60,7 +81,7 @@ pub struct Counters {
 
 pub struct ClientEntry {
     pub id: u64,
-    pub role: Role,
+    pub role: Arc<RoleCell>,
     pub peer: SocketAddr,
     pub counters: Arc<Counters>,
 }
@@ -79,7 +100,7 @@ fn haptic_for(e: TeleopEvent) -> Option<(Option<(f64, f64)>, Option<(f64, f64)>)
 }
 
 /// Runs a session until the socket closes.
-pub async fn run(mut socket: WebSocket, state: Arc<AppState>, role: Role, id: u64, counters: Arc<Counters>) {
+pub async fn run(mut socket: WebSocket, state: Arc<AppState>, role: Arc<RoleCell>, id: u64, counters: Arc<Counters>) {
     let t0 = Instant::now();
     let ts = || t0.elapsed().as_secs_f64();
     if socket.send(Message::Binary(encode::set_scene(ts()).into())).await.is_err() {
@@ -91,7 +112,14 @@ pub async fn run(mut socket: WebSocket, state: Arc<AppState>, role: Role, id: u6
     let mut events = state.events.subscribe();
     let mut last_drop_log = Instant::now() - std::time::Duration::from_secs(10);
     let mut blanked = false;
+    let mut was_operator = role.get() == Role::Operator;
     loop {
+        let operator = role.get() == Role::Operator;
+        if was_operator && !operator {
+            // Taken over (the takeover already stopped what this operator was doing).
+            tracing::info!(client = id, "operator seat taken over; this session is now an observer");
+        }
+        was_operator = operator;
         tokio::select! {
             msg = socket.recv() => {
                 let Some(Ok(msg)) = msg else { break };
@@ -105,7 +133,7 @@ pub async fn run(mut socket: WebSocket, state: Arc<AppState>, role: Role, id: u6
                 let decoded = decode::decode(&bytes);
                 counters.decode_ns.store(t.elapsed().as_nanos() as u64, Ordering::Relaxed);
                 match decoded {
-                    Ok(d) if role == Role::Operator => {
+                    Ok(d) if operator => {
                         if inputs.try_send(Input { event: InputEvent::Client(d.event), received: Instant::now() }).is_err() {
                             counters.dropped.fetch_add(1, Ordering::Relaxed);
                         }
@@ -121,7 +149,7 @@ pub async fn run(mut socket: WebSocket, state: Arc<AppState>, role: Role, id: u6
                     }
                 }
             }
-            event = events.recv(), if role == Role::Operator => {
+            event = events.recv(), if operator => {
                 let pulse = match event {
                     Ok(e) => haptic_for(e),
                     Err(tokio::sync::broadcast::error::RecvError::Lagged(_)) => None,
@@ -139,7 +167,7 @@ pub async fn run(mut socket: WebSocket, state: Arc<AppState>, role: Role, id: u6
                 }
                 let frame = frames.borrow_and_update().clone();
                 // The blind protocol: while the scene is set up the operator sees nothing.
-                if role == Role::Operator && state.blind.load(Ordering::SeqCst) {
+                if operator && state.blind.load(Ordering::SeqCst) {
                     if !blanked {
                         blanked = true;
                         if socket.send(Message::Binary(encode::remove_camera(ts()).into())).await.is_err() {
@@ -163,7 +191,7 @@ pub async fn run(mut socket: WebSocket, state: Arc<AppState>, role: Role, id: u6
             }
         }
     }
-    if role == Role::Operator {
+    if role.get() == Role::Operator {
         // Safety: a closed operator socket stops the base now; the send waits for room so the
         // stop is never lost to a full queue.
         let _ = inputs.send(Input { event: InputEvent::OperatorGone, received: Instant::now() }).await;

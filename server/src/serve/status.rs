@@ -29,6 +29,12 @@ pub struct Chassis {
 }
 
 #[derive(Debug, Clone, Default, Serialize)]
+pub struct ChassisCommand {
+    pub v: f64,
+    pub omega: f64,
+}
+
+#[derive(Debug, Clone, Default, Serialize)]
 pub struct EndEffectors {
     pub left: EndEffector,
     pub right: EndEffector,
@@ -43,6 +49,8 @@ pub struct RobotStatus {
     pub chassis: Chassis,
     /// Whether each arm's clutch is engaged [left, right].
     pub clutch: [bool; 2],
+    /// The chassis command last sent (after limits): what the deadman sets to zero.
+    pub chassis_command: ChassisCommand,
 }
 
 #[derive(Debug, Clone, Default, Serialize)]

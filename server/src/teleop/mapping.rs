@@ -224,6 +224,8 @@ impl Teleop {
         let mut out = Vec::new();
         self.last_input_s = None;
         self.stick = [0.0; 2];
+        // The next operator (or the same one, back) sets forward with their first head pose.
+        self.zero_yaw = None;
         self.release_all(&mut out);
         out
     }

@@ -188,7 +188,7 @@ fn controller(value: &[(Value, Value)], side: &str) -> Result<Option<Controller>
 }
 
 fn hand(value: &[(Value, Value)], side: &str) -> Result<Option<Hand>, String> {
-    let Some(v) = field(value, side) else { return Ok(None) };
+    let Some(v) = field(value, side) else { return hand_0032(value, side) };
     let arr = v.as_array().ok_or_else(|| format!("{side}: not an array"))?;
     if arr.len() != 400 {
         return Err(format!("{side}: {} numbers, not 25 joint poses", arr.len()));
@@ -202,6 +202,42 @@ fn hand(value: &[(Value, Value)], side: &str) -> Result<Option<Hand>, String> {
         .and_then(|m| field(m, "pinchValue"))
         .and_then(number)
         .filter(|x| x.is_finite() && *x >= 0.0);
+    Ok(Some(Hand { joints, pinch }))
+}
+
+/// The 0.0.32rc7 (OpenTeleVision) hand: `{side}Hand` is the wrist pose (16 numbers) and
+/// `{side}Landmarks` the 25 joint positions `[[x, y, z] × 25]`, in the same reference space.
+/// Joints get the landmark positions with the wrist's orientation (the old client sends no
+/// joint orientations); the pinch is the thumb-tip to index-tip distance.
+fn hand_0032(value: &[(Value, Value)], side: &str) -> Result<Option<Hand>, String> {
+    let (Some(wrist), Some(landmarks)) =
+        (field(value, &format!("{side}Hand")), field(value, &format!("{side}Landmarks")))
+    else {
+        return Ok(None);
+    };
+    let wrist = matrix(wrist).map_err(|e| format!("{side}Hand: {e}"))?;
+    let points = landmarks.as_array().ok_or_else(|| format!("{side}Landmarks: not an array"))?;
+    if points.len() != 25 {
+        return Err(format!("{side}Landmarks: {} points, not 25", points.len()));
+    }
+    let mut joints = Box::new([wrist; 25]);
+    for (j, p) in joints.iter_mut().zip(points).skip(1) {
+        let xyz = p
+            .as_array()
+            .filter(|a| a.len() == 3)
+            .ok_or_else(|| format!("{side}Landmarks: a point is not [x, y, z]"))?;
+        for (k, c) in xyz.iter().enumerate() {
+            let x = number(c).filter(|x| x.is_finite() && x.abs() <= 100.0);
+            j[12 + k] = x.ok_or_else(|| format!("{side}Landmarks: a coordinate is not a finite number"))?;
+        }
+    }
+    let d = |a: usize, b: usize| {
+        ((joints[a][12] - joints[b][12]).powi(2)
+            + (joints[a][13] - joints[b][13]).powi(2)
+            + (joints[a][14] - joints[b][14]).powi(2))
+        .sqrt()
+    };
+    let pinch = Some(d(4, 9));
     Ok(Some(Hand { joints, pinch }))
 }
 

@@ -153,6 +153,40 @@ fn hands_with_one_side_untracked() {
     assert!((r.joints[24][13] - 1.24).abs() < 1e-12);
 }
 
+/// OpenTeleVision's 0.0.32rc7 client: wrist matrix plus 25 landmark positions per hand.
+#[test]
+fn hands_of_the_0_0_32_client() {
+    let landmarks: Vec<Value> = (0..25)
+        .map(|j| Value::Array(vec![Value::F64(0.1), Value::F64(1.0 + j as f64 * 0.01), Value::F64(-0.3)]))
+        .collect();
+    let msg = map(vec![
+        ("etype", Value::from("HAND_MOVE")),
+        (
+            "value",
+            map(vec![
+                ("leftHand", pose(0.1, 1.0, -0.3)),
+                ("leftLandmarks", Value::Array(landmarks.clone())),
+                ("leftState", map(vec![("pinching", Value::Boolean(false))])),
+            ]),
+        ),
+    ]);
+    let ClientEvent::Hands { left, right } = decode(&pack(&msg)).expect("decode").event else { panic!() };
+    assert!(right.is_none());
+    let l = left.expect("left");
+    assert_eq!(l.joints[0][13], 1.0, "the wrist pose");
+    assert!((l.joints[24][13] - 1.24).abs() < 1e-12 && l.joints[24][12] == 0.1, "landmarks as positions");
+    assert!((l.pinch.expect("pinch") - 0.05).abs() < 1e-12, "thumb tip (4) to index tip (9)");
+    // Bad landmarks are a counted drop like any malformed pose.
+    let short = map(vec![
+        ("etype", Value::from("HAND_MOVE")),
+        (
+            "value",
+            map(vec![("rightHand", pose(0.0, 1.0, 0.0)), ("rightLandmarks", Value::Array(landmarks[..3].to_vec()))]),
+        ),
+    ]);
+    assert!(matches!(decode(&pack(&short)), Err(DecodeError::Malformed { .. })));
+}
+
 #[test]
 fn unknown_events_are_ignored_not_errors() {
     for etype in ["KeyDown", "BODY_MOVE", "CAMERA_UPDATE", "GET_STATE_RESPONSE@1234"] {
