@@ -22,7 +22,7 @@ use axum::response::{Html, IntoResponse, Response};
 use axum::routing::{get, post};
 use axum::{Json, Router};
 use serde::Deserialize;
-use tokio::sync::{broadcast, mpsc, watch};
+use tokio::sync::{broadcast, watch};
 
 use asa_robot::robot::{CameraFrame, Robot};
 use asa_sim::sim_robot::{SimRobot, SimRobotOptions};
@@ -61,7 +61,8 @@ pub enum RobotChoice {
 /// What the handlers share.
 pub struct AppState {
     token: String,
-    inputs: mpsc::Sender<control::Input>,
+    inputs: std::sync::mpsc::SyncSender<control::Input>,
+    probes: Arc<Mutex<control::Probes>>,
     frames: watch::Receiver<Option<CameraFrame>>,
     events: broadcast::Sender<crate::teleop::mapping::TeleopEvent>,
     status: Arc<RwLock<Status>>,
@@ -144,8 +145,7 @@ async fn root(
     };
     if took_over {
         // Whatever the previous operator was doing stops before the new one's first message.
-        let gone = control::Input { event: control::InputEvent::OperatorGone, received: std::time::Instant::now() };
-        let _ = state.inputs.send(gone).await;
+        session::send_reliably(&state.inputs, control::Input::now(control::InputEvent::OperatorGone)).await;
     }
     tracing::info!(client = id, role = role.get().as_str(), %peer, "websocket connected");
     let state2 = state.clone();
@@ -250,7 +250,8 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
     let blind = flow.blind_flag();
     let flow = Arc::new(Mutex::new(flow));
     let requests = Arc::new(api::Requests::default());
-    let (input_tx, input_rx) = mpsc::channel(1024);
+    let (input_tx, input_rx) = std::sync::mpsc::sync_channel(1024);
+    let probes = Arc::new(Mutex::new(control::Probes::default()));
     let (frame_tx, frame_rx) = watch::channel(None);
     let (event_tx, _) = broadcast::channel(64);
     let status = Arc::new(RwLock::new(Status::default()));
@@ -263,6 +264,7 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
             events: event_tx.clone(),
             flow: flow.clone(),
             requests: requests.clone(),
+            probes: probes.clone(),
             stop: stop.clone(),
             task: opts.task.clone(),
         };
@@ -272,6 +274,7 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
     let state = Arc::new(AppState {
         token: token.clone(),
         inputs: input_tx,
+        probes,
         frames: frame_rx,
         events: event_tx,
         status,
@@ -288,6 +291,7 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
         .route("/api/status", get(api_status))
         .route("/api/episode/{action}", post(api::episode_action))
         .route("/api/soft_stop", post(api::soft_stop))
+        .route("/api/latency", get(api::latency))
         .with_state(state);
     let addr = SocketAddr::new(opts.bind, opts.port);
     let runtime = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build()?;

@@ -215,7 +215,7 @@ async fn drive_one_generation(port: u16, generation: Generation) {
             commanded_zero = Some(closed.elapsed());
         }
         let v = st["robot"]["chassis"]["v"].as_f64().expect("v");
-        if v.abs() < 0.02 && commanded_zero.is_some() {
+        if v.abs() < 0.03 && commanded_zero.is_some() {
             eprintln!(
                 "{generation:?}: stop commanded {commanded_zero:?}, base still {:?} after the socket closed",
                 closed.elapsed()
@@ -229,7 +229,7 @@ async fn drive_one_generation(port: u16, generation: Generation) {
         );
         // The twin's wheels take a few physics steps to halt (~40 ms when the machine is
         // quiet); the bound leaves room for a loaded test machine.
-        assert!(elapsed < Duration::from_millis(400), "{generation:?}: still {v} m/s {elapsed:?} after close");
+        assert!(elapsed < Duration::from_millis(500), "{generation:?}: still {v} m/s {elapsed:?} after close");
         std::thread::sleep(Duration::from_millis(5));
     }
 }

@@ -43,8 +43,9 @@ pub struct Tick<'a> {
 /// Decimates the control rate to the recording rate and turns robot and operator state into
 /// ROS 2 messages.
 pub struct EpisodeLogger {
-    every: u32,
-    tick: u32,
+    period_ns: u64,
+    /// When the next state write is due (Unix ns); 0 = at once.
+    next_ns: u64,
     last_frame: Option<u64>,
     operator: OperatorInput,
     /// Messages that could not be encoded (never expected; counted, not fatal).
@@ -52,14 +53,15 @@ pub struct EpisodeLogger {
 }
 
 impl EpisodeLogger {
-    pub fn new(control_hz: f64) -> Self {
-        let every = (control_hz / RECORD_HZ).round().max(1.0) as u32;
-        Self { every, tick: 0, last_frame: None, operator: OperatorInput::default(), encode_errors: 0 }
+    /// A logger writing state at `record_hz` (the control loop ticks faster, and also on input).
+    pub fn new(record_hz: f64) -> Self {
+        let period_ns = (1e9 / record_hz.max(1.0)) as u64;
+        Self { period_ns, next_ns: 0, last_frame: None, operator: OperatorInput::default(), encode_errors: 0 }
     }
 
     /// Starts a new episode: the first tick writes at once.
     pub fn restart(&mut self) {
-        self.tick = 0;
+        self.next_ns = 0;
         self.last_frame = None;
         self.operator.fresh = true;
     }
@@ -95,11 +97,15 @@ impl EpisodeLogger {
             self.last_frame = Some(f.sequence);
             self.put(w, Topic::HeadCamera, t.received_ns, f.capture_time_ns, &convert::compressed_image(f));
         }
-        let due = self.tick % self.every == 0;
-        self.tick = self.tick.wrapping_add(1);
-        if !due {
+        if t.received_ns < self.next_ns {
             return;
         }
+        // Due one period after the last one was due (no drift); a late loop starts afresh.
+        self.next_ns = if self.next_ns == 0 || self.next_ns + self.period_ns < t.received_ns {
+            t.received_ns + self.period_ns
+        } else {
+            self.next_ns + self.period_ns
+        };
         let (rx, sample) = (t.received_ns, t.obs.time_ns);
         self.put(w, Topic::JointStates, rx, sample, &convert::joint_state(t.obs));
         self.put(w, Topic::Odom, rx, sample, &convert::odometry(sample, &t.obs.chassis));

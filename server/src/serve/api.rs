@@ -197,3 +197,25 @@ pub struct Requests {
     /// 0 nothing, 1 stop, 2 resume.
     pub soft_stop: std::sync::atomic::AtomicU8,
 }
+
+/// `GET /api/latency`: send → command of every input a client stamped with `probe`
+/// (CLOCK_MONOTONIC ns at send) — the end-to-end figure `asa bench teleop` reports.
+pub async fn latency(State(state): State<Arc<AppState>>, Query(q): Query<Access>, headers: HeaderMap) -> Response {
+    if let Err(code) = auth::check(&state.token, q.token.as_deref(), &headers) {
+        return (code, Json(json!({"error": "a valid ?token= is required"}))).into_response();
+    }
+    let (mut us, total): (Vec<f64>, u64) = match state.probes.lock() {
+        Ok(p) => (p.samples_ns().iter().map(|&ns| ns as f64 / 1e3).collect(), p.total),
+        Err(_) => return internal(),
+    };
+    us.sort_by(f64::total_cmp);
+    let pct = |q: f64| us.get(((us.len() as f64 - 1.0) * q).round() as usize).copied();
+    Json(json!({
+        "probes": total,
+        "held": us.len(),
+        "p50_us": pct(0.5),
+        "p99_us": pct(0.99),
+        "max_us": us.last(),
+    }))
+    .into_response()
+}

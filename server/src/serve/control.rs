@@ -1,5 +1,9 @@
-//! The control loop: operator input in, robot commands out, at a fixed rate on its own
-//! thread, so that neither the network nor the camera can stall the robot.
+//! The control loop: operator input in, robot commands out, on its own thread, so that
+//! neither the network nor the camera can stall the robot.
+//!
+//! It ticks at a fixed rate (the deadman, the camera hand-off, logging) and also the moment
+//! operator input arrives: a pose never waits for the next tick, so send → command is the
+//! cost of decode, mapping, filter and IK, not up to a tick period of waiting.
 
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -9,7 +13,8 @@ use std::time::{Duration, Instant};
 use asa_robot::kinematics::Monte02;
 use asa_robot::monte02::JOINT_NAMES;
 use asa_robot::robot::{Action, CameraFrame, Robot, SceneSetUp};
-use tokio::sync::{broadcast, mpsc, watch};
+use std::sync::mpsc::{Receiver, RecvTimeoutError};
+use tokio::sync::{broadcast, watch};
 
 use super::api::Requests;
 use super::status::{self, Status};
@@ -24,6 +29,53 @@ use crate::vuer::decode::ClientEvent;
 pub struct Input {
     pub event: InputEvent,
     pub received: Instant,
+    /// The client's CLOCK_MONOTONIC send time, when it stamped one (`probe`, ns): the loop
+    /// records send → command for it (see [`Probes`]).
+    pub probe_ns: Option<u64>,
+}
+
+impl Input {
+    pub fn now(event: InputEvent) -> Self {
+        Self { event, received: Instant::now(), probe_ns: None }
+    }
+}
+
+/// CLOCK_MONOTONIC in nanoseconds: the clock a client on this machine stamps probes with.
+pub fn monotonic_ns() -> u64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: `ts` is a valid, writable timespec.
+    if unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) } != 0 {
+        return 0;
+    }
+    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+}
+
+/// Send → command latencies of stamped inputs (the newest [`Probes::CAPACITY`]), for
+/// `GET /api/latency` and `asa bench teleop`.
+#[derive(Debug, Default)]
+pub struct Probes {
+    samples_ns: Vec<u64>,
+    next: usize,
+    pub total: u64,
+}
+
+impl Probes {
+    pub const CAPACITY: usize = 1 << 18;
+
+    pub fn push(&mut self, ns: u64) {
+        if self.samples_ns.len() < Self::CAPACITY {
+            self.samples_ns.push(ns);
+        } else {
+            self.samples_ns[self.next] = ns;
+            self.next = (self.next + 1) % Self::CAPACITY;
+        }
+        self.total += 1;
+    }
+
+    /// The samples held, unordered.
+    pub fn samples_ns(&self) -> &[u64] {
+        &self.samples_ns
+    }
 }
 
 #[derive(Debug)]
@@ -38,35 +90,52 @@ pub const CONTROL_HZ: f64 = 90.0;
 
 /// What the control loop shares with the server.
 pub struct Links {
-    pub inputs: mpsc::Receiver<Input>,
+    pub inputs: Receiver<Input>,
     pub status: Arc<RwLock<Status>>,
     pub frames: watch::Sender<Option<CameraFrame>>,
     pub events: broadcast::Sender<TeleopEvent>,
     pub flow: Arc<Mutex<EpisodeFlow>>,
     pub requests: Arc<Requests>,
+    pub probes: Arc<Mutex<Probes>>,
     pub stop: Arc<AtomicBool>,
     pub task: String,
 }
 
 /// Runs the loop until `stop` is set; returns when the robot is disconnected.
 pub fn run(mut robot: Box<dyn Robot>, links: Links) -> anyhow::Result<()> {
-    let Links { mut inputs, status, frames, events, flow, requests, stop, task } = links;
+    let Links { inputs, status, frames, events, flow, requests, probes, stop, task } = links;
     let kin = Monte02::load()?;
     let mut commands = CommandBuilder::new(kin);
     let mut teleop = Teleop::new(TeleopParams::default());
     let start = Instant::now();
-    let mut pacer = asa_robot::pacer::Pacer::new(CONTROL_HZ);
+    let period = Duration::from_secs_f64(1.0 / CONTROL_HZ);
+    let mut next_tick = Instant::now();
+    let mut probed: Vec<u64> = Vec::new();
     let (mut last_frame, mut frames_in_window, mut inputs_in_window, mut ticks) = (0u64, 0u32, 0u32, 0u32);
     let mut window = Instant::now();
     let (mut soft_stop, mut clutch) = (false, [false; 2]);
     let (mut latency_us, mut latency_max_us, mut window_max) = (0.0f64, 0.0f64, 0.0f64);
     let mut rates = status::Rates::default();
-    let mut logger = EpisodeLogger::new(CONTROL_HZ);
+    let mut logger = EpisodeLogger::new(crate::episode::logger::RECORD_HZ);
     let (mut was_recording, mut was_blind) = (false, false);
     // The wall clock of `start`, to stamp inputs in Unix time for the episode file.
     let start_ns = asa_recorder::layout::now_ns();
     let unix_ns = |t: Instant| start_ns + t.duration_since(start).as_nanos() as u64;
     while !stop.load(Ordering::Relaxed) {
+        // Wait for operator input or the next periodic tick, whichever comes first.
+        let first = match inputs.recv_timeout(next_tick.saturating_duration_since(Instant::now())) {
+            Ok(input) => Some(input),
+            Err(RecvTimeoutError::Timeout) => None,
+            // Every sender gone: the server is shutting down.
+            Err(RecvTimeoutError::Disconnected) => break,
+        };
+        if Instant::now() >= next_tick {
+            next_tick += period;
+            // A loop that fell behind starts afresh instead of bursting to catch up.
+            if next_tick < Instant::now() {
+                next_tick = Instant::now() + period;
+            }
+        }
         // The blind phase: set the drawn scene up (the twin does it itself) before anything
         // else this tick, so the observation below is already the new scene.
         let (scene, blind) = match flow.lock() {
@@ -113,8 +182,11 @@ pub fn run(mut robot: Box<dyn Robot>, links: Links) -> anyhow::Result<()> {
         let now_s = start.elapsed().as_secs_f64();
         let mut newest_input: Option<Instant> = None;
         let mut new_marks = 0u32;
-        while let Ok(input) = inputs.try_recv() {
+        for input in first.into_iter().chain(std::iter::from_fn(|| inputs.try_recv().ok())) {
             inputs_in_window += 1;
+            if let Some(p) = input.probe_ns {
+                probed.push(p);
+            }
             let at = input.received.duration_since(start).as_secs_f64();
             let happened = match &input.event {
                 InputEvent::Client(e) => {
@@ -149,6 +221,15 @@ pub fn run(mut robot: Box<dyn Robot>, links: Links) -> anyhow::Result<()> {
         };
         let t_send = Instant::now();
         let sent = robot.send_action(&action)?;
+        if !probed.is_empty() {
+            let issued = monotonic_ns();
+            if let Ok(mut p) = probes.lock() {
+                for sent_ns in probed.drain(..) {
+                    p.push(issued.saturating_sub(sent_ns));
+                }
+            }
+            probed.clear();
+        }
         let map_ik_us = t_send.duration_since(t_map).as_secs_f64() * 1e6;
         let send_us = t_send.elapsed().as_secs_f64() * 1e6;
         if let Some(t) = newest_input {
@@ -225,7 +306,6 @@ pub fn run(mut robot: Box<dyn Robot>, links: Links) -> anyhow::Result<()> {
             };
             st.task = task.clone();
         }
-        pacer.wait();
     }
     robot.disconnect()?;
     Ok(())

@@ -10,7 +10,8 @@ use std::sync::atomic::{AtomicU8, AtomicU64, Ordering};
 use std::time::Instant;
 
 use axum::extract::ws::{Message, WebSocket};
-use tokio::sync::{mpsc, watch};
+use std::sync::mpsc::{SyncSender, TrySendError};
+use tokio::sync::watch;
 
 use asa_robot::kinematics::Side;
 
@@ -99,6 +100,20 @@ fn haptic_for(e: TeleopEvent) -> Option<(Option<(f64, f64)>, Option<(f64, f64)>)
     }
 }
 
+/// Sends without blocking the runtime and without losing the message: waits for room when
+/// the control loop's queue is full (a stop must never be dropped).
+pub async fn send_reliably(inputs: &SyncSender<Input>, mut input: Input) {
+    loop {
+        match inputs.try_send(input) {
+            Ok(()) | Err(TrySendError::Disconnected(_)) => return,
+            Err(TrySendError::Full(back)) => {
+                input = back;
+                tokio::time::sleep(std::time::Duration::from_millis(1)).await;
+            }
+        }
+    }
+}
+
 /// Runs a session until the socket closes.
 pub async fn run(mut socket: WebSocket, state: Arc<AppState>, role: Arc<RoleCell>, id: u64, counters: Arc<Counters>) {
     let t0 = Instant::now();
@@ -108,7 +123,7 @@ pub async fn run(mut socket: WebSocket, state: Arc<AppState>, role: Arc<RoleCell
     }
     let mut frames: watch::Receiver<Option<asa_robot::robot::CameraFrame>> = state.frames.clone();
     frames.mark_changed();
-    let inputs: mpsc::Sender<Input> = state.inputs.clone();
+    let inputs: SyncSender<Input> = state.inputs.clone();
     let mut events = state.events.subscribe();
     let mut last_drop_log = Instant::now() - std::time::Duration::from_secs(10);
     let mut blanked = false;
@@ -134,7 +149,8 @@ pub async fn run(mut socket: WebSocket, state: Arc<AppState>, role: Arc<RoleCell
                 counters.decode_ns.store(t.elapsed().as_nanos() as u64, Ordering::Relaxed);
                 match decoded {
                     Ok(d) if operator => {
-                        if inputs.try_send(Input { event: InputEvent::Client(d.event), received: Instant::now() }).is_err() {
+                        let input = Input { event: InputEvent::Client(d.event), received: Instant::now(), probe_ns: d.probe_ns };
+                        if inputs.try_send(input).is_err() {
                             counters.dropped.fetch_add(1, Ordering::Relaxed);
                         }
                     }
@@ -194,7 +210,7 @@ pub async fn run(mut socket: WebSocket, state: Arc<AppState>, role: Arc<RoleCell
     if role.get() == Role::Operator {
         // Safety: a closed operator socket stops the base now; the send waits for room so the
         // stop is never lost to a full queue.
-        let _ = inputs.send(Input { event: InputEvent::OperatorGone, received: Instant::now() }).await;
+        send_reliably(&inputs, Input::now(InputEvent::OperatorGone)).await;
     }
     state.remove_client(id);
 }

@@ -77,6 +77,9 @@ pub enum ClientEvent {
 pub struct Decoded {
     pub event: ClientEvent,
     pub client_ts_s: Option<f64>,
+    /// A latency probe: the client's CLOCK_MONOTONIC send time (ns) in a top-level `probe`
+    /// field, which teleop ignores and the control loop times send → command with.
+    pub probe_ns: Option<u64>,
 }
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -258,6 +261,10 @@ pub fn decode(bytes: &[u8]) -> Result<Decoded, DecodeError> {
         .and_then(number)
         .filter(|t| t.is_finite() && *t > 0.0)
         .map(|t| if t > 1e11 { t / 1000.0 } else { t });
+    let probe_ns = field(map, "probe").and_then(|v| match v {
+        Value::Integer(i) => i.as_u64(),
+        v => number(v).filter(|x| x.is_finite() && *x >= 0.0).map(|x| x as u64),
+    });
     let value = field(map, "value");
     let bad = |what: String| DecodeError::Malformed { etype: etype.clone(), what };
     let value_map = || value.and_then(Value::as_map).map(Vec::as_slice).ok_or_else(|| bad("value is not a map".into()));
@@ -291,5 +298,5 @@ pub fn decode(bytes: &[u8]) -> Result<Decoded, DecodeError> {
         }
         _ => ClientEvent::Ignored { etype: etype.clone() },
     };
-    Ok(Decoded { event, client_ts_s })
+    Ok(Decoded { event, client_ts_s, probe_ns })
 }
