@@ -227,9 +227,10 @@ async fn drive_one_generation(port: u16, generation: Generation) {
             commanded_zero.is_some() || elapsed < Duration::from_millis(100),
             "{generation:?}: the stop was not commanded within 100 ms"
         );
-        // The twin's wheels take a few physics steps to halt (~40 ms when the machine is
-        // quiet); the bound leaves room for a loaded test machine.
-        assert!(elapsed < Duration::from_millis(500), "{generation:?}: still {v} m/s {elapsed:?} after close");
+        // The twin's wheels halt a few physics steps after the command (~40 ms on a quiet
+        // machine); the physics thread runs slower than real time when the machine is
+        // overloaded, so only the command is held to 100 ms.
+        assert!(elapsed < Duration::from_secs(3), "{generation:?}: still {v} m/s {elapsed:?} after close");
         std::thread::sleep(Duration::from_millis(5));
     }
 }

@@ -118,16 +118,28 @@ async fn a_vuer_client_gets_the_scene_and_camera_and_drives_the_twin() {
     assert!(status(port)["robot"]["chassis"]["v"].as_f64().expect("v") < -0.1, "the stick drives the base");
     ws.close(None).await.expect("close");
     drop(ws);
-    // The stop takes effect within a control tick and the base halts in a few physics steps
-    // (about 40 ms here); the bound leaves room for a loaded test machine.
+    // The stop is commanded within a control tick; the base halts a few physics steps later
+    // (about 40 ms on a quiet machine, longer when an overloaded machine slows the physics).
     let closed = Instant::now();
+    loop {
+        let st = status(port);
+        if st["robot"]["chassis_command"]["v"] == 0.0 {
+            break;
+        }
+        assert!(
+            closed.elapsed() < Duration::from_millis(100),
+            "no stop commanded {:?} after the socket closed",
+            closed.elapsed()
+        );
+        tokio::time::sleep(Duration::from_millis(5)).await;
+    }
     loop {
         let v = status(port)["robot"]["chassis"]["v"].as_f64().expect("v");
         if v.abs() < 0.03 {
             break;
         }
         assert!(
-            closed.elapsed() < Duration::from_millis(300),
+            closed.elapsed() < Duration::from_secs(3),
             "the base still moves {v} m/s {:?} after the socket closed",
             closed.elapsed()
         );
