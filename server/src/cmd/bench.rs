@@ -1,4 +1,4 @@
-//! `asa bench ik | record | sim`: each compares against its named peer in the same run.
+//! `asa bench ik | record | sim | teleop`: each compares against its named peer in the same run.
 
 use std::process::ExitCode;
 
@@ -32,6 +32,9 @@ pub enum Which {
         #[arg(long)]
         json: bool,
     },
+    /// Teleop: send → robot command against the Python `vuer` 0.1.6 server's send → handler,
+    /// and the Vuer decode alone, on the same messages.
+    Teleop(super::bench_teleop::BenchTeleopArgs),
     /// Simulation: physics real-time factor per scene, and render + read-back + JPEG frames
     /// per second at 640×480.
     Sim {
@@ -62,6 +65,10 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<ExitCode> {
             };
             let report = asa_recorder::bench::run(&opts)?;
             super::print(&report, *json)?;
+        }
+        Which::Teleop(a) => {
+            let report = super::bench_teleop::run(a)?;
+            super::print(&report, a.json)?;
         }
         Which::Sim { seconds, frames, json } => {
             let opts = asa_sim::bench::BenchSimOptions { seconds: *seconds, frames: *frames };
