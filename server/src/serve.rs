@@ -2,6 +2,7 @@
 //! the websocket both at `/`), token-protected, driving the robot through the `Robot`
 //! interface (the in-process MuJoCo twin by default).
 
+mod api;
 mod auth;
 mod control;
 mod pages;
@@ -19,14 +20,15 @@ use axum::extract::ws::WebSocketUpgrade;
 use axum::extract::{ConnectInfo, Query, State};
 use axum::http::{HeaderMap, StatusCode};
 use axum::response::{IntoResponse, Response};
-use axum::routing::get;
+use axum::routing::{get, post};
 use axum::{Json, Router};
 use serde::Deserialize;
-use tokio::sync::{broadcast, mpsc, watch};
+use tokio::sync::{broadcast, watch};
 
 use asa_robot::robot::{CameraFrame, Robot};
 use asa_sim::sim_robot::{SimRobot, SimRobotOptions};
 
+use crate::episode::{EpisodeFlow, FlowOptions};
 use session::{ClientEntry, Counters, Role};
 pub use status::Status;
 
@@ -42,6 +44,10 @@ pub struct ServeOptions {
     pub no_tls: bool,
     pub camera_fps: f64,
     pub robot: RobotChoice,
+    /// Seed of the episodes' permuted-block draws (default: from the clock; always recorded).
+    pub episode_seed: Option<u64>,
+    /// The operator's name, recorded in each episode.
+    pub operator: String,
 }
 
 /// Which robot `asa serve` drives.
@@ -56,12 +62,19 @@ pub enum RobotChoice {
 /// What the handlers share.
 pub struct AppState {
     token: String,
-    inputs: mpsc::Sender<control::Input>,
+    inputs: std::sync::mpsc::SyncSender<control::Input>,
+    probes: Arc<Mutex<control::Probes>>,
     frames: watch::Receiver<Option<CameraFrame>>,
     events: broadcast::Sender<crate::teleop::mapping::TeleopEvent>,
     status: Arc<RwLock<Status>>,
     clients: Mutex<Vec<ClientEntry>>,
     next_id: AtomicU64,
+    /// The blind protocol's state (shared with the control loop).
+    flow: Arc<Mutex<EpisodeFlow>>,
+    /// Set while the operator must not see the scene; read for every camera frame.
+    blind: Arc<AtomicBool>,
+    requests: Arc<api::Requests>,
+    data: PathBuf,
 }
 
 impl AppState {
@@ -76,6 +89,8 @@ impl AppState {
 struct Access {
     token: Option<String>,
     role: Option<String>,
+    /// `takeover=1` with `role=operator`: take the seat from the connected operator.
+    takeover: Option<String>,
 }
 
 async fn root(
@@ -96,13 +111,27 @@ async fn root(
         Some(Some(r)) => Some(r),
         None => None,
     };
+    let mut took_over = false;
     let (id, role, counters) = {
         let Ok(mut clients) = state.clients.lock() else { return StatusCode::INTERNAL_SERVER_ERROR.into_response() };
-        let has_operator = clients.iter().any(|c| c.role == Role::Operator);
+        let has_operator = clients.iter().any(|c| c.role.get() == Role::Operator);
+        let takeover = q.takeover.as_deref().is_some_and(|v| matches!(v, "1" | "true" | "yes"));
         // Without a role (the official Vuer client cannot send one): operator if the seat is free.
         let role = match requested {
+            Some(Role::Operator) if has_operator && takeover => {
+                for c in clients.iter().filter(|c| c.role.get() == Role::Operator) {
+                    c.role.set(Role::Observer);
+                }
+                took_over = true;
+                tracing::warn!(%peer, "operator seat taken over explicitly");
+                Role::Operator
+            }
             Some(Role::Operator) if has_operator => {
-                return (StatusCode::CONFLICT, "an operator is already connected\n").into_response();
+                return (
+                    StatusCode::CONFLICT,
+                    "an operator is already connected; add &takeover=1 to take control explicitly\n",
+                )
+                    .into_response();
             }
             Some(r) => r,
             None if has_operator => Role::Observer,
@@ -110,10 +139,15 @@ async fn root(
         };
         let id = state.next_id.fetch_add(1, Ordering::Relaxed);
         let counters = Arc::new(Counters::default());
-        clients.push(ClientEntry { id, role, peer, counters: counters.clone() });
-        (id, role, counters)
+        let cell = Arc::new(session::RoleCell::new(role));
+        clients.push(ClientEntry { id, role: cell.clone(), peer, counters: counters.clone() });
+        (id, cell, counters)
     };
-    tracing::info!(client = id, role = role.as_str(), %peer, "websocket connected");
+    if took_over {
+        // Whatever the previous operator was doing stops before the new one's first message.
+        session::send_reliably(&state.inputs, control::Input::now(control::InputEvent::OperatorGone)).await;
+    }
+    tracing::info!(client = id, role = role.get().as_str(), %peer, "websocket connected");
     let state2 = state.clone();
     ws.max_message_size(crate::vuer::decode::MAX_MESSAGE_BYTES)
         .on_upgrade(move |socket| session::run(socket, state2, role, id, counters))
@@ -127,6 +161,7 @@ async fn api_status(State(state): State<Arc<AppState>>, Query(q): Query<Access>,
         Ok(s) => s.clone(),
         Err(_) => return StatusCode::INTERNAL_SERVER_ERROR.into_response(),
     };
+    st.episode = state.flow.lock().ok().map(|f| f.view());
     if let Ok(clients) = state.clients.lock() {
         st.clients = clients
             .iter()
@@ -134,14 +169,14 @@ async fn api_status(State(state): State<Arc<AppState>>, Query(q): Query<Access>,
                 id: c.id,
                 decode_us: c.counters.decode_ns.load(Ordering::Relaxed) as f64 / 1e3,
                 camera_to_socket_us: c.counters.camera_to_socket_us.load(Ordering::Relaxed) as f64,
-                role: c.role.as_str().into(),
+                role: c.role.get().as_str().into(),
                 peer: c.peer.to_string(),
                 messages: c.counters.messages.load(Ordering::Relaxed),
                 dropped: c.counters.dropped.load(Ordering::Relaxed),
                 frames_sent: c.counters.frames_sent.load(Ordering::Relaxed),
             })
             .collect();
-        if let Some(op) = clients.iter().find(|c| c.role == Role::Operator) {
+        if let Some(op) = clients.iter().find(|c| c.role.get() == Role::Operator) {
             st.latency_us.decode_us = op.counters.decode_ns.load(Ordering::Relaxed) as f64 / 1e3;
             st.latency_us.camera_to_socket_us = op.counters.camera_to_socket_us.load(Ordering::Relaxed) as f64;
         }
@@ -186,30 +221,64 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
             Box::new(r)
         }
     };
-    let (input_tx, input_rx) = mpsc::channel(1024);
+    // Partial files left by a crash are made whole before anything new is written.
+    for report in asa_recorder::recover_all(&opts.data) {
+        match report {
+            Ok(r) => tracing::warn!("recovered a crashed episode: {r}"),
+            Err(e) => tracing::error!("could not recover a crashed episode: {e}"),
+        }
+    }
+    let task = catalog.task(&opts.task)?.clone();
+    let mut flow_opts = FlowOptions::new(opts.data.clone(), task, robot.name().to_owned());
+    if let Some(seed) = opts.episode_seed {
+        flow_opts.seed = seed;
+    }
+    flow_opts.operator = opts.operator.clone();
+    let flow = EpisodeFlow::new(flow_opts)?;
+    let blind = flow.blind_flag();
+    let flow = Arc::new(Mutex::new(flow));
+    let requests = Arc::new(api::Requests::default());
+    let (input_tx, input_rx) = std::sync::mpsc::sync_channel(1024);
+    let probes = Arc::new(Mutex::new(control::Probes::default()));
     let (frame_tx, frame_rx) = watch::channel(None);
     let (event_tx, _) = broadcast::channel(64);
     let status = Arc::new(RwLock::new(Status::default()));
     let stop = Arc::new(AtomicBool::new(false));
     let control = {
-        let (status, stop, task, events) = (status.clone(), stop.clone(), opts.task.clone(), event_tx.clone());
-        std::thread::Builder::new()
-            .name("asa-control".into())
-            .spawn(move || control::run(robot, input_rx, status, frame_tx, events, stop, task))?
+        let links = control::Links {
+            inputs: input_rx,
+            status: status.clone(),
+            frames: frame_tx,
+            events: event_tx.clone(),
+            flow: flow.clone(),
+            requests: requests.clone(),
+            probes: probes.clone(),
+            stop: stop.clone(),
+            task: opts.task.clone(),
+        };
+        std::thread::Builder::new().name("asa-control".into()).spawn(move || control::run(robot, links))?
     };
 
     let state = Arc::new(AppState {
         token: token.clone(),
         inputs: input_tx,
+        probes,
         frames: frame_rx,
         events: event_tx,
         status,
         clients: Mutex::new(Vec::new()),
         next_id: AtomicU64::new(1),
+        flow,
+        blind,
+        requests,
+        data: opts.data.clone(),
     });
     let app = Router::new()
         .route("/", get(root))
         .route("/api/status", get(api_status))
+        .route("/api/episode/{action}", post(api::episode_action))
+        .route("/api/soft_stop", post(api::soft_stop))
+        .route("/api/latency", get(api::latency))
         .merge(pages::router(token.clone(), pages::dist_dir()))
         .with_state(state);
     let addr = SocketAddr::new(opts.bind, opts.port);

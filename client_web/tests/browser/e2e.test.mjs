@@ -186,7 +186,7 @@ describe("ASA's operator page on an emulated Quest 3", () => {
     saveArtifact("operator-blind.png", await page.screenshot());
     blind = false;
     await waitFor("the camera plane to come back", () => page.evaluate(() => window.__asa.camera.visible));
-    await page.unroute("**/api/status*");
+    await page.unrouteAll({ behavior: "ignoreErrors" });
     await page.context().close();
     await server.waitStatus("the operator seat to be free", (st) => operators(st).length === 0);
   });
@@ -270,6 +270,7 @@ describe("the experimenter's and the observer's pages", () => {
     await page.getByRole("button", { name: "Next" }).click();
     const action = await waitFor("the answer to Next", () => page.evaluate(() => window.__asa.actions[0]));
     const message = await page.locator("#message").innerText();
+    console.log(`# experimenter: Next answered ${action.status}: ${message}`);
     if (action.status === 200) {
       assert.equal(action.body.state, "prompt", JSON.stringify(action.body));
       await waitFor("the prompt in plain words", async () => (await page.locator("#prompt").innerText()).length > 10);
@@ -335,6 +336,7 @@ describe("the experimenter's and the observer's pages", () => {
       assert.deepEqual(posted.find((p) => p.action === "end").body, { outcome: "failure" });
       saveArtifact("experimenter-episode.png", await page.screenshot({ fullPage: true }));
     } finally {
+      await page.unrouteAll({ behavior: "ignoreErrors" });
       await page.context().close();
     }
   });

@@ -1,17 +1,25 @@
-//! The control loop: operator input in, robot commands out, at a fixed rate on its own
-//! thread, so that neither the network nor the camera can stall the robot.
+//! The control loop: operator input in, robot commands out, on its own thread, so that
+//! neither the network nor the camera can stall the robot.
+//!
+//! It ticks at a fixed rate (the deadman, the camera hand-off, logging) and also the moment
+//! operator input arrives: a pose never waits for the next tick, so send → command is the
+//! cost of decode, mapping, filter and IK, not up to a tick period of waiting.
 
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, RwLock};
+use std::sync::{Arc, Mutex, RwLock};
 use std::time::{Duration, Instant};
 
 use asa_robot::kinematics::Monte02;
 use asa_robot::monte02::JOINT_NAMES;
-use asa_robot::robot::{Action, CameraFrame, Robot};
-use tokio::sync::{broadcast, mpsc, watch};
+use asa_robot::robot::{Action, CameraFrame, Robot, SceneSetUp};
+use std::sync::mpsc::{Receiver, RecvTimeoutError};
+use tokio::sync::{broadcast, watch};
 
+use super::api::Requests;
 use super::status::{self, Status};
+use crate::episode::EpisodeFlow;
+use crate::episode::logger::{EpisodeLogger, Tick};
 use crate::teleop::command::CommandBuilder;
 use crate::teleop::mapping::{Teleop, TeleopEvent, TeleopParams};
 use crate::vuer::decode::ClientEvent;
@@ -21,6 +29,53 @@ use crate::vuer::decode::ClientEvent;
 pub struct Input {
     pub event: InputEvent,
     pub received: Instant,
+    /// The client's CLOCK_MONOTONIC send time, when it stamped one (`probe`, ns): the loop
+    /// records send → command for it (see [`Probes`]).
+    pub probe_ns: Option<u64>,
+}
+
+impl Input {
+    pub fn now(event: InputEvent) -> Self {
+        Self { event, received: Instant::now(), probe_ns: None }
+    }
+}
+
+/// CLOCK_MONOTONIC in nanoseconds: the clock a client on this machine stamps probes with.
+pub fn monotonic_ns() -> u64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: `ts` is a valid, writable timespec.
+    if unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) } != 0 {
+        return 0;
+    }
+    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+}
+
+/// Send → command latencies of stamped inputs (the newest [`Probes::CAPACITY`]), for
+/// `GET /api/latency` and `asa bench teleop`.
+#[derive(Debug, Default)]
+pub struct Probes {
+    samples_ns: Vec<u64>,
+    next: usize,
+    pub total: u64,
+}
+
+impl Probes {
+    pub const CAPACITY: usize = 1 << 18;
+
+    pub fn push(&mut self, ns: u64) {
+        if self.samples_ns.len() < Self::CAPACITY {
+            self.samples_ns.push(ns);
+        } else {
+            self.samples_ns[self.next] = ns;
+            self.next = (self.next + 1) % Self::CAPACITY;
+        }
+        self.total += 1;
+    }
+
+    /// The samples held, unordered.
+    pub fn samples_ns(&self) -> &[u64] {
+        &self.samples_ns
+    }
 }
 
 #[derive(Debug)]
@@ -33,43 +88,119 @@ pub enum InputEvent {
 /// The control rate: the headset's 90 Hz, so that no pose is left waiting.
 pub const CONTROL_HZ: f64 = 90.0;
 
+/// What the control loop shares with the server.
+pub struct Links {
+    pub inputs: Receiver<Input>,
+    pub status: Arc<RwLock<Status>>,
+    pub frames: watch::Sender<Option<CameraFrame>>,
+    pub events: broadcast::Sender<TeleopEvent>,
+    pub flow: Arc<Mutex<EpisodeFlow>>,
+    pub requests: Arc<Requests>,
+    pub probes: Arc<Mutex<Probes>>,
+    pub stop: Arc<AtomicBool>,
+    pub task: String,
+}
+
 /// Runs the loop until `stop` is set; returns when the robot is disconnected.
-pub fn run(
-    mut robot: Box<dyn Robot>,
-    mut inputs: mpsc::Receiver<Input>,
-    status: Arc<RwLock<Status>>,
-    frames: watch::Sender<Option<CameraFrame>>,
-    events: broadcast::Sender<TeleopEvent>,
-    stop: Arc<AtomicBool>,
-    task: String,
-) -> anyhow::Result<()> {
+pub fn run(mut robot: Box<dyn Robot>, links: Links) -> anyhow::Result<()> {
+    let Links { inputs, status, frames, events, flow, requests, probes, stop, task } = links;
     let kin = Monte02::load()?;
     let mut commands = CommandBuilder::new(kin);
     let mut teleop = Teleop::new(TeleopParams::default());
     let start = Instant::now();
-    let mut pacer = asa_robot::pacer::Pacer::new(CONTROL_HZ);
+    let period = Duration::from_secs_f64(1.0 / CONTROL_HZ);
+    let mut next_tick = Instant::now();
+    let mut probed: Vec<u64> = Vec::new();
     let (mut last_frame, mut frames_in_window, mut inputs_in_window, mut ticks) = (0u64, 0u32, 0u32, 0u32);
     let mut window = Instant::now();
-    let (mut marks, mut soft_stop, mut clutch) = (0u64, false, [false; 2]);
+    let (mut soft_stop, mut clutch) = (false, [false; 2]);
     let (mut latency_us, mut latency_max_us, mut window_max) = (0.0f64, 0.0f64, 0.0f64);
     let mut rates = status::Rates::default();
+    let mut logger = EpisodeLogger::new(crate::episode::logger::RECORD_HZ);
+    let (mut was_recording, mut was_blind) = (false, false);
+    // The wall clock of `start`, to stamp inputs in Unix time for the episode file.
+    let start_ns = asa_recorder::layout::now_ns();
+    let unix_ns = |t: Instant| start_ns + t.duration_since(start).as_nanos() as u64;
     while !stop.load(Ordering::Relaxed) {
+        // Wait for operator input or the next periodic tick, whichever comes first.
+        let first = match inputs.recv_timeout(next_tick.saturating_duration_since(Instant::now())) {
+            Ok(input) => Some(input),
+            Err(RecvTimeoutError::Timeout) => None,
+            // Every sender gone: the server is shutting down.
+            Err(RecvTimeoutError::Disconnected) => break,
+        };
+        if Instant::now() >= next_tick {
+            next_tick += period;
+            // A loop that fell behind starts afresh instead of bursting to catch up.
+            if next_tick < Instant::now() {
+                next_tick = Instant::now() + period;
+            }
+        }
+        // The blind phase: set the drawn scene up (the twin does it itself) before anything
+        // else this tick, so the observation below is already the new scene.
+        let (scene, blind) = match flow.lock() {
+            Ok(mut f) => (f.take_scene_request(), f.is_blind()),
+            Err(_) => anyhow::bail!("the episode state is poisoned"),
+        };
+        if let Some((config, seed)) = scene {
+            let outcome = robot.set_up_scene(&config, seed);
+            let mut f = flow.lock().map_err(|_| anyhow::anyhow!("the episode state is poisoned"))?;
+            match outcome {
+                Ok(SceneSetUp::Done { home }) => {
+                    commands.hold_at(home);
+                    f.scene_set_up("sim", true);
+                    tracing::info!(%config, seed, "scene set up for the next episode");
+                }
+                Ok(SceneSetUp::ByPerson) => f.scene_set_up("person", false),
+                Err(e) => {
+                    tracing::error!(%config, "scene set-up failed: {e}");
+                    f.scene_set_up_failed(e.to_string());
+                }
+            }
+        }
+        if blind && !was_blind {
+            // Nothing the operator did before the view went dark carries over into the episode.
+            for e in teleop.operator_gone() {
+                let _ = events.send(e);
+                if let TeleopEvent::ClutchReleased(s) = e {
+                    clutch[s as usize] = false;
+                }
+            }
+        }
+        was_blind = blind;
+        match requests.soft_stop.swap(0, Ordering::SeqCst) {
+            1 if !soft_stop => {
+                soft_stop = true;
+                let _ = events.send(TeleopEvent::SoftStop);
+            }
+            2 => soft_stop = false,
+            _ => {}
+        }
         let obs = robot.get_observation()?;
+        let received_ns = asa_recorder::layout::now_ns();
         let ee_now = commands.end_effectors(&obs.joint_positions);
         let now_s = start.elapsed().as_secs_f64();
         let mut newest_input: Option<Instant> = None;
-        while let Ok(input) = inputs.try_recv() {
+        let mut new_marks = 0u32;
+        for input in first.into_iter().chain(std::iter::from_fn(|| inputs.try_recv().ok())) {
             inputs_in_window += 1;
+            if let Some(p) = input.probe_ns {
+                probed.push(p);
+            }
             let at = input.received.duration_since(start).as_secs_f64();
             let happened = match &input.event {
-                InputEvent::Client(e) => teleop.on_event(e, at, ee_now),
+                InputEvent::Client(e) => {
+                    logger.observe_input(e, unix_ns(input.received));
+                    // While blind the operator drives nothing: the scene is being set up.
+                    if blind { Vec::new() } else { teleop.on_event(e, at, ee_now) }
+                }
                 InputEvent::OperatorGone => teleop.operator_gone(),
             };
             for e in happened {
                 // Sessions turn these into haptics and HUD updates; none listening is fine.
                 let _ = events.send(e);
                 match e {
-                    TeleopEvent::SubtaskMark => marks += 1,
+                    TeleopEvent::SubtaskMark => new_marks += 1,
                     TeleopEvent::SoftStop => soft_stop = true,
                     TeleopEvent::Recentered => soft_stop = false,
                     TeleopEvent::ClutchEngaged(s) => clutch[s as usize] = true,
@@ -81,15 +212,24 @@ pub fn run(
             }
         }
         let t_map = Instant::now();
-        let action = if soft_stop {
-            // Soft stop: everything holds where it is; recenter (a single stick press) resumes.
-            commands.reset();
-            Action::hold(&obs.joint_positions)
+        let action = if soft_stop || blind {
+            // Soft stop or blind phase: everything holds at its last command (not at the
+            // measured pose, which sags under gravity); recenter resumes from there.
+            Action::hold(&commands.held(&obs.joint_positions))
         } else {
             commands.build(&teleop.targets(now_s), &obs.joint_positions)
         };
         let t_send = Instant::now();
-        robot.send_action(&action)?;
+        let sent = robot.send_action(&action)?;
+        if !probed.is_empty() {
+            let issued = monotonic_ns();
+            if let Ok(mut p) = probes.lock() {
+                for sent_ns in probed.drain(..) {
+                    p.push(issued.saturating_sub(sent_ns));
+                }
+            }
+            probed.clear();
+        }
         let map_ik_us = t_send.duration_since(t_map).as_secs_f64() * 1e6;
         let send_us = t_send.elapsed().as_secs_f64() * 1e6;
         if let Some(t) = newest_input {
@@ -100,6 +240,24 @@ pub fn run(
             last_frame = f.sequence;
             frames_in_window += 1;
             frames.send_replace(Some(f.clone()));
+        }
+        if let Ok(mut f) = flow.lock() {
+            for _ in 0..new_marks {
+                let _ = f.mark(asa_recorder::layout::now_ns(), false);
+            }
+            f.set_soft_stop(soft_stop);
+            if ticks % 9 == 0 {
+                f.reap();
+            }
+            let recording = f.writer().is_some();
+            if recording && !was_recording {
+                logger.restart();
+            }
+            was_recording = recording;
+            if let Some(w) = f.writer() {
+                let head = commands.head_in_base(&obs.joint_positions);
+                logger.log(w, &Tick { obs: &obs, received_ns, sent: &sent, end_effectors: &ee_now, head: &head });
+            }
         }
         ticks += 1;
         if window.elapsed() >= Duration::from_secs(1) {
@@ -136,8 +294,8 @@ pub fn run(
                     omega: obs.chassis.omega,
                 },
                 clutch,
+                chassis_command: status::ChassisCommand { v: sent.chassis.v, omega: sent.chassis.omega },
             };
-            st.episode = status::EpisodeStatus { state: "idle".into(), subtask_marks: marks, soft_stop };
             st.rates = rates.clone();
             st.latency_us = status::Latency {
                 input_to_command_us: latency_us,
@@ -148,7 +306,6 @@ pub fn run(
             };
             st.task = task.clone();
         }
-        pacer.wait();
     }
     robot.disconnect()?;
     Ok(())

@@ -29,6 +29,12 @@ pub struct Chassis {
 }
 
 #[derive(Debug, Clone, Default, Serialize)]
+pub struct ChassisCommand {
+    pub v: f64,
+    pub omega: f64,
+}
+
+#[derive(Debug, Clone, Default, Serialize)]
 pub struct EndEffectors {
     pub left: EndEffector,
     pub right: EndEffector,
@@ -43,14 +49,8 @@ pub struct RobotStatus {
     pub chassis: Chassis,
     /// Whether each arm's clutch is engaged [left, right].
     pub clutch: [bool; 2],
-}
-
-#[derive(Debug, Clone, Default, Serialize)]
-pub struct EpisodeStatus {
-    /// `idle` until the episode workflow lands.
-    pub state: String,
-    pub subtask_marks: u64,
-    pub soft_stop: bool,
+    /// The chassis command last sent (after limits): what the deadman sets to zero.
+    pub chassis_command: ChassisCommand,
 }
 
 #[derive(Debug, Clone, Default, Serialize)]
@@ -93,7 +93,8 @@ pub struct Latency {
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct Status {
     pub robot: RobotStatus,
-    pub episode: EpisodeStatus,
+    /// Filled from the episode workflow when `/api/status` is served.
+    pub episode: Option<crate::episode::flow::EpisodeView>,
     pub clients: Vec<ClientInfo>,
     pub rates: Rates,
     pub latency_us: Latency,
