@@ -179,6 +179,9 @@ pub fn run(mut robot: Box<dyn Robot>, links: Links) -> anyhow::Result<()> {
         let obs = robot.get_observation()?;
         let received_ns = asa_recorder::layout::now_ns();
         let ee_now = commands.end_effectors(&obs.joint_positions);
+        // A clutch engages from where the arm is commanded to be, not from the measured pose,
+        // which sags under gravity: anchoring there would drop the hand at every engage.
+        let ee_anchor = commands.end_effectors(&commands.last_or(&obs.joint_positions));
         let now_s = start.elapsed().as_secs_f64();
         let mut newest_input: Option<Instant> = None;
         let mut new_marks = 0u32;
@@ -192,7 +195,7 @@ pub fn run(mut robot: Box<dyn Robot>, links: Links) -> anyhow::Result<()> {
                 InputEvent::Client(e) => {
                     logger.observe_input(e, unix_ns(input.received));
                     // While blind the operator drives nothing: the scene is being set up.
-                    if blind { Vec::new() } else { teleop.on_event(e, at, ee_now) }
+                    if blind { Vec::new() } else { teleop.on_event(e, at, ee_anchor) }
                 }
                 InputEvent::OperatorGone => teleop.operator_gone(),
             };
@@ -212,13 +215,18 @@ pub fn run(mut robot: Box<dyn Robot>, links: Links) -> anyhow::Result<()> {
             }
         }
         let t_map = Instant::now();
+        let mut t_ik = t_map;
         let action = if soft_stop || blind {
             // Soft stop or blind phase: everything holds at its last command (not at the
             // measured pose, which sags under gravity); recenter resumes from there.
             Action::hold(&commands.held(&obs.joint_positions))
         } else {
-            commands.build(&teleop.targets(now_s), &obs.joint_positions)
+            let targets = teleop.targets(now_s);
+            t_ik = Instant::now();
+            commands.build(&targets, &obs.joint_positions)
         };
+        // The deadman releases clutches inside `targets` without events: read the state.
+        clutch = teleop.clutched();
         let t_send = Instant::now();
         let sent = robot.send_action(&action)?;
         if !probed.is_empty() {
@@ -230,7 +238,8 @@ pub fn run(mut robot: Box<dyn Robot>, links: Links) -> anyhow::Result<()> {
             }
             probed.clear();
         }
-        let map_ik_us = t_send.duration_since(t_map).as_secs_f64() * 1e6;
+        let map_us = t_ik.duration_since(t_map).as_secs_f64() * 1e6;
+        let ik_us = t_send.duration_since(t_ik).as_secs_f64() * 1e6;
         let send_us = t_send.elapsed().as_secs_f64() * 1e6;
         if let Some(t) = newest_input {
             latency_us = t.elapsed().as_secs_f64() * 1e6;
@@ -300,7 +309,9 @@ pub fn run(mut robot: Box<dyn Robot>, links: Links) -> anyhow::Result<()> {
             st.latency_us = status::Latency {
                 input_to_command_us: latency_us,
                 input_to_command_max_us: latency_max_us,
-                map_ik_us,
+                map_us,
+                ik_us,
+                map_ik_us: map_us + ik_us,
                 send_us,
                 ..Default::default()
             };

@@ -82,7 +82,11 @@ pub struct Latency {
     pub input_to_command_max_us: f64,
     /// Decoding the operator's last message (µs).
     pub decode_us: f64,
-    /// Teleop mapping, filtering and IK for both arms in the last control tick (µs).
+    /// Teleop mapping and the 1€ filter in the last control tick (µs).
+    pub map_us: f64,
+    /// IK for both arms and the command clamp in the last control tick (µs).
+    pub ik_us: f64,
+    /// `map_us + ik_us`.
     pub map_ik_us: f64,
     /// Handing the command to the robot (µs).
     pub send_us: f64,

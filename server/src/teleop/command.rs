@@ -95,6 +95,11 @@ impl CommandBuilder {
         *self.last.get_or_insert(*measured)
     }
 
+    /// The last command, or `measured` before any.
+    pub fn last_or(&self, measured: &[f64; NUM_JOINTS]) -> [f64; NUM_JOINTS] {
+        self.last.unwrap_or(*measured)
+    }
+
     /// Holds at `q` from now on (the pose a scene reset put the robot in).
     pub fn hold_at(&mut self, q: [f64; NUM_JOINTS]) {
         self.last = Some(q);

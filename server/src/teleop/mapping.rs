@@ -241,6 +241,11 @@ impl Teleop {
         }
     }
 
+    /// Whether each arm's clutch is engaged now [left, right].
+    pub fn clutched(&self) -> [bool; 2] {
+        [self.clutch[0].is_some(), self.clutch[1].is_some()]
+    }
+
     /// The targets now. Past the deadman timeout (or before any input): chassis stopped,
     /// arms and head held, clutches released.
     pub fn targets(&mut self, now_s: f64) -> TeleopTargets {
