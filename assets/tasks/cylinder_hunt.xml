@@ -6,6 +6,17 @@
     <default class="furniture">
       <geom type="box" rgba="0.55 0.4 0.28 1" condim="4" friction="1 0.01 0.001"/>
     </default>
+    <!-- Collision bits: 1 scenery and objects (the default), 2 the robot (contype 2,
+         conaffinity 1). A bowl's walls (4) meet only the robot and what they must enclose
+         (bit 8, the cylinder): they would otherwise touch the table with 4 contacts each, 64 in
+         all, most of this scene's physics time. The bowl rests on four small feet inside its
+         walls instead (one contact each); they are in group 3, so neither drawn nor seen. -->
+    <default class="bowl_wall">
+      <geom type="box" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02" contype="4" conaffinity="10"/>
+    </default>
+    <default class="bowl_foot">
+      <geom type="sphere" size="0.005" mass="0.001" group="3"/>
+    </default>
   </default>
   <worldbody>
     <light pos="0.5 0 3" dir="0 0 -1" directional="true"/>
@@ -17,37 +28,45 @@
       <geom class="furniture" pos="-0.3 0.55 0.355" size="0.025 0.025 0.355"/>
       <geom class="furniture" pos="-0.3 -0.55 0.355" size="0.025 0.025 0.355"/>
     </body>
-    <!-- An inverted bowl: a lid, eight wall pieces and a knob post to grasp it by, so that it is hollow for collision. -->
+    <!-- An inverted bowl: a lid, eight wall pieces, four feet and a knob post to grasp it by, so that it is hollow for collision. -->
     <body name="bowl_left" pos="0.62 0.2 0.75">
       <freejoint/>
       <geom name="bowl_left_lid" type="cylinder" pos="0 0 0.085" size="0.095 0.005" rgba="0.25 0.35 0.75 1" mass="0.08"/>
-      <geom name="bowl_left_wall0" type="box" pos="0.0900 0.0000 0.0400" quat="1.00000 0 0 0.00000" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
-      <geom name="bowl_left_wall1" type="box" pos="0.0636 0.0636 0.0400" quat="0.92388 0 0 0.38268" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
-      <geom name="bowl_left_wall2" type="box" pos="0.0000 0.0900 0.0400" quat="0.70711 0 0 0.70711" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
-      <geom name="bowl_left_wall3" type="box" pos="-0.0636 0.0636 0.0400" quat="0.38268 0 0 0.92388" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
-      <geom name="bowl_left_wall4" type="box" pos="-0.0900 0.0000 0.0400" quat="0.00000 0 0 1.00000" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
-      <geom name="bowl_left_wall5" type="box" pos="-0.0636 -0.0636 0.0400" quat="-0.38268 0 0 0.92388" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
-      <geom name="bowl_left_wall6" type="box" pos="-0.0000 -0.0900 0.0400" quat="-0.70711 0 0 0.70711" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
-      <geom name="bowl_left_wall7" type="box" pos="0.0636 -0.0636 0.0400" quat="-0.92388 0 0 0.38268" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
+      <geom name="bowl_left_wall0" class="bowl_wall" pos="0.0900 0.0000 0.0400" quat="1.00000 0 0 0.00000"/>
+      <geom name="bowl_left_wall1" class="bowl_wall" pos="0.0636 0.0636 0.0400" quat="0.92388 0 0 0.38268"/>
+      <geom name="bowl_left_wall2" class="bowl_wall" pos="0.0000 0.0900 0.0400" quat="0.70711 0 0 0.70711"/>
+      <geom name="bowl_left_wall3" class="bowl_wall" pos="-0.0636 0.0636 0.0400" quat="0.38268 0 0 0.92388"/>
+      <geom name="bowl_left_wall4" class="bowl_wall" pos="-0.0900 0.0000 0.0400" quat="0.00000 0 0 1.00000"/>
+      <geom name="bowl_left_wall5" class="bowl_wall" pos="-0.0636 -0.0636 0.0400" quat="-0.38268 0 0 0.92388"/>
+      <geom name="bowl_left_wall6" class="bowl_wall" pos="-0.0000 -0.0900 0.0400" quat="-0.70711 0 0 0.70711"/>
+      <geom name="bowl_left_wall7" class="bowl_wall" pos="0.0636 -0.0636 0.0400" quat="-0.92388 0 0 0.38268"/>
       <geom name="bowl_left_knob" type="cylinder" pos="0 0 0.11" size="0.012 0.02" rgba="0.2 0.2 0.22 1" mass="0.01" friction="1.5 0.02 0.001"/>
+      <geom class="bowl_foot" pos="0.09 0 0.005"/>
+      <geom class="bowl_foot" pos="0 0.09 0.005"/>
+      <geom class="bowl_foot" pos="-0.09 0 0.005"/>
+      <geom class="bowl_foot" pos="0 -0.09 0.005"/>
     </body>
-    <!-- An inverted bowl: a lid, eight wall pieces and a knob post to grasp it by, so that it is hollow for collision. -->
+    <!-- An inverted bowl: a lid, eight wall pieces, four feet and a knob post to grasp it by, so that it is hollow for collision. -->
     <body name="bowl_right" pos="0.62 -0.2 0.75">
       <freejoint/>
       <geom name="bowl_right_lid" type="cylinder" pos="0 0 0.085" size="0.095 0.005" rgba="0.25 0.35 0.75 1" mass="0.08"/>
-      <geom name="bowl_right_wall0" type="box" pos="0.0900 0.0000 0.0400" quat="1.00000 0 0 0.00000" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
-      <geom name="bowl_right_wall1" type="box" pos="0.0636 0.0636 0.0400" quat="0.92388 0 0 0.38268" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
-      <geom name="bowl_right_wall2" type="box" pos="0.0000 0.0900 0.0400" quat="0.70711 0 0 0.70711" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
-      <geom name="bowl_right_wall3" type="box" pos="-0.0636 0.0636 0.0400" quat="0.38268 0 0 0.92388" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
-      <geom name="bowl_right_wall4" type="box" pos="-0.0900 0.0000 0.0400" quat="0.00000 0 0 1.00000" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
-      <geom name="bowl_right_wall5" type="box" pos="-0.0636 -0.0636 0.0400" quat="-0.38268 0 0 0.92388" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
-      <geom name="bowl_right_wall6" type="box" pos="-0.0000 -0.0900 0.0400" quat="-0.70711 0 0 0.70711" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
-      <geom name="bowl_right_wall7" type="box" pos="0.0636 -0.0636 0.0400" quat="-0.92388 0 0 0.38268" size="0.005 0.0393 0.04" rgba="0.25 0.35 0.75 1" mass="0.02"/>
+      <geom name="bowl_right_wall0" class="bowl_wall" pos="0.0900 0.0000 0.0400" quat="1.00000 0 0 0.00000"/>
+      <geom name="bowl_right_wall1" class="bowl_wall" pos="0.0636 0.0636 0.0400" quat="0.92388 0 0 0.38268"/>
+      <geom name="bowl_right_wall2" class="bowl_wall" pos="0.0000 0.0900 0.0400" quat="0.70711 0 0 0.70711"/>
+      <geom name="bowl_right_wall3" class="bowl_wall" pos="-0.0636 0.0636 0.0400" quat="0.38268 0 0 0.92388"/>
+      <geom name="bowl_right_wall4" class="bowl_wall" pos="-0.0900 0.0000 0.0400" quat="0.00000 0 0 1.00000"/>
+      <geom name="bowl_right_wall5" class="bowl_wall" pos="-0.0636 -0.0636 0.0400" quat="-0.38268 0 0 0.92388"/>
+      <geom name="bowl_right_wall6" class="bowl_wall" pos="-0.0000 -0.0900 0.0400" quat="-0.70711 0 0 0.70711"/>
+      <geom name="bowl_right_wall7" class="bowl_wall" pos="0.0636 -0.0636 0.0400" quat="-0.92388 0 0 0.38268"/>
       <geom name="bowl_right_knob" type="cylinder" pos="0 0 0.11" size="0.012 0.02" rgba="0.2 0.2 0.22 1" mass="0.01" friction="1.5 0.02 0.001"/>
+      <geom class="bowl_foot" pos="0.09 0 0.005"/>
+      <geom class="bowl_foot" pos="0 0.09 0.005"/>
+      <geom class="bowl_foot" pos="-0.09 0 0.005"/>
+      <geom class="bowl_foot" pos="0 -0.09 0.005"/>
     </body>
     <body name="cylinder" pos="0.62 0.2 0.785">
       <freejoint/>
-      <geom name="cylinder" type="cylinder" size="0.028 0.035" rgba="0.95 0.75 0.1 1" mass="0.06"/>
+      <geom name="cylinder" type="cylinder" size="0.028 0.035" contype="9" rgba="0.95 0.75 0.1 1" mass="0.06"/>
     </body>
     <geom name="goal_marker" type="cylinder" pos="0.6 0 0.7505" size="0.05 0.0005" rgba="0.9 0.1 0.1 1" contype="0" conaffinity="0"/>
   </worldbody>

@@ -9,6 +9,17 @@
     <default class="furniture">
       <geom type="box" rgba="0.55 0.4 0.28 1" condim="4" friction="1 0.01 0.001"/>
     </default>
+    <!-- Collision bits: 1 scenery and objects (the default), 2 the robot (contype 2,
+         conaffinity 1). The ring's capsules (4) meet only the robot and what they must go
+         round (bit 8, the peg): on the table they would touch it with 2 contacts each, 20 in
+         all. The ring rests on five small feet inside its capsules instead (one contact
+         each); they are in group 3, so neither drawn nor seen. -->
+    <default class="ring_seg">
+      <geom type="capsule" size="0.007 0.0124" rgba="0.85 0.2 0.6 1" mass="0.002" contype="4" conaffinity="10"/>
+    </default>
+    <default class="ring_foot">
+      <geom type="sphere" size="0.007" mass="0.0001" group="3"/>
+    </default>
   </default>
   <worldbody>
     <light pos="0.5 0 3" dir="0 0 -1" directional="true"/>
@@ -21,25 +32,30 @@
       <geom class="furniture" pos="-0.35 -1.15 0.355" size="0.025 0.025 0.355"/>
     </body>
     <!-- A ring of ten capsules (a torus MuJoCo can collide as a hollow shape) with an upright tab
-         on its right side to grasp it by. -->
+         on its right side to grasp it by, resting on five feet. -->
     <body name="ring" pos="0.55 -0.02 0.758">
       <freejoint/>
-      <geom name="ring_seg0" type="capsule" pos="0.0350 0.0000 0" quat="0.50000 -0.50000 0.50000 0.50000" size="0.007 0.0124" rgba="0.85 0.2 0.6 1" mass="0.002"/>
-      <geom name="ring_seg1" type="capsule" pos="0.0283 0.0206 0" quat="0.32102 -0.63004 0.32102 0.63004" size="0.007 0.0124" rgba="0.85 0.2 0.6 1" mass="0.002"/>
-      <geom name="ring_seg2" type="capsule" pos="0.0108 0.0333 0" quat="0.11062 -0.69840 0.11062 0.69840" size="0.007 0.0124" rgba="0.85 0.2 0.6 1" mass="0.002"/>
-      <geom name="ring_seg3" type="capsule" pos="-0.0108 0.0333 0" quat="-0.11062 -0.69840 -0.11062 0.69840" size="0.007 0.0124" rgba="0.85 0.2 0.6 1" mass="0.002"/>
-      <geom name="ring_seg4" type="capsule" pos="-0.0283 0.0206 0" quat="-0.32102 -0.63004 -0.32102 0.63004" size="0.007 0.0124" rgba="0.85 0.2 0.6 1" mass="0.002"/>
-      <geom name="ring_seg5" type="capsule" pos="-0.0350 0.0000 0" quat="-0.50000 -0.50000 -0.50000 0.50000" size="0.007 0.0124" rgba="0.85 0.2 0.6 1" mass="0.002"/>
-      <geom name="ring_seg6" type="capsule" pos="-0.0283 -0.0206 0" quat="-0.63004 -0.32102 -0.63004 0.32102" size="0.007 0.0124" rgba="0.85 0.2 0.6 1" mass="0.002"/>
-      <geom name="ring_seg7" type="capsule" pos="-0.0108 -0.0333 0" quat="-0.69840 -0.11062 -0.69840 0.11062" size="0.007 0.0124" rgba="0.85 0.2 0.6 1" mass="0.002"/>
-      <geom name="ring_seg8" type="capsule" pos="0.0108 -0.0333 0" quat="-0.69840 0.11062 -0.69840 -0.11062" size="0.007 0.0124" rgba="0.85 0.2 0.6 1" mass="0.002"/>
+      <geom name="ring_seg0" class="ring_seg" pos="0.0350 0.0000 0" quat="0.50000 -0.50000 0.50000 0.50000"/>
+      <geom name="ring_seg1" class="ring_seg" pos="0.0283 0.0206 0" quat="0.32102 -0.63004 0.32102 0.63004"/>
+      <geom name="ring_seg2" class="ring_seg" pos="0.0108 0.0333 0" quat="0.11062 -0.69840 0.11062 0.69840"/>
+      <geom name="ring_seg3" class="ring_seg" pos="-0.0108 0.0333 0" quat="-0.11062 -0.69840 -0.11062 0.69840"/>
+      <geom name="ring_seg4" class="ring_seg" pos="-0.0283 0.0206 0" quat="-0.32102 -0.63004 -0.32102 0.63004"/>
+      <geom name="ring_seg5" class="ring_seg" pos="-0.0350 0.0000 0" quat="-0.50000 -0.50000 -0.50000 0.50000"/>
+      <geom name="ring_seg6" class="ring_seg" pos="-0.0283 -0.0206 0" quat="-0.63004 -0.32102 -0.63004 0.32102"/>
+      <geom name="ring_seg7" class="ring_seg" pos="-0.0108 -0.0333 0" quat="-0.69840 -0.11062 -0.69840 0.11062"/>
+      <geom name="ring_seg8" class="ring_seg" pos="0.0108 -0.0333 0" quat="-0.69840 0.11062 -0.69840 -0.11062"/>
       <geom name="ring_tab" type="box" pos="0 -0.06 0.02" size="0.012 0.02 0.022" rgba="0.85 0.2 0.6 1" mass="0.003" condim="6" friction="2 0.1 0.01"/>
-      <geom name="ring_seg9" type="capsule" pos="0.0283 -0.0206 0" quat="-0.63004 0.32102 -0.63004 -0.32102" size="0.007 0.0124" rgba="0.85 0.2 0.6 1" mass="0.002"/>
+      <geom name="ring_seg9" class="ring_seg" pos="0.0283 -0.0206 0" quat="-0.63004 0.32102 -0.63004 -0.32102"/>
+      <geom class="ring_foot" pos="0.0350 0.0000 0"/>
+      <geom class="ring_foot" pos="0.0108 0.0333 0"/>
+      <geom class="ring_foot" pos="-0.0283 0.0206 0"/>
+      <geom class="ring_foot" pos="-0.0283 -0.0206 0"/>
+      <geom class="ring_foot" pos="0.0108 -0.0333 0"/>
     </body>
     <body name="peg" pos="0.6 -0.2 0.76">
       <freejoint/>
-      <geom name="peg_base" type="box" size="0.05 0.05 0.01" rgba="0.3 0.3 0.32 1" mass="0.3"/>
-      <geom name="peg_post" type="cylinder" pos="0 0 0.05" size="0.012 0.04" rgba="0.2 0.6 0.9 1" mass="0.03"/>
+      <geom name="peg_base" type="box" contype="9" size="0.05 0.05 0.01" rgba="0.3 0.3 0.32 1" mass="0.3"/>
+      <geom name="peg_post" type="cylinder" contype="9" pos="0 0 0.05" size="0.012 0.04" rgba="0.2 0.6 0.9 1" mass="0.03"/>
       <geom name="peg_handle" type="box" pos="-0.055 0 0.02" size="0.005 0.03 0.02" rgba="0.3 0.3 0.32 1" mass="0.01"/>
     </body>
   </worldbody>

@@ -26,6 +26,10 @@ impl Default for BenchSimOptions {
     }
 }
 
+/// Runs per scene, each from the same reset; the fastest counts, so that other load on a
+/// shared machine (a build next door) does not pass for the scene's own cost.
+const REPEATS: usize = 3;
+
 #[derive(Debug, Clone, Serialize)]
 pub struct SceneFigures {
     /// Simulated time per wall-clock time, robot holding its pose with the head sweeping.
@@ -55,22 +59,33 @@ pub enum BenchSimError {
     Camera(#[from] crate::camera::CameraError),
 }
 
+/// Wall-clock seconds for `seconds` of simulated time from the scene's first config: the robot
+/// holds its home pose while the head sweeps (a teleop-like load with live contacts).
+fn time_scene(world: &mut SimWorld, seconds: f64) -> Result<f64, BenchSimError> {
+    let first = world.task().configs[0].name.clone();
+    world.reset(&first, 0)?;
+    let mut action = Action::hold(&world.observation().joint_positions);
+    let slices = (seconds * 30.0).ceil() as usize;
+    let t0 = Instant::now();
+    for i in 0..slices {
+        action.joint_targets[crate::world::HEAD_YAW] = 0.8 * (i as f64 / 30.0).sin();
+        world.apply(&action);
+        world.step_for(1.0 / 30.0);
+    }
+    Ok(t0.elapsed().as_secs_f64().max(1e-9))
+}
+
 pub fn run(opts: &BenchSimOptions) -> Result<BenchSimReport, BenchSimError> {
     let catalog = TaskCatalog::builtin()?;
     let mut scenes = BTreeMap::new();
     for task in &catalog.tasks {
         let mut world = SimWorld::new(task)?;
-        let mut action = Action::hold(&world.observation().joint_positions);
         let h = world.model().opt().timestep;
-        let slices = (opts.seconds * 30.0).ceil() as usize;
-        let t0 = Instant::now();
-        for i in 0..slices {
-            action.joint_targets[crate::world::HEAD_YAW] = 0.8 * (i as f64 / 30.0).sin();
-            world.apply(&action);
-            world.step_for(1.0 / 30.0);
+        let mut wall = f64::INFINITY;
+        for _ in 0..REPEATS {
+            wall = wall.min(time_scene(&mut world, opts.seconds)?);
         }
-        let wall = t0.elapsed().as_secs_f64().max(1e-9);
-        let simulated = slices as f64 / 30.0;
+        let simulated = (opts.seconds * 30.0).ceil() / 30.0;
         scenes.insert(
             task.name.clone(),
             SceneFigures { physics_rtf: simulated / wall, steps_per_second: simulated / h / wall },
@@ -105,7 +120,7 @@ pub fn run(opts: &BenchSimOptions) -> Result<BenchSimReport, BenchSimError> {
 
 impl std::fmt::Display for BenchSimReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        writeln!(f, "physics (robot + scene, 2 ms steps):")?;
+        writeln!(f, "physics (robot + scene, 2 ms steps, best of the runs):")?;
         for (name, s) in &self.scenes {
             writeln!(f, "  {name:<18} {:>7.1}× real time  ({:.0} steps/s)", s.physics_rtf, s.steps_per_second)?;
         }
