@@ -122,7 +122,7 @@ pub fn mjcf(spec: &RobotSpec) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "<!-- {HEADER}\n     Chassis: planar base joints (slide x, slide y, hinge yaw) with velocity actuators;\n     the simulator converts the commanded (v, omega) twist into their world-frame velocities.\n     Wheels turn freely for show and do not touch the floor. -->"
+        "<!-- {HEADER}\n     Chassis: planar base joints (slide x, slide y, hinge yaw) with velocity actuators;\n     the simulator converts the commanded (v, omega) twist into their world-frame velocities.\n     Wheels turn freely for show and do not touch the floor. Bodies carried by position servos\n     (waist, head, arms, grippers) are gravity-compensated, as the real servo controllers are. -->"
     );
     let _ = writeln!(s, "<mujoco model=\"{}\">", spec.name);
     let _ = writeln!(s, "  <compiler angle=\"radian\" autolimits=\"true\"/>");
@@ -137,7 +137,7 @@ pub fn mjcf(spec: &RobotSpec) -> String {
     let _ = writeln!(s, "      <joint name=\"{}\" type=\"slide\" axis=\"1 0 0\"/>", pb.x);
     let _ = writeln!(s, "      <joint name=\"{}\" type=\"slide\" axis=\"0 1 0\"/>", pb.y);
     let _ = writeln!(s, "      <joint name=\"{}\" type=\"hinge\" axis=\"0 0 1\"/>", pb.yaw);
-    body_contents(spec, &spec.root_link, 3, &mut s);
+    body_contents(spec, &spec.root_link, 3, false, &mut s);
     let _ = writeln!(s, "    </body>\n  </worldbody>");
     // Mimic joints become joint equalities.
     let mimics: Vec<&JointSpec> = spec.joints.iter().filter(|j| j.mimic.is_some()).collect();
@@ -194,7 +194,11 @@ pub fn mjcf(spec: &RobotSpec) -> String {
     s
 }
 
-fn body_contents(spec: &RobotSpec, link_name: &str, depth: usize, s: &mut String) {
+/// Writes a link's inertial, geoms, cameras, sites and child bodies. `compensated`: the link
+/// hangs from a position servo, so its weight is gravity-compensated (`gravcomp="1"`), as the
+/// real arm, head and waist controllers do; without it the arms sag 1–4 cm below their
+/// commanded pose under gravity. The chassis and wheels are not.
+fn body_contents(spec: &RobotSpec, link_name: &str, depth: usize, compensated: bool, s: &mut String) {
     let pad = "  ".repeat(depth);
     let Some(link) = spec.link(link_name) else { return };
     if let Some(i) = &link.inertial {
@@ -234,7 +238,9 @@ fn body_contents(spec: &RobotSpec, link_name: &str, depth: usize, s: &mut String
         let _ = writeln!(s, "{pad}<site name=\"{}\" pos=\"0 0 0\"/>", site.name);
     }
     for j in spec.child_joints(link_name) {
-        let _ = writeln!(s, "{pad}<body name=\"{}\" {}>", j.child, pose_attr(&j.origin));
+        let child_compensated = compensated || matches!(j.drive, Drive::Position { .. });
+        let gravcomp = if child_compensated { " gravcomp=\"1\"" } else { "" };
+        let _ = writeln!(s, "{pad}<body name=\"{}\" {}{gravcomp}>", j.child, pose_attr(&j.origin));
         let inner = "  ".repeat(depth + 1);
         match j.kind {
             JointKind::Fixed => {}
@@ -262,7 +268,7 @@ fn body_contents(spec: &RobotSpec, link_name: &str, depth: usize, s: &mut String
                 );
             }
         }
-        body_contents(spec, &j.child, depth + 1, s);
+        body_contents(spec, &j.child, depth + 1, child_compensated, s);
         let _ = writeln!(s, "{pad}</body>");
     }
 }

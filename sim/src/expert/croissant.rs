@@ -51,7 +51,7 @@ fn pick_and_place(io: &mut Io, object: [f64; 3], object_yaw: f64, plate: [f64; 3
     trace(io, "pre-grasp");
     // Look again: the croissant may have been nudged; the hand is above it, not in front.
     let p = io.sight("croissant").map_or(p, |s| io.world_to_base(s.position));
-    io.move_tcp(side, at(Vector3::new(p.x, p.y, p.z - 0.005), down), 0.12)?;
+    io.move_tcp(side, at(Vector3::new(p.x, p.y, p.z - 0.012), down), 0.12)?;
     trace(io, "descended");
     io.grip(side, 0.0, 0.8)?;
     io.move_tcp(side, at(Vector3::new(p.x, p.y, p.z + 0.15), down), 0.15)?;
@@ -67,10 +67,11 @@ fn pick_and_place(io: &mut Io, object: [f64; 3], object_yaw: f64, plate: [f64; 3
     }
     let down = io.tcp(side).rotation;
     io.reach(side, at(Vector3::new(q.x, q.y, q.z + 0.15), down), 1.0)?;
-    io.move_tcp(side, at(Vector3::new(q.x, q.y, q.z + 0.045), down), 0.1)?;
+    io.move_tcp(side, at(Vector3::new(q.x, q.y, q.z + 0.03), down), 0.1)?;
+    trace(io, "above plate");
     io.grip(side, 0.09, 1.0)?;
     trace(io, "released");
-    // Straight up, slowly, well clear (the servos sag a few cm under the arm's weight).
+    // Straight up, slowly, well clear.
     io.move_tcp(side, at(Vector3::new(q.x, q.y, q.z + 0.16), down), 0.06)?;
     trace(io, "clear");
     // Back toward the robot and up, then home: the home swing starts clear of the plate.
