@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use asa_robot::robot::Action;
 use asa_robot::tasks::TaskCatalog;
-use asa_sim::world::{SimWorld, HEAD_YAW};
+use asa_sim::world::{HEAD_YAW, SimWorld};
 use mujoco_rs::mujoco_c::{mjcb_time, mjtNum};
 
 static START: std::sync::OnceLock<Instant> = std::sync::OnceLock::new();
@@ -18,8 +18,21 @@ extern "C" fn clock_us() -> mjtNum {
 }
 
 const STAGES: [&str; 15] = [
-    "step", "forward", "inverse", "position", "velocity", "actuation", "constraint", "advance",
-    "pos_kinematics", "pos_inertia", "pos_collision", "pos_make", "pos_project", "col_broad", "col_narrow",
+    "step",
+    "forward",
+    "inverse",
+    "position",
+    "velocity",
+    "actuation",
+    "constraint",
+    "advance",
+    "pos_kinematics",
+    "pos_inertia",
+    "pos_collision",
+    "pos_make",
+    "pos_project",
+    "col_broad",
+    "col_narrow",
 ];
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -69,7 +82,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         println!();
         let mut pairs = std::collections::BTreeMap::<String, usize>::new();
         for c in world.data().contact() {
-            let name = |g: i32| world.model().id_to_name(mujoco_rs::prelude::MjtObjBase::mjOBJ_GEOM, g as usize).unwrap_or("?").to_owned();
+            let name = |g: i32| {
+                world
+                    .model()
+                    .id_to_name(mujoco_rs::prelude::MjtObjBase::mjOBJ_GEOM, g as usize)
+                    .unwrap_or("?")
+                    .to_owned()
+            };
             *pairs.entry(format!("{}-{}", name(c.geom[0]), name(c.geom[1]))).or_default() += 1;
         }
         println!("  contacts: {pairs:?}");

@@ -271,6 +271,19 @@ impl<'a> Io<'a> {
     /// interpolation at about `speed` rad/s for the largest joint. For the long moves between
     /// poses where a straight Cartesian line would leave the workspace.
     pub fn reach(&mut self, side: Side, target: Isometry3<f64>, speed: f64) -> Step {
+        self.reach_preferring(side, target, speed, |_| 0.0)
+    }
+
+    /// [`Io::reach`], choosing among the arm's solutions (a 7-joint arm can swing its elbow
+    /// about the shoulder–wrist line) by `elbow_score` of the elbow's base-frame position on
+    /// top of the room to the joint limits: e.g. elbow up and in, to reach between obstacles.
+    pub fn reach_preferring(
+        &mut self,
+        side: Side,
+        target: Isometry3<f64>,
+        speed: f64,
+        elbow_score: impl Fn(Vector3<f64>) -> f64,
+    ) -> Step {
         let torso = self.kin.torso_in_base(&SVector::zeros());
         let chain = self.kin.arm(side);
         let from = self.arm_q(side, true);
@@ -285,11 +298,12 @@ impl<'a> Io<'a> {
                 })
                 .fold(f64::INFINITY, f64::min)
         };
+        let elbow = |q: &SVector<f64, 7>| (torso * Point3::from(chain.fk_frames(q).0[3].p)).coords;
         let mut best: Option<(f64, SVector<f64, 7>)> = None;
         for seed in 0..8u64 {
             let start = if seed == 0 { from } else { chain.mid() };
             if let Ok(sol) = ik::solve_global(chain, &goal, &start, &self.ik, seed + 1) {
-                let score = margin(&sol.q) - 0.01 * (sol.q - from).norm();
+                let score = margin(&sol.q) - 0.01 * (sol.q - from).norm() + elbow_score(elbow(&sol.q));
                 if best.is_none_or(|(b, _)| score > b) {
                     best = Some((score, sol.q));
                 }
@@ -311,8 +325,8 @@ impl<'a> Io<'a> {
         self.settle(side, 1.0)
     }
 
-    /// Moves the TCP so that the MEASURED position reaches `goal` (the servos sag a few cm
-    /// under gravity): a straight move to the goal, then up to three corrections by the
+    /// Moves the TCP so that the MEASURED position reaches `goal` (what the servos leave, a few
+    /// mm under gravity compensation, more against a load): a straight move to the goal, then up to three corrections by the
     /// remaining error. For free space only: a correction pushes into whatever is in the way.
     pub fn servo_to(&mut self, side: Side, goal: Vector3<f64>, rot: UnitQuaternion<f64>, speed: f64) -> Step {
         self.move_tcp(side, at(goal, rot), speed)?;
@@ -379,6 +393,30 @@ impl<'a> Io<'a> {
         }
         self.twist = ChassisTwist::default();
         self.wait(0.2)
+    }
+
+    /// Drives forward or backward along the goal's heading line to the goal pose, without
+    /// turning round (unlike [`Io::drive_to`]): for short moves in front of furniture. Steers
+    /// back onto the line while moving; a sideways residue remains when the goal is reached
+    /// with the chassis off the line (a wheeled base cannot slide sideways).
+    pub fn drive_along(&mut self, goal: PlanarPose, max_time: f64) -> Step {
+        let (c, s) = (goal.theta.cos(), goal.theta.sin());
+        for _ in 0..(max_time * RATE_HZ) as usize {
+            let p = self.chassis_pose();
+            let (dx, dy) = (p.x - goal.x, p.y - goal.y);
+            let (along, lateral) = (dx * c + dy * s, -dx * s + dy * c);
+            let heading = asa_robot::se3::wrap_angle(p.theta - goal.theta);
+            if along.abs() < 0.005 && heading.abs() < 0.01 {
+                break;
+            }
+            let v = (-along).clamp(-0.12, 0.12);
+            // Moving forward, a leftward offset is removed by turning right (and vice versa).
+            let steer = if v.abs() > 0.02 { -4.0 * lateral * v.signum() } else { 0.0 };
+            self.twist = ChassisTwist { v, omega: (-1.5 * heading + steer).clamp(-0.3, 0.3) };
+            self.step()?;
+        }
+        self.twist = ChassisTwist::default();
+        self.wait(0.3)
     }
 
     /// Rotates the chassis in place by `dtheta` (rad).
