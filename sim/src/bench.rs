@@ -26,8 +26,8 @@ impl Default for BenchSimOptions {
     }
 }
 
-/// Runs per scene, each from the same reset; the fastest counts, so that other load on a
-/// shared machine (a build next door) does not pass for the scene's own cost.
+/// Runs per scene, each from the same reset; the median counts, so that one run slowed by
+/// other load on a shared machine (a build next door) does not pass for the scene's cost.
 const REPEATS: usize = 3;
 
 #[derive(Debug, Clone, Serialize)]
@@ -81,10 +81,12 @@ pub fn run(opts: &BenchSimOptions) -> Result<BenchSimReport, BenchSimError> {
     for task in &catalog.tasks {
         let mut world = SimWorld::new(task)?;
         let h = world.model().opt().timestep;
-        let mut wall = f64::INFINITY;
+        let mut walls = Vec::with_capacity(REPEATS);
         for _ in 0..REPEATS {
-            wall = wall.min(time_scene(&mut world, opts.seconds)?);
+            walls.push(time_scene(&mut world, opts.seconds)?);
         }
+        walls.sort_by(f64::total_cmp);
+        let wall = walls[walls.len() / 2];
         let simulated = (opts.seconds * 30.0).ceil() / 30.0;
         scenes.insert(
             task.name.clone(),
@@ -120,7 +122,7 @@ pub fn run(opts: &BenchSimOptions) -> Result<BenchSimReport, BenchSimError> {
 
 impl std::fmt::Display for BenchSimReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        writeln!(f, "physics (robot + scene, 2 ms steps, best of the runs):")?;
+        writeln!(f, "physics (robot + scene, 2 ms steps, median of the runs):")?;
         for (name, s) in &self.scenes {
             writeln!(f, "  {name:<18} {:>7.1}× real time  ({:.0} steps/s)", s.physics_rtf, s.steps_per_second)?;
         }
