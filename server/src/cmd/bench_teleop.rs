@@ -51,6 +51,9 @@ pub struct SideFigures {
     pub e2e_p99_us: Option<f64>,
     /// Latency samples behind the e2e figures.
     pub e2e_samples: u64,
+    /// Ours only: the server's share of e2e (socket read → command issued).
+    pub server_p50_us: Option<f64>,
+    pub server_p99_us: Option<f64>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -322,6 +325,8 @@ pub fn run(a: &BenchTeleopArgs) -> anyhow::Result<BenchTeleopReport> {
     ours.e2e_p50_us = lat["p50_us"].as_f64();
     ours.e2e_p99_us = lat["p99_us"].as_f64();
     ours.e2e_samples = lat["probes"].as_u64().unwrap_or(0);
+    ours.server_p50_us = lat["server_p50_us"].as_f64();
+    ours.server_p99_us = lat["server_p99_us"].as_f64();
     if ours.e2e_samples == 0 {
         bail!("asa serve timed no probes (did the client connect as the operator?)");
     }
@@ -373,6 +378,7 @@ pub fn run(a: &BenchTeleopArgs) -> anyhow::Result<BenchTeleopReport> {
             e2e_p50_us: percentile(&us, 0.5),
             e2e_p99_us: percentile(&us, 0.99),
             e2e_samples: us.len() as u64,
+            ..Default::default()
         })
     };
     let ratio = |p: Option<f64>, o: Option<f64>| p.zip(o).map(|(p, o)| p / o.max(1e-9));

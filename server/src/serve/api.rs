@@ -199,23 +199,31 @@ pub struct Requests {
 }
 
 /// `GET /api/latency`: send → command of every input a client stamped with `probe`
-/// (CLOCK_MONOTONIC ns at send) — the end-to-end figure `asa bench teleop` reports.
+/// (CLOCK_MONOTONIC ns at send) — the end-to-end figure `asa bench teleop` reports — and the
+/// server's share (socket read → command).
 pub async fn latency(State(state): State<Arc<AppState>>, Query(q): Query<Access>, headers: HeaderMap) -> Response {
     if let Err(code) = auth::check(&state.token, q.token.as_deref(), &headers) {
         return (code, Json(json!({"error": "a valid ?token= is required"}))).into_response();
     }
-    let (mut us, total): (Vec<f64>, u64) = match state.probes.lock() {
-        Ok(p) => (p.samples_ns().iter().map(|&ns| ns as f64 / 1e3).collect(), p.total),
+    let (mut e2e, mut server, total): (Vec<f64>, Vec<f64>, u64) = match state.probes.lock() {
+        Ok(p) => (
+            p.samples().iter().map(|s| s.send_to_command as f64 / 1e3).collect(),
+            p.samples().iter().map(|s| s.read_to_command as f64 / 1e3).collect(),
+            p.total,
+        ),
         Err(_) => return internal(),
     };
-    us.sort_by(f64::total_cmp);
-    let pct = |q: f64| us.get(((us.len() as f64 - 1.0) * q).round() as usize).copied();
+    e2e.sort_by(f64::total_cmp);
+    server.sort_by(f64::total_cmp);
+    let pct = |v: &[f64], q: f64| v.get(((v.len() as f64 - 1.0) * q).round() as usize).copied();
     Json(json!({
         "probes": total,
-        "held": us.len(),
-        "p50_us": pct(0.5),
-        "p99_us": pct(0.99),
-        "max_us": us.last(),
+        "held": e2e.len(),
+        "p50_us": pct(&e2e, 0.5),
+        "p99_us": pct(&e2e, 0.99),
+        "max_us": e2e.last(),
+        "server_p50_us": pct(&server, 0.5),
+        "server_p99_us": pct(&server, 0.99),
     }))
     .into_response()
 }

@@ -50,30 +50,38 @@ pub fn monotonic_ns() -> u64 {
     ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
 }
 
-/// Send → command latencies of stamped inputs (the newest [`Probes::CAPACITY`]), for
-/// `GET /api/latency` and `asa bench teleop`.
+/// Latencies of stamped inputs (the newest [`Probes::CAPACITY`]), for `GET /api/latency` and
+/// `asa bench teleop`: client send → command issued, and the server's own share of it
+/// (socket read → command issued), so network and client cost can be told apart.
 #[derive(Debug, Default)]
 pub struct Probes {
-    samples_ns: Vec<u64>,
+    samples_ns: Vec<ProbeSample>,
     next: usize,
     pub total: u64,
+}
+
+/// One stamped input's latencies (ns).
+#[derive(Debug, Clone, Copy)]
+pub struct ProbeSample {
+    pub send_to_command: u64,
+    pub read_to_command: u64,
 }
 
 impl Probes {
     pub const CAPACITY: usize = 1 << 18;
 
-    pub fn push(&mut self, ns: u64) {
+    pub fn push(&mut self, s: ProbeSample) {
         if self.samples_ns.len() < Self::CAPACITY {
-            self.samples_ns.push(ns);
+            self.samples_ns.push(s);
         } else {
-            self.samples_ns[self.next] = ns;
+            self.samples_ns[self.next] = s;
             self.next = (self.next + 1) % Self::CAPACITY;
         }
         self.total += 1;
     }
 
     /// The samples held, unordered.
-    pub fn samples_ns(&self) -> &[u64] {
+    pub fn samples(&self) -> &[ProbeSample] {
         &self.samples_ns
     }
 }
@@ -110,7 +118,10 @@ pub fn run(mut robot: Box<dyn Robot>, links: Links) -> anyhow::Result<()> {
     let start = Instant::now();
     let period = Duration::from_secs_f64(1.0 / CONTROL_HZ);
     let mut next_tick = Instant::now();
-    let mut probed: Vec<u64> = Vec::new();
+    // Stamped inputs of this tick: (client send, socket read), both CLOCK_MONOTONIC ns.
+    let mut probed: Vec<(u64, u64)> = Vec::new();
+    let (mono0, instant0) = (monotonic_ns(), Instant::now());
+    let mono_of = |t: Instant| mono0 + t.saturating_duration_since(instant0).as_nanos() as u64;
     let (mut last_frame, mut frames_in_window, mut inputs_in_window, mut ticks) = (0u64, 0u32, 0u32, 0u32);
     let mut window = Instant::now();
     let (mut soft_stop, mut clutch) = (false, [false; 2]);
@@ -188,7 +199,7 @@ pub fn run(mut robot: Box<dyn Robot>, links: Links) -> anyhow::Result<()> {
         for input in first.into_iter().chain(std::iter::from_fn(|| inputs.try_recv().ok())) {
             inputs_in_window += 1;
             if let Some(p) = input.probe_ns {
-                probed.push(p);
+                probed.push((p, mono_of(input.received)));
             }
             let at = input.received.duration_since(start).as_secs_f64();
             let happened = match &input.event {
@@ -232,8 +243,11 @@ pub fn run(mut robot: Box<dyn Robot>, links: Links) -> anyhow::Result<()> {
         if !probed.is_empty() {
             let issued = monotonic_ns();
             if let Ok(mut p) = probes.lock() {
-                for sent_ns in probed.drain(..) {
-                    p.push(issued.saturating_sub(sent_ns));
+                for (sent_ns, read_ns) in probed.drain(..) {
+                    p.push(ProbeSample {
+                        send_to_command: issued.saturating_sub(sent_ns),
+                        read_to_command: issued.saturating_sub(read_ns),
+                    });
                 }
             }
             probed.clear();

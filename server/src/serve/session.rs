@@ -149,7 +149,8 @@ pub async fn run(mut socket: WebSocket, state: Arc<AppState>, role: Arc<RoleCell
                 counters.decode_ns.store(t.elapsed().as_nanos() as u64, Ordering::Relaxed);
                 match decoded {
                     Ok(d) if operator => {
-                        let input = Input { event: InputEvent::Client(d.event), received: Instant::now(), probe_ns: d.probe_ns };
+                        // Received = when the frame was read, before decoding.
+                        let input = Input { event: InputEvent::Client(d.event), received: t, probe_ns: d.probe_ns };
                         if inputs.try_send(input).is_err() {
                             counters.dropped.fetch_add(1, Ordering::Relaxed);
                         }
