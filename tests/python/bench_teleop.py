@@ -4,7 +4,8 @@ Modes:
   client   one websocket operator for both servers: sends the messages of --messages in a
            loop at --hz (CONTROLLER_MOVE with a `probe` field stamped with time.monotonic_ns()
            just before the send, each followed by a HEAD_MOVE), for --seconds, while
-           --viewers extra sockets (observers) take the camera stream.
+           --viewers extra sockets (observers, in a child process) take the camera stream.
+  viewers  those observers.
   vuer     the peer server: a PyPI `vuer` 0.1.6 app whose CONTROLLER_MOVE handler turns both
            matrices into numpy arrays and records monotonic_ns() - probe (send -> handler).
            Writes the samples to --out and exits when <out>.stop appears (or after --seconds).
@@ -53,52 +54,104 @@ def percentiles(samples_us):
     return pick(0.5), pick(0.99)
 
 
-async def client(a):
-    import websockets
+MASK = b"\x37\xfa\x21\x3d"
 
+
+def masked_frame(payload):
+    """A client websocket frame (FIN, binary, masked) around `payload`, and its header length."""
+    n = len(payload)
+    if n < 126:
+        header = bytes([0x82, 0x80 | n])
+    elif n < 1 << 16:
+        header = bytes([0x82, 0x80 | 126]) + struct.pack(">H", n)
+    else:
+        header = bytes([0x82, 0x80 | 127]) + struct.pack(">Q", n)
+    key = (MASK * (n // 4 + 1))[:n]
+    masked = (int.from_bytes(payload, "big") ^ int.from_bytes(key, "big")).to_bytes(n, "big")
+    return bytearray(header + MASK + masked), len(header) + 4
+
+
+def client(a):
+    """The operator: the handshake through `websockets`, then pre-built masked frames written
+    straight to the socket, so the client's own cost between stamp and kernel is ~µs for
+    both servers. The library's reader thread drains what the server sends."""
+    import subprocess
+
+    import msgpack
+    from websockets.sync.client import connect
+
+    sys.setswitchinterval(1e-4)  # the reader thread must not hold the sender off for 5 ms
     msgs = read_messages(a.messages)
-    controllers = [(bytearray(m), probe_offset(m)) for m in msgs if probe_offset(m) is not None]
-    heads = [m for m in msgs if probe_offset(m) is None]
+    controllers, heads = [], []
+    for m in msgs:
+        off = probe_offset(m)
+        buf, header = masked_frame(m)
+        if off is None:
+            heads.append(bytes(buf))
+        else:
+            controllers.append((buf, header + off, off))
     if not controllers:
         sys.exit("no CONTROLLER_MOVE with a probe in the messages file")
     sep = "&" if "?" in a.url else "?"
-    viewers = [await websockets.connect(f"{a.url}{sep}role=observer", max_size=None) for _ in range(a.viewers)]
-    frames = [0] * len(viewers)
+    viewers = None
+    if a.viewers:
+        viewers = subprocess.Popen(
+            [sys.executable, __file__, "viewers", "--url", f"{a.url}{sep}role=observer",
+             "--n", str(a.viewers), "--seconds", str(a.seconds + 1.0)],
+            stdout=subprocess.PIPE,
+        )
+        time.sleep(1.0)  # the viewers connect first
+    ws = connect(a.url, max_size=None, compression=None)
+    ws.send(msgpack.packb({"etype": "INIT", "ts": time.time() * 1e3}))
+    sock = ws.socket
+    import socket
 
-    async def drain(ws, k=None):
+    # Nagle would hold each HEAD_MOVE (and the next CONTROLLER_MOVE behind it) for an ACK.
+    sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+    period = 1.0 / a.hz
+    t0 = time.monotonic()
+    n = 0
+    while time.monotonic() - t0 < a.seconds:
+        due = t0 + n * period
+        delay = due - time.monotonic()
+        if delay > 0:
+            time.sleep(delay)
+        buf, at, off = controllers[n % len(controllers)]
+        probe = time.monotonic_ns().to_bytes(8, "big")
+        for i in range(8):
+            buf[at + i] = probe[i] ^ MASK[(off + i) % 4]
+        sock.sendall(buf)
+        if heads:
+            sock.sendall(heads[n % len(heads)])
+        n += 1
+    time.sleep(0.3)  # let the last commands go out before the server is asked
+    frames = []
+    if viewers is not None:
+        out, _ = viewers.communicate(timeout=30)
+        frames = json.loads(out.decode() or "{}").get("frames", [])
+    sock.close()
+    print(json.dumps({"sent": n, "viewer_frames": frames}))
+
+
+async def viewers(a):
+    """Clients that take the camera stream (observers), counting frames."""
+    import websockets
+
+    socks = [await websockets.connect(a.url, max_size=None) for _ in range(a.n)]
+    frames = [0] * a.n
+
+    async def drain(k):
         try:
-            async for _ in ws:
-                if k is not None:
-                    frames[k] += 1
+            async for _ in socks[k]:
+                frames[k] += 1
         except Exception:
             pass
 
-    tasks = [asyncio.create_task(drain(v, k)) for k, v in enumerate(viewers)]
-    async with websockets.connect(a.url, max_size=None) as ws:
-        tasks.append(asyncio.create_task(drain(ws)))
-        import msgpack
-
-        await ws.send(msgpack.packb({"etype": "INIT", "ts": time.time() * 1e3}))
-        period = 1.0 / a.hz
-        t0 = time.monotonic()
-        n = 0
-        while time.monotonic() - t0 < a.seconds:
-            due = t0 + n * period
-            delay = due - time.monotonic()
-            if delay > 0:
-                await asyncio.sleep(delay)
-            buf, off = controllers[n % len(controllers)]
-            struct.pack_into(">Q", buf, off, time.monotonic_ns())
-            await ws.send(bytes(buf))
-            if heads:
-                await ws.send(heads[n % len(heads)])
-            n += 1
-        await asyncio.sleep(0.3)  # let the last commands go out before the server is asked
-    for v in viewers:
-        await v.close()
+    tasks = [asyncio.create_task(drain(k)) for k in range(a.n)]
+    await asyncio.sleep(a.seconds)
     for t in tasks:
         t.cancel()
-    print(json.dumps({"sent": n, "viewer_frames": frames}))
+    print(json.dumps({"frames": frames}))
 
 
 def vuer_server(a):
@@ -173,6 +226,10 @@ def main():
     c.add_argument("--seconds", type=float, default=30.0)
     c.add_argument("--hz", type=float, default=90.0)
     c.add_argument("--viewers", type=int, default=0)
+    w = sub.add_parser("viewers")
+    w.add_argument("--url", required=True)
+    w.add_argument("--n", type=int, default=3)
+    w.add_argument("--seconds", type=float, default=30.0)
     v = sub.add_parser("vuer")
     v.add_argument("--port", type=int, required=True)
     v.add_argument("--seconds", type=float, required=True)
@@ -182,7 +239,9 @@ def main():
     d.add_argument("--repeat", type=int, default=3)
     a = ap.parse_args()
     if a.mode == "client":
-        asyncio.run(client(a))
+        client(a)
+    elif a.mode == "viewers":
+        asyncio.run(viewers(a))
     elif a.mode == "vuer":
         vuer_server(a)
     else:
