@@ -88,6 +88,10 @@ pub struct ServeArgs {
     /// The operator's name, recorded in each episode's metadata.
     #[arg(long, default_value = "")]
     pub operator: String,
+    /// Do not ask for real-time scheduling of the control loop and socket threads (it is
+    /// used where the system allows it: root or CAP_SYS_NICE).
+    #[arg(long)]
+    pub no_realtime: bool,
 }
 
 /// `--robot` of `asa serve`.
@@ -151,6 +155,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 },
                 episode_seed: a.episode_seed,
                 operator: a.operator,
+                realtime: !a.no_realtime,
             })?;
             Ok(ExitCode::SUCCESS)
         }

@@ -48,6 +48,9 @@ pub struct ServeOptions {
     pub episode_seed: Option<u64>,
     /// The operator's name, recorded in each episode.
     pub operator: String,
+    /// Real-time (FIFO) scheduling for the control loop and the socket threads, where the
+    /// system allows it (default on).
+    pub realtime: bool,
 }
 
 /// Which robot `asa serve` drives.
@@ -255,6 +258,7 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
             probes: probes.clone(),
             stop: stop.clone(),
             task: opts.task.clone(),
+            realtime: opts.realtime,
         };
         std::thread::Builder::new().name("asa-control".into()).spawn(move || control::run(robot, links))?
     };
@@ -282,7 +286,18 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
         .merge(pages::router(token.clone(), pages::dist_dir()))
         .with_state(state);
     let addr = SocketAddr::new(opts.bind, opts.port);
-    let runtime = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build()?;
+    let realtime = opts.realtime;
+    // The socket side of the input path gets real-time priority too (below the control loop):
+    // its work per message is a read and a decode; the camera hand-off is a copy per client.
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .on_thread_start(move || {
+            if realtime {
+                control::realtime_priority(10);
+            }
+        })
+        .enable_all()
+        .build()?;
     let result = runtime.block_on(async {
         let handle = axum_server::Handle::new();
         let h2 = handle.clone();

@@ -40,6 +40,21 @@ impl Input {
     }
 }
 
+/// Puts the calling thread under the real-time FIFO scheduler at `priority` (1–99), as robot
+/// control loops do (ros2_control, franka_ros): a pose that arrives must not wait for the
+/// renderer's or the physics' time slice. Without the privilege (not root, no
+/// CAP_SYS_NICE, a container without RT budget) it says so at debug level and the thread
+/// stays as it was — the loop is correct either way, only its tail latency differs.
+pub fn realtime_priority(priority: i32) -> bool {
+    let param = libc::sched_param { sched_priority: priority };
+    // SAFETY: pid 0 is the calling thread; `param` is a valid sched_param.
+    let ok = unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) } == 0;
+    if !ok {
+        tracing::debug!("no real-time scheduling for this thread: {}", std::io::Error::last_os_error());
+    }
+    ok
+}
+
 /// CLOCK_MONOTONIC in nanoseconds: the clock a client on this machine stamps probes with.
 pub fn monotonic_ns() -> u64 {
     let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
@@ -107,11 +122,16 @@ pub struct Links {
     pub probes: Arc<Mutex<Probes>>,
     pub stop: Arc<AtomicBool>,
     pub task: String,
+    /// Ask for real-time scheduling (see [`realtime_priority`]).
+    pub realtime: bool,
 }
 
 /// Runs the loop until `stop` is set; returns when the robot is disconnected.
 pub fn run(mut robot: Box<dyn Robot>, links: Links) -> anyhow::Result<()> {
-    let Links { inputs, status, frames, events, flow, requests, probes, stop, task } = links;
+    let Links { inputs, status, frames, events, flow, requests, probes, stop, task, realtime } = links;
+    if realtime && realtime_priority(20) {
+        tracing::info!("control loop under real-time (FIFO) scheduling");
+    }
     let kin = Monte02::load()?;
     let mut commands = CommandBuilder::new(kin);
     let mut teleop = Teleop::new(TeleopParams::default());
