@@ -7,7 +7,7 @@ use std::net::TcpStream;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use common::{Server, TOKEN, controller_move, free_port, get, pack, start, status};
+use common::{Server, TOKEN, controller_move, free_port, get, head_move, pack, start, status};
 
 use futures_util::{SinkExt, StreamExt};
 use rmpv::Value;
@@ -209,18 +209,7 @@ async fn the_server_drives_a_robot_on_the_zenoh_link() {
     // Turn the operator's head 0.4 rad to the left; the simulated head follows over the link.
     let (mut ws, _) =
         tokio_tungstenite::connect_async(format!("ws://127.0.0.1:{port}/?token={TOKEN}")).await.expect("connect");
-    let head = |yaw: f64| {
-        let (s, c) = yaw.sin_cos();
-        // Rotation about WebXR +y, column-major.
-        let m = [c, 0.0, -s, 0.0, 0.0, 1.0, 0.0, 0.0, s, 0.0, c, 0.0, 0.0, 1.6, 0.0, 1.0];
-        pack(&Value::Map(vec![
-            (Value::from("etype"), Value::from("HEAD_MOVE")),
-            (
-                Value::from("value"),
-                Value::Map(vec![(Value::from("matrix"), Value::Array(m.iter().map(|&v| Value::F64(v)).collect()))]),
-            ),
-        ]))
-    };
+    let head = head_move;
     let deadline = Instant::now() + Duration::from_secs(20);
     ws.send(Message::Binary(head(0.0).into())).await.expect("send");
     loop {

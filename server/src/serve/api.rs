@@ -66,6 +66,12 @@ fn reply(state: &AppState, result: Result<(), FlowError>) -> Response {
     }
 }
 
+/// The token check of every API call, answered in JSON.
+fn authorized(state: &AppState, q: &Access, headers: &HeaderMap) -> Result<(), Response> {
+    auth::check(&state.token, q.token.as_deref(), headers)
+        .map_err(|code| (code, Json(json!({"error": "a valid ?token= is required"}))).into_response())
+}
+
 fn bad_request(msg: String) -> Response {
     (StatusCode::BAD_REQUEST, Json(json!({"error": msg}))).into_response()
 }
@@ -90,8 +96,8 @@ pub async fn episode_action(
     headers: HeaderMap,
     bytes: Bytes,
 ) -> Response {
-    if let Err(code) = auth::check(&state.token, q.token.as_deref(), &headers) {
-        return (code, Json(json!({"error": "a valid ?token= is required"}))).into_response();
+    if let Err(refused) = authorized(&state, &q, &headers) {
+        return refused;
     }
     let result = match action.as_str() {
         "next" => state.flow.lock().map(|mut f| f.next(now_ns())),
@@ -180,8 +186,8 @@ pub async fn soft_stop(
     headers: HeaderMap,
     bytes: Bytes,
 ) -> Response {
-    if let Err(code) = auth::check(&state.token, q.token.as_deref(), &headers) {
-        return (code, Json(json!({"error": "a valid ?token= is required"}))).into_response();
+    if let Err(refused) = authorized(&state, &q, &headers) {
+        return refused;
     }
     let b: SoftStopBody = match body(&bytes) {
         Ok(b) => b,
@@ -202,8 +208,8 @@ pub struct Requests {
 /// (CLOCK_MONOTONIC ns at send) — the end-to-end figure `asa bench teleop` reports — and the
 /// server's share (socket read → command).
 pub async fn latency(State(state): State<Arc<AppState>>, Query(q): Query<Access>, headers: HeaderMap) -> Response {
-    if let Err(code) = auth::check(&state.token, q.token.as_deref(), &headers) {
-        return (code, Json(json!({"error": "a valid ?token= is required"}))).into_response();
+    if let Err(refused) = authorized(&state, &q, &headers) {
+        return refused;
     }
     let (mut e2e, mut server, total): (Vec<f64>, Vec<f64>, u64) = match state.probes.lock() {
         Ok(p) => (
