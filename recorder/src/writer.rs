@@ -15,7 +15,7 @@
 
 use std::collections::BTreeMap;
 use std::fs::File;
-use std::io::{BufWriter, Seek, Write};
+use std::io::{Seek, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU8, AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{self, Receiver, SyncSender, TryRecvError, TrySendError};
@@ -26,6 +26,7 @@ use std::time::{Duration, Instant};
 use asa_robot::msg::RosMessage;
 use serde::Serialize;
 
+use crate::backend::{Backend, BackendOptions};
 use crate::error::{RecorderError, Result};
 use crate::layout;
 use crate::metadata::{EpisodeEvent, EpisodeMetadata, Outcome};
@@ -69,9 +70,8 @@ pub struct EpisodeWriterOptions {
     /// File attached as `robot_description` (default: the Monte02 URDF); `None` attaches
     /// nothing. A missing file is logged and skipped, not an error: the data matters more.
     pub urdf: Option<PathBuf>,
-    /// Write buffer between the mcap writer and the file (default 32 KiB): batches the small
-    /// state messages into few syscalls, while camera frames (larger than it) go straight to
-    /// the file instead of being copied once more through the buffer.
+    /// Write buffer between the `mcap` crate's writer and the file (default 32 KiB), used only
+    /// with compression; uncompressed chunks are written whole, one vectored write each.
     pub buffer_size: usize,
     /// fsync at finish (default true), so a finished file survives a power cut.
     pub sync_on_finish: bool,
@@ -300,17 +300,16 @@ impl EpisodeWriter {
     ) -> Result<Self> {
         let shown = paths.as_ref().map(|p| p.partial.clone()).unwrap_or_else(|| PathBuf::from("<sink>"));
         let err = |e| RecorderError::mcap(&shown, e);
-        let mut w = mcap::WriteOptions::new()
-            .profile("ros2")
-            .library(format!("asa-recorder {}", env!("CARGO_PKG_VERSION")))
-            .chunk_size(Some(opts.chunk_size))
-            .compression(opts.compression)
-            // Chunk CRCs protect every message and are what recovery checks; a data-section
-            // CRC cannot be checked on a partial file and costs a second pass over every byte
-            // (the Python writer leaves it off by default too).
-            .calculate_data_section_crc(false)
-            .create(BufWriter::with_capacity(opts.buffer_size, sink))
-            .map_err(err)?;
+        let library = format!("asa-recorder {}", env!("CARGO_PKG_VERSION"));
+        let bopts = BackendOptions {
+            library: &library,
+            chunk_size: opts.chunk_size,
+            compression: opts.compression,
+            buffer_size: opts.buffer_size,
+        };
+        let mut w = Backend::new(sink, &bopts).map_err(err)?;
+        // Nothing is logged yet, so nothing can come back to recycle.
+        let mut keep = |_: Vec<u8>| {};
         let mut schema_ids: BTreeMap<&str, u16> = BTreeMap::new();
         for t in Topic::ALL {
             let def = t.def();
@@ -322,28 +321,31 @@ impl EpisodeWriter {
                     id
                 }
             };
-            w.add_channel_with_id(t.channel_id(), schema_id, t.name(), "cdr", &BTreeMap::new()).map_err(err)?;
+            w.add_channel(t.channel_id(), schema_id, t.name(), "cdr").map_err(err)?;
         }
         let mut first = meta.clone();
         first.complete = false;
-        w.write_metadata(&first.to_record()).map_err(err)?;
+        w.write_metadata(&first.to_record(), &mut keep).map_err(err)?;
         if let Some(urdf) = &opts.urdf {
             match std::fs::read(urdf) {
                 Ok(data) => {
                     let now = layout::now_ns();
-                    w.attach(&mcap::Attachment {
-                        log_time: now,
-                        create_time: now,
-                        name: "robot_description".into(),
-                        media_type: "application/xml".into(),
-                        data: data.into(),
-                    })
+                    w.attach(
+                        &mcap::Attachment {
+                            log_time: now,
+                            create_time: now,
+                            name: "robot_description".into(),
+                            media_type: "application/xml".into(),
+                            data: data.into(),
+                        },
+                        &mut keep,
+                    )
                     .map_err(err)?;
                 }
                 Err(e) => tracing::warn!(path = %urdf.display(), error = %e, "URDF not attached"),
             }
         }
-        w.flush().map_err(err)?;
+        w.flush(&mut keep).map_err(err)?;
 
         let shared = Arc::new(Shared {
             path: paths.as_ref().map(|p| p.partial.clone()),
@@ -546,7 +548,7 @@ impl PendingFinish {
 
 struct WriterThread<S: EpisodeSink> {
     /// `None` once the writer has failed and was torn down.
-    w: Option<mcap::Writer<BufWriter<S>>>,
+    w: Option<Backend<S>>,
     shared: Arc<Shared>,
     paths: Option<FilePaths>,
     sync: bool,
@@ -611,15 +613,12 @@ impl<S: EpisodeSink> WriterThread<S> {
             publish_time: m.publish_time,
         };
         self.seq[i] = self.seq[i].wrapping_add(1);
-        match w.write_to_known_channel(&header, &m.data) {
+        let len = m.data.len() as u64;
+        let recycle = &self.recycle;
+        match w.write_message(&header, m.data, &mut |b| recycle_buffer(recycle, b)) {
             Ok(()) => {
                 self.shared.written_messages.fetch_add(1, Ordering::Relaxed);
-                self.shared.written_bytes.fetch_add(m.data.len() as u64, Ordering::Relaxed);
-                if m.data.capacity() >= RECYCLE_MIN {
-                    let mut buf = m.data;
-                    buf.clear();
-                    let _ = self.recycle.try_send(buf);
-                }
+                self.shared.written_bytes.fetch_add(len, Ordering::Relaxed);
             }
             Err(e) => self.fail(format!("writing {}: {}", m.topic, chain(&e))),
         }
@@ -627,7 +626,8 @@ impl<S: EpisodeSink> WriterThread<S> {
 
     fn flush(&mut self) {
         if let Some(w) = self.w.as_mut() {
-            if let Err(e) = w.flush() {
+            let recycle = &self.recycle;
+            if let Err(e) = w.flush(&mut |b| recycle_buffer(recycle, b)) {
                 self.fail(format!("flushing: {}", chain(&e)));
             }
         }
@@ -638,8 +638,7 @@ impl<S: EpisodeSink> WriterThread<S> {
     fn fail(&mut self, reason: String) {
         self.shared.fail(reason);
         if let Some(w) = self.w.take() {
-            let mut buf = w.into_inner();
-            let _ = buf.flush();
+            let _ = w.into_sink();
         }
     }
 
@@ -647,8 +646,7 @@ impl<S: EpisodeSink> WriterThread<S> {
     fn abandon(&mut self) {
         self.flush();
         if let Some(w) = self.w.take() {
-            let mut buf = w.into_inner();
-            let _ = buf.flush();
+            let _ = w.into_sink();
         }
         tracing::warn!(path = ?self.shared.path, "episode writer dropped without finish; partial file left for recovery");
     }
@@ -682,10 +680,11 @@ impl<S: EpisodeSink> WriterThread<S> {
         };
         meta.complete = true;
         meta.error = None;
-        w.write_metadata(&meta.to_record()).map_err(|e| format!("writing metadata: {}", chain(&e)))?;
-        w.finish().map_err(|e| format!("writing summary: {}", chain(&e)))?;
-        let buf = w.into_inner();
-        let mut sink = buf.into_inner().map_err(|e| format!("flushing: {}", e.error()))?;
+        let recycle = &self.recycle;
+        let mut recycle = |b| recycle_buffer(recycle, b);
+        w.write_metadata(&meta.to_record(), &mut recycle).map_err(|e| format!("writing metadata: {}", chain(&e)))?;
+        w.finish(&mut recycle).map_err(|e| format!("writing summary: {}", chain(&e)))?;
+        let mut sink = w.into_sink().map_err(|e| format!("flushing: {e}"))?;
         if self.sync {
             sink.sync().map_err(|e| format!("fsync: {e}"))?;
         }
@@ -710,6 +709,15 @@ impl<S: EpisodeSink> WriterThread<S> {
             }
         }
         Ok(Some(target))
+    }
+}
+
+/// Hands a written payload's buffer back to the control loop (large ones only: small
+/// allocations are cheap, and the pool should hold camera-sized buffers).
+fn recycle_buffer(tx: &SyncSender<Vec<u8>>, mut buf: Vec<u8>) {
+    if buf.capacity() >= RECYCLE_MIN {
+        buf.clear();
+        let _ = tx.try_send(buf);
     }
 }
 
