@@ -293,3 +293,263 @@ fn the_camera_goes_out_as_binary_jpeg() {
         rmpv::decode::read_value(&mut encode::haptic(3.0, None, Some((0.5, 40.0))).as_slice()).expect("msgpack");
     assert!(format!("{pulse}").contains("HAPTIC_ACTUATOR_PULSE"));
 }
+
+/// msgpackr's layout: every map as map16 (rmpv writes fixmaps), the rest as rmpv does.
+fn pack_msgpackr(v: &Value, out: &mut Vec<u8>) {
+    match v {
+        Value::Map(entries) => {
+            out.push(0xde);
+            out.extend((entries.len() as u16).to_be_bytes());
+            for (k, v) in entries {
+                pack_msgpackr(k, out);
+                pack_msgpackr(v, out);
+            }
+        }
+        Value::Array(items) if items.len() < 16 => {
+            out.push(0x90 | items.len() as u8);
+            items.iter().for_each(|v| pack_msgpackr(v, out));
+        }
+        Value::Array(items) => {
+            out.push(0xdc);
+            out.extend((items.len() as u16).to_be_bytes());
+            items.iter().for_each(|v| pack_msgpackr(v, out));
+        }
+        v => rmpv::encode::write_value(out, v).expect("pack"),
+    }
+}
+
+/// The same verdict: equal events, or errors of the same kind (the wording of a msgpack
+/// error is the reader's own; every other error must match exactly).
+fn agree(a: &Result<super::decode::Decoded, DecodeError>, b: &Result<super::decode::Decoded, DecodeError>) -> bool {
+    match (a, b) {
+        (Err(DecodeError::NotMsgpack(_)), Err(DecodeError::NotMsgpack(_))) => true,
+        (a, b) => a == b,
+    }
+}
+
+/// Random, realistic messages of all three client generations.
+fn realistic(rng: &mut asa_robot::rng::SplitMix64) -> Value {
+    let mut pick = |n: u64| rng.next_u64() % n;
+    let num = |x: f64| if x.fract() == 0.0 { Value::from(x as i64) } else { Value::F64(x) };
+    let state = |p: u64| {
+        map(vec![
+            ("trigger", Value::Boolean(p & 1 != 0)),
+            ("squeeze", Value::Boolean(p & 2 != 0)),
+            ("touchpad", if p & 4 != 0 { Value::from("pressed") } else { Value::Boolean(false) }),
+            ("thumbstick", Value::Boolean(p & 8 != 0)),
+            ("aButton", Value::Boolean(p & 16 != 0)),
+            ("bButton", Value::Boolean(p & 32 != 0)),
+            ("triggerValue", num((p % 5) as f64 / 4.0)),
+            ("squeezeValue", num((p % 3) as f64 / 2.0)),
+            ("thumbstickValue", Value::Array(vec![num(0.25 * (p % 9) as f64 - 1.0), num(0.5)])),
+        ])
+    };
+    let joints = |y: f64| {
+        Value::Array(
+            (0..25)
+                .flat_map(|j| match pose(0.01 * j as f64, y + j as f64 * 0.01, -0.3) {
+                    Value::Array(a) => a,
+                    _ => unreachable!(),
+                })
+                .collect(),
+        )
+    };
+    let landmarks =
+        Value::Array((0..25).map(|j| Value::Array(vec![num(0.1), num(1.0 + j as f64 * 0.01), num(-0.3)])).collect());
+    let (a, b) = (pick(1 << 20), pick(6));
+    let ts = match a % 3 {
+        0 => None,
+        1 => Some(Value::F64(1.7e9 + a as f64 / 7.0)),
+        _ => Some(Value::F64(1.7e12 + a as f64)),
+    };
+    let (etype, value) = match b {
+        0 => ("INIT", map(vec![("client", Value::from("browser")), ("pkgVersion", Value::from("0.0.98"))])),
+        1 => ("HEAD_MOVE", map(vec![("matrix", pose(0.0, 1.6, 0.01 * (a % 7) as f64))])),
+        2 => (
+            "CAMERA_MOVE",
+            map(vec![
+                (
+                    "camera",
+                    map(vec![
+                        ("matrix", pose(0.1, 1.5, 0.2)),
+                        ("rotation", Value::Array(vec![num(0.0), num(0.5), num(0.0), Value::from("XYZ")])),
+                    ]),
+                ),
+                ("world", map(vec![("anything", Value::Nil)])),
+            ]),
+        ),
+        3 => (
+            "CONTROLLER_MOVE",
+            map(vec![
+                ("left", if a & 1 == 0 { pose(-0.2, 1.0, -0.3) } else { undefined() }),
+                ("right", pose(0.2, 1.0, -0.01 * (a % 50) as f64)),
+                ("leftState", if a & 2 == 0 { state(a) } else { map(vec![]) }),
+                ("rightState", state(a >> 6)),
+            ]),
+        ),
+        4 => (
+            "HAND_MOVE",
+            map(vec![
+                ("left", if a & 1 == 0 { joints(1.0) } else { undefined() }),
+                ("right", joints(1.1)),
+                ("leftState", map(vec![("pinchValue", Value::F64(0.02))])),
+                ("rightState", map(vec![("pinch", Value::Boolean(true)), ("pinchValue", num(0.0))])),
+            ]),
+        ),
+        _ => (
+            "HAND_MOVE",
+            map(vec![
+                ("leftHand", pose(0.1, 1.0, -0.3)),
+                ("leftLandmarks", landmarks.clone()),
+                ("rightHand", pose(0.2, 1.0, -0.3)),
+                ("rightLandmarks", landmarks),
+                ("leftState", map(vec![("pinching", Value::Boolean(false))])),
+            ]),
+        ),
+    };
+    let mut entries = vec![("etype", Value::from(etype)), ("key", Value::from("k")), ("value", value)];
+    if let Some(ts) = ts {
+        entries.insert(0, ("ts", ts));
+    }
+    if a & 4 != 0 {
+        entries.push(("probe", Value::from(1u64 << 63)));
+    }
+    map(entries)
+}
+
+/// A value that is wrong somewhere a decoder looks: odd types, absent markers, non-finite and
+/// huge numbers, near-miss arrays, nesting near the depth limit.
+fn oddity(rng: &mut asa_robot::rng::SplitMix64) -> Value {
+    let nest = |leaf: Value, n: u64| {
+        (0..n).fold(leaf, |v, i| if i % 2 == 0 { Value::Array(vec![v]) } else { map(vec![("matrix", v)]) })
+    };
+    match rng.next_u64() % 24 {
+        0 => Value::Nil,
+        1 => undefined(),
+        2 => Value::Ext(1, vec![0]),
+        3 => Value::Boolean(true),
+        4 => Value::from(-3),
+        5 => Value::from(u64::MAX),
+        6 => Value::F64(f64::NAN),
+        7 => Value::F64(f64::INFINITY),
+        8 => Value::F32(0.75),
+        9 => Value::F64(1e6),
+        10 => Value::from("pressed"),
+        11 => Value::from("touched"),
+        12 => Value::Binary(vec![1, 2, 3]),
+        13 => Value::Array(vec![]),
+        14 => Value::Array(vec![Value::from(1); 15]),
+        15 => Value::Array(vec![Value::from(1); 400]),
+        16 => Value::Array(vec![Value::from(0); 25]),
+        17 => map(vec![]),
+        18 => map(vec![("pinchValue", Value::F64(-1.0)), ("squeezeValue", Value::F64(2.0))]),
+        19 => pose(0.0, 0.0, 0.0),
+        20 => Value::Array(vec![Value::Array(vec![Value::from(1); 3]); 25]),
+        21 => nest(Value::from("deep"), 2 + rng.next_u64() % 8),
+        22 => nest(Value::Ext(0, vec![0]), 2 + rng.next_u64() % 8),
+        _ => nest(Value::Array(vec![]), 2 + rng.next_u64() % 8),
+    }
+}
+
+/// Replaces, duplicates, removes or reorders a random node or map entry of `v`.
+fn mutate(v: &mut Value, rng: &mut asa_robot::rng::SplitMix64) {
+    let r = rng.next_u64();
+    match v {
+        Value::Map(entries) if !entries.is_empty() && r % 3 != 0 => {
+            let i = (rng.next_u64() as usize) % entries.len();
+            match rng.next_u64() % 6 {
+                0 => entries[i].1 = oddity(rng),
+                1 => {
+                    let e = (entries[i].0.clone(), oddity(rng));
+                    entries.push(e)
+                }
+                2 => {
+                    let e = (entries[i].0.clone(), oddity(rng));
+                    entries.insert(0, e)
+                }
+                3 => {
+                    entries.remove(i);
+                }
+                4 => {
+                    let j = (rng.next_u64() as usize) % entries.len();
+                    entries.swap(i, j)
+                }
+                _ => mutate(&mut entries[i].1, rng),
+            }
+        }
+        Value::Array(items) if !items.is_empty() && r % 3 != 0 => {
+            let i = (rng.next_u64() as usize) % items.len();
+            if rng.next_u64() % 2 == 0 { items[i] = oddity(rng) } else { mutate(&mut items[i], rng) }
+        }
+        v => *v = oddity(rng),
+    }
+}
+
+/// The walker against the rmpv-tree reference on realistic messages of every generation,
+/// mutated at the value level (wrong types, duplicates, reordering, depth) and at the byte
+/// level (flips, truncations, insertions): both decoders must reach the same verdict.
+#[test]
+fn the_walker_agrees_with_the_reference_decoder() {
+    use super::decode::reference;
+    let mut rng = asa_robot::rng::SplitMix64::new(7);
+    let (mut cases, mut events) = (0usize, 0usize);
+    let mut check = |bytes: &[u8]| {
+        let (new, old) = (decode(bytes), reference::decode(bytes));
+        assert!(agree(&new, &old), "{bytes:02x?}\nnew {new:?}\nold {old:?}");
+        cases += 1;
+        events += usize::from(new.is_ok());
+    };
+    for round in 0..6000 {
+        let mut v = realistic(&mut rng);
+        for _ in 0..round % 4 {
+            mutate(&mut v, &mut rng);
+        }
+        let mut bytes = Vec::new();
+        if round % 2 == 0 {
+            pack_msgpackr(&v, &mut bytes)
+        } else {
+            bytes = pack(&v)
+        }
+        check(&bytes);
+        for _ in 0..4 {
+            let mut b = bytes.clone();
+            let i = (rng.next_u64() as usize) % b.len();
+            match rng.next_u64() % 4 {
+                0 => b[i] ^= 1 << (rng.next_u64() % 8),
+                1 => b[i] = rng.next_u64() as u8,
+                2 => b.insert(i, rng.next_u64() as u8),
+                _ => b.truncate(i),
+            }
+            check(&b);
+        }
+    }
+    // Nesting right at the limit, with each kind of leaf, in a field both decoders read.
+    let leaves = [Value::Nil, Value::from(1), Value::from("s"), Value::Binary(vec![1]), undefined(), map(vec![])];
+    for depth in 0..10 {
+        for leaf in &leaves {
+            let deep = (0..depth).fold(leaf.clone(), |v, _| Value::Array(vec![v]));
+            for field in ["etype", "value", "ts", "other"] {
+                check(&pack(&map(vec![("etype", Value::from("CONTROLLER_MOVE")), (field, deep.clone())])));
+            }
+            let in_state =
+                map(vec![("right", pose(0.0, 1.0, 0.0)), ("rightState", map(vec![("thumbstickValue", deep)]))]);
+            check(&pack(&map(vec![("etype", Value::from("CONTROLLER_MOVE")), ("value", in_state)])));
+        }
+    }
+    assert!(events > cases / 5, "{events} of {cases} decoded: the mutations are too harsh to test events");
+}
+
+/// The shapes `asa bench teleop` times, and msgpackr's map16 layout, decode the same way.
+#[test]
+fn the_bench_messages_decode_as_before() {
+    use super::decode::reference;
+    for m in crate::cmd::bench_teleop::messages(90.0).iter().take(40) {
+        let v = rmpv::decode::read_value(&mut m.as_slice()).expect("msgpack");
+        let mut map16 = Vec::new();
+        pack_msgpackr(&v, &mut map16);
+        for bytes in [m, &map16] {
+            let new = decode(bytes).expect("decodes");
+            assert_eq!(Ok(&new), reference::decode(bytes).as_ref());
+        }
+    }
+}
