@@ -115,7 +115,8 @@ pub fn decode(bytes: &[u8]) -> Result<Decoded, DecodeError> {
         return Err(DecodeError::TooLarge(bytes.len()));
     }
     let mut cur = wire::Cursor::new(bytes);
-    // The event is written in place: it is ~400 bytes, and moving it costs as much as reading it.
+    // The event is written in place: it is ~350 bytes, and moving it through the layers of
+    // `Result` cost about as much as reading it.
     let mut event = ClientEvent::Ignored { etype: String::new() };
     let envelope = envelope::read(bytes, &mut cur, &mut event).map_err(|e| DecodeError::NotMsgpack(e.0.into()))?;
     if cur.remaining() > 0 {

@@ -455,7 +455,7 @@ fn oddity(rng: &mut asa_robot::rng::SplitMix64) -> Value {
 fn mutate(v: &mut Value, rng: &mut asa_robot::rng::SplitMix64) {
     let r = rng.next_u64();
     match v {
-        Value::Map(entries) if !entries.is_empty() && r % 3 != 0 => {
+        Value::Map(entries) if !entries.is_empty() && !r.is_multiple_of(3) => {
             let i = (rng.next_u64() as usize) % entries.len();
             match rng.next_u64() % 6 {
                 0 => entries[i].1 = oddity(rng),
@@ -477,9 +477,9 @@ fn mutate(v: &mut Value, rng: &mut asa_robot::rng::SplitMix64) {
                 _ => mutate(&mut entries[i].1, rng),
             }
         }
-        Value::Array(items) if !items.is_empty() && r % 3 != 0 => {
+        Value::Array(items) if !items.is_empty() && !r.is_multiple_of(3) => {
             let i = (rng.next_u64() as usize) % items.len();
-            if rng.next_u64() % 2 == 0 { items[i] = oddity(rng) } else { mutate(&mut items[i], rng) }
+            if rng.next_u64().is_multiple_of(2) { items[i] = oddity(rng) } else { mutate(&mut items[i], rng) }
         }
         v => *v = oddity(rng),
     }

@@ -115,7 +115,10 @@ fn body(kind: Kind, cur: &mut Cursor<'_>, level: u32, out: &mut ClientEvent) -> 
         return Ok(without_value(kind, out));
     };
     match kind {
-        Kind::Init => init(cur, n, level).map(|event| Ok(*out = event)),
+        Kind::Init => {
+            *out = init(cur, n, level)?;
+            Ok(Ok(()))
+        }
         Kind::HeadMove => head::head_move(cur, n, level, out),
         Kind::CameraMove => head::camera_move(cur, n, level, out),
         Kind::ControllerMove => controller::event(cur, n, level, out),
