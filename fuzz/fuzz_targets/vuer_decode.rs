@@ -1,13 +1,17 @@
 //! libFuzzer target for the Vuer decoder: any bytes a websocket can carry must give an event
 //! or a `DecodeError`, never a panic, an abort or unbounded memory.
 //!
-//! The decoder is compiled in by path (it needs only `rmpv` and `thiserror`), so a
-//! sanitizer build does not have to build the whole server with its MuJoCo and wgpu.
+//! The decoder is compiled in by path (it needs only `thiserror`, and `rmpv` for its test
+//! reference), so a sanitizer build does not have to build the whole server with its MuJoCo
+//! and wgpu. The inline module with a path keeps `decode/*.rs` where `decode.rs` expects them.
 #![no_main]
 
-#[path = "../../server/src/vuer/decode.rs"]
+#[path = "../../server/src/vuer"]
 #[allow(dead_code)]
-mod decode;
+mod vuer {
+    pub mod decode;
+}
+use vuer::decode;
 
 libfuzzer_sys::fuzz_target!(|data: &[u8]| {
     if let Ok(d) = decode::decode(data) {
