@@ -68,6 +68,10 @@ pub struct BenchTeleopReport {
     pub viewers: usize,
     /// Camera frames each of our viewers received.
     pub viewer_frames: Vec<u64>,
+    /// Messages our server read from the operator, and how many it dropped (malformed or a
+    /// full control queue): the e2e samples are the probed ones that reached a command.
+    pub ours_operator_messages: u64,
+    pub ours_operator_dropped: u64,
 }
 
 impl std::fmt::Display for BenchTeleopReport {
@@ -321,6 +325,10 @@ pub fn run(a: &BenchTeleopArgs) -> anyhow::Result<BenchTeleopReport> {
     let viewer_frames =
         c["viewer_frames"].as_array().map(|v| v.iter().filter_map(|x| x.as_u64()).collect()).unwrap_or_default();
     let lat = get_json(port, &format!("/api/latency?token={token}"))?;
+    let st = get_json(port, &format!("/api/status?token={token}"))?;
+    let operator = st["clients"].as_array().and_then(|c| c.iter().find(|c| c["role"] == "operator")).cloned();
+    let (ours_operator_messages, ours_operator_dropped) =
+        operator.map(|o| (o["messages"].as_u64().unwrap_or(0), o["dropped"].as_u64().unwrap_or(0))).unwrap_or((0, 0));
     drop(server);
     ours.e2e_p50_us = lat["p50_us"].as_f64();
     ours.e2e_p99_us = lat["p99_us"].as_f64();
@@ -393,6 +401,8 @@ pub fn run(a: &BenchTeleopArgs) -> anyhow::Result<BenchTeleopReport> {
         hz: a.hz,
         viewers: a.viewers,
         viewer_frames,
+        ours_operator_messages,
+        ours_operator_dropped,
     })
 }
 

@@ -10,6 +10,8 @@ use std::sync::atomic::{AtomicU8, AtomicU64, Ordering};
 use std::time::Instant;
 
 use axum::extract::ws::{Message, WebSocket};
+use futures_util::stream::SplitSink;
+use futures_util::{SinkExt, StreamExt};
 use std::sync::mpsc::{SyncSender, TrySendError};
 use tokio::sync::watch;
 
@@ -115,80 +117,111 @@ pub async fn send_reliably(inputs: &SyncSender<Input>, mut input: Input) {
 }
 
 /// Runs a session until the socket closes.
-pub async fn run(mut socket: WebSocket, state: Arc<AppState>, role: Arc<RoleCell>, id: u64, counters: Arc<Counters>) {
+pub async fn run(socket: WebSocket, state: Arc<AppState>, role: Arc<RoleCell>, id: u64, counters: Arc<Counters>) {
     let t0 = Instant::now();
-    let ts = || t0.elapsed().as_secs_f64();
-    if socket.send(Message::Binary(encode::set_scene(ts()).into())).await.is_err() {
-        return;
-    }
-    let mut frames: watch::Receiver<Option<asa_robot::robot::CameraFrame>> = state.frames.clone();
-    frames.mark_changed();
+    // Reading and writing run apart: a client slow to take camera frames must never delay
+    // the reading of its own poses (a blocked send would leave them in the socket buffer).
+    let (sink, mut stream) = socket.split();
+    let mut writer = tokio::spawn(write_loop(sink, state.clone(), role.clone(), counters.clone(), t0));
     let inputs: SyncSender<Input> = state.inputs.clone();
-    let mut events = state.events.subscribe();
     let mut last_drop_log = Instant::now() - std::time::Duration::from_secs(10);
-    let mut blanked = false;
     let mut was_operator = role.get() == Role::Operator;
     loop {
+        let msg = tokio::select! {
+            msg = stream.next() => msg,
+            _ = &mut writer => break, // the socket can no longer be written: it is gone
+        };
+        let Some(Ok(msg)) = msg else { break };
+        let bytes = match msg {
+            Message::Binary(b) => b,
+            Message::Close(_) => break,
+            _ => continue, // the protocol is binary; text and pings are not input
+        };
         let operator = role.get() == Role::Operator;
         if was_operator && !operator {
             // Taken over (the takeover already stopped what this operator was doing).
             tracing::info!(client = id, "operator seat taken over; this session is now an observer");
         }
         was_operator = operator;
-        tokio::select! {
-            msg = socket.recv() => {
-                let Some(Ok(msg)) = msg else { break };
-                let bytes = match msg {
-                    Message::Binary(b) => b,
-                    Message::Close(_) => break,
-                    _ => continue, // the protocol is binary; text and pings are not input
-                };
-                counters.messages.fetch_add(1, Ordering::Relaxed);
-                let t = Instant::now();
-                let decoded = decode::decode(&bytes);
-                counters.decode_ns.store(t.elapsed().as_nanos() as u64, Ordering::Relaxed);
-                match decoded {
-                    Ok(d) if operator => {
-                        // Received = when the frame was read, before decoding.
-                        let input = Input { event: InputEvent::Client(d.event), received: t, probe_ns: d.probe_ns };
-                        if inputs.try_send(input).is_err() {
-                            counters.dropped.fetch_add(1, Ordering::Relaxed);
-                        }
-                    }
-                    Ok(_) => {}
-                    Err(e) => {
-                        counters.dropped.fetch_add(1, Ordering::Relaxed);
-                        // Counted always, logged at most once a second per session.
-                        if last_drop_log.elapsed().as_secs() >= 1 {
-                            last_drop_log = Instant::now();
-                            tracing::warn!(client = id, dropped = counters.dropped.load(Ordering::Relaxed), "dropped a message: {e}");
-                        }
-                    }
+        counters.messages.fetch_add(1, Ordering::Relaxed);
+        let t = Instant::now();
+        let decoded = decode::decode(&bytes);
+        counters.decode_ns.store(t.elapsed().as_nanos() as u64, Ordering::Relaxed);
+        match decoded {
+            Ok(d) if operator => {
+                // Received = when the frame was read, before decoding.
+                let input = Input { event: InputEvent::Client(d.event), received: t, probe_ns: d.probe_ns };
+                if inputs.try_send(input).is_err() {
+                    counters.dropped.fetch_add(1, Ordering::Relaxed);
                 }
             }
+            Ok(_) => {}
+            Err(e) => {
+                counters.dropped.fetch_add(1, Ordering::Relaxed);
+                // Counted always, logged at most once a second per session.
+                if last_drop_log.elapsed().as_secs() >= 1 {
+                    last_drop_log = Instant::now();
+                    tracing::warn!(
+                        client = id,
+                        dropped = counters.dropped.load(Ordering::Relaxed),
+                        "dropped a message: {e}"
+                    );
+                }
+            }
+        }
+    }
+    writer.abort();
+    if role.get() == Role::Operator {
+        // Safety: a closed operator socket stops the base now; the send waits for room so the
+        // stop is never lost to a full queue.
+        send_reliably(&inputs, Input::now(InputEvent::OperatorGone)).await;
+    }
+    state.remove_client(id);
+}
+
+/// The sending half of a session: the scene first, then the newest camera frame (or the blank
+/// view while the operator is blind) and haptic pulses. Returns when a send fails.
+async fn write_loop(
+    mut sink: SplitSink<WebSocket, Message>,
+    state: Arc<AppState>,
+    role: Arc<RoleCell>,
+    counters: Arc<Counters>,
+    t0: Instant,
+) {
+    let ts = || t0.elapsed().as_secs_f64();
+    if sink.send(Message::Binary(encode::set_scene(ts()).into())).await.is_err() {
+        return;
+    }
+    let mut frames: watch::Receiver<Option<asa_robot::robot::CameraFrame>> = state.frames.clone();
+    frames.mark_changed();
+    let mut events = state.events.subscribe();
+    let mut blanked = false;
+    loop {
+        let operator = role.get() == Role::Operator;
+        tokio::select! {
             event = events.recv(), if operator => {
                 let pulse = match event {
                     Ok(e) => haptic_for(e),
                     Err(tokio::sync::broadcast::error::RecvError::Lagged(_)) => None,
-                    Err(_) => break,
+                    Err(_) => return,
                 };
                 if let Some((left, right)) = pulse {
-                    if socket.send(Message::Binary(encode::haptic(ts(), left, right).into())).await.is_err() {
-                        break;
+                    if sink.send(Message::Binary(encode::haptic(ts(), left, right).into())).await.is_err() {
+                        return;
                     }
                 }
             }
             changed = frames.changed() => {
                 if changed.is_err() {
-                    break;
+                    return;
                 }
                 let frame = frames.borrow_and_update().clone();
                 // The blind protocol: while the scene is set up the operator sees nothing.
                 if operator && state.blind.load(Ordering::SeqCst) {
                     if !blanked {
                         blanked = true;
-                        if socket.send(Message::Binary(encode::remove_camera(ts()).into())).await.is_err() {
-                            break;
+                        if sink.send(Message::Binary(encode::remove_camera(ts()).into())).await.is_err() {
+                            return;
                         }
                     }
                     continue;
@@ -198,8 +231,8 @@ pub async fn run(mut socket: WebSocket, state: Arc<AppState>, role: Arc<RoleCell
                     let aspect = f64::from(f.width) / f64::from(f.height.max(1));
                     let placement = encode::ImagePlacement { aspect, ..Default::default() };
                     let bytes = encode::image_background(ts(), &f.jpeg, &placement, None);
-                    if socket.send(Message::Binary(bytes.into())).await.is_err() {
-                        break;
+                    if sink.send(Message::Binary(bytes.into())).await.is_err() {
+                        return;
                     }
                     counters.frames_sent.fetch_add(1, Ordering::Relaxed);
                     let now_ns = asa_sim::world::now_ns();
@@ -208,10 +241,4 @@ pub async fn run(mut socket: WebSocket, state: Arc<AppState>, role: Arc<RoleCell
             }
         }
     }
-    if role.get() == Role::Operator {
-        // Safety: a closed operator socket stops the base now; the send waits for room so the
-        // stop is never lost to a full queue.
-        send_reliably(&inputs, Input::now(InputEvent::OperatorGone)).await;
-    }
-    state.remove_client(id);
 }
