@@ -244,8 +244,8 @@ fn our_decode(msgs: &[Vec<u8>]) -> (Option<f64>, Option<f64>) {
     (percentile(&us, 0.5), percentile(&us, 0.99))
 }
 
-fn python(root: &Path) -> anyhow::Result<PathBuf> {
-    let p = root.join(".venv/bin/python");
+fn python() -> anyhow::Result<PathBuf> {
+    let p = asa_recorder::bench::default_python();
     if !p.exists() {
         bail!("{} not found: run scripts/setup.sh venv (it installs vuer 0.1.6), or pass --skip-python", p.display());
     }
@@ -319,7 +319,7 @@ pub fn run(a: &BenchTeleopArgs) -> anyhow::Result<BenchTeleopReport> {
         }
         std::thread::sleep(Duration::from_millis(100));
     }
-    let py = python(&root)?;
+    let py = python()?;
     tracing::info!("streaming to asa serve for {} s", a.seconds);
     let c = client(&py, &script, &format!("ws://127.0.0.1:{port}/?token={token}"), &msgs_path, a, a.viewers)?;
     let viewer_frames =

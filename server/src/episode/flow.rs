@@ -180,8 +180,8 @@ pub struct EpisodeFlow {
     next_episode_index: u64,
     counts: BTreeMap<String, ConfigCount>,
     episodes_ended: u64,
-    last: Option<LastEpisode>,
     pending: Vec<(PendingFinish, usize)>,
+    /// Every episode ended in this run, oldest first; the newest is what the pages show.
     history: Vec<LastEpisode>,
     subtask_marks: u64,
     soft_stop: bool,
@@ -216,7 +216,6 @@ impl EpisodeFlow {
             next_episode_index,
             counts,
             episodes_ended: 0,
-            last: None,
             pending: Vec::new(),
             history: Vec::new(),
             subtask_marks: 0,
@@ -421,8 +420,7 @@ impl EpisodeFlow {
             finished: false,
             error: meta.error.clone(),
         };
-        self.history.push(last.clone());
-        self.last = Some(last);
+        self.history.push(last);
         self.draw = None;
         self.set_phase(Phase::Idle);
         if next {
@@ -440,7 +438,6 @@ impl EpisodeFlow {
     /// Collects finished episodes: the final path, or why the file stayed incomplete.
     pub fn reap(&mut self) {
         let mut still = Vec::new();
-        let newest = self.history.len();
         for (p, slot) in std::mem::take(&mut self.pending) {
             match p.try_wait() {
                 Err(p) => still.push((p, slot)),
@@ -457,14 +454,10 @@ impl EpisodeFlow {
                     if let Some(h) = entry {
                         h.finished = true;
                         if file.is_some() {
-                            h.file = file.clone();
+                            h.file = file;
                         }
                         if error.is_some() {
-                            h.error = error.clone();
-                        }
-                        // The newest one is what the pages show.
-                        if slot + 1 == newest {
-                            self.last = Some(h.clone());
+                            h.error = error;
                         }
                     }
                 }
@@ -476,11 +469,6 @@ impl EpisodeFlow {
     /// Episodes still being finished (footer, indexes, rename).
     pub fn finishing_count(&self) -> usize {
         self.pending.len()
-    }
-
-    /// Every episode ended in this run, oldest first.
-    pub fn history(&self) -> &[LastEpisode] {
-        &self.history
     }
 
     /// The running episode's writer, for the control loop's logging.
@@ -539,7 +527,7 @@ impl EpisodeFlow {
             soft_stop: self.soft_stop,
             counts: self.counts.clone(),
             episodes_ended: self.episodes_ended,
-            last: self.last.clone(),
+            last: self.history.last().cloned(),
             recorder,
             error,
         }

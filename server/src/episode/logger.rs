@@ -48,15 +48,15 @@ pub struct EpisodeLogger {
     next_ns: u64,
     last_frame: Option<u64>,
     operator: OperatorInput,
-    /// Messages that could not be encoded (never expected; counted, not fatal).
-    pub encode_errors: u64,
+    /// Whether a message failed to encode (never expected; said once, not fatal).
+    encode_failed: bool,
 }
 
 impl EpisodeLogger {
     /// A logger writing state at `record_hz` (the control loop ticks faster, and also on input).
     pub fn new(record_hz: f64) -> Self {
         let period_ns = (1e9 / record_hz.max(1.0)) as u64;
-        Self { period_ns, next_ns: 0, last_frame: None, operator: OperatorInput::default(), encode_errors: 0 }
+        Self { period_ns, next_ns: 0, last_frame: None, operator: OperatorInput::default(), encode_failed: false }
     }
 
     /// Starts a new episode: the first tick writes at once.
@@ -132,10 +132,12 @@ impl EpisodeLogger {
     }
 
     fn put<T: msg::RosMessage>(&mut self, w: &EpisodeWriter, topic: Topic, log: u64, publish: u64, m: &T) {
-        // A full queue is counted by the writer itself (and shown live); only an encode
-        // failure is ours to count.
-        if w.log_msg(topic, log, publish, m).is_err() {
-            self.encode_errors += 1;
+        // A full queue is counted by the writer itself (and shown live); an encode failure
+        // is ours to report.
+        if let Err(e) = w.log_msg(topic, log, publish, m) {
+            if !std::mem::replace(&mut self.encode_failed, true) {
+                tracing::error!("episode logging: {e}");
+            }
         }
     }
 }

@@ -262,15 +262,16 @@ pub fn run(mut robot: Box<dyn Robot>, links: Links) -> anyhow::Result<()> {
         let sent = robot.send_action(&action)?;
         if !probed.is_empty() {
             let issued = monotonic_ns();
+            // Drained whether or not the log can be locked, so it never grows.
+            let samples = probed.drain(..);
             if let Ok(mut p) = probes.lock() {
-                for (sent_ns, read_ns) in probed.drain(..) {
+                for (sent_ns, read_ns) in samples {
                     p.push(ProbeSample {
                         send_to_command: issued.saturating_sub(sent_ns),
                         read_to_command: issued.saturating_sub(read_ns),
                     });
                 }
             }
-            probed.clear();
         }
         let map_us = t_ik.duration_since(t_map).as_secs_f64() * 1e6;
         let ik_us = t_send.duration_since(t_ik).as_secs_f64() * 1e6;
