@@ -92,6 +92,14 @@ pub struct ServeArgs {
     /// used where the system allows it: root or CAP_SYS_NICE).
     #[arg(long)]
     pub no_realtime: bool,
+    /// The CPU wake-up latency (µs) to ask the kernel for while serving, through
+    /// /dev/cpu_dma_latency (where writable): idle CPUs then poll instead of halting, so a
+    /// pose is picked up in µs, not tens of µs.
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(i32).range(0..=1_000_000))]
+    pub cpu_latency_us: i32,
+    /// Do not ask for a CPU wake-up latency (idle CPUs sleep as the system decides).
+    #[arg(long)]
+    pub no_cpu_latency_request: bool,
 }
 
 /// `--robot` of `asa serve`.
@@ -156,6 +164,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 episode_seed: a.episode_seed,
                 operator: a.operator,
                 realtime: !a.no_realtime,
+                cpu_latency_us: (!a.no_cpu_latency_request).then_some(a.cpu_latency_us),
             })?;
             Ok(ExitCode::SUCCESS)
         }

@@ -5,6 +5,7 @@
 mod api;
 mod auth;
 mod control;
+pub mod cpu_latency;
 mod pages;
 mod session;
 mod status;
@@ -51,6 +52,9 @@ pub struct ServeOptions {
     /// Real-time (FIFO) scheduling for the control loop and the socket threads, where the
     /// system allows it (default on).
     pub realtime: bool,
+    /// The CPU wake-up latency to ask the kernel for while serving (µs; `None`: no request).
+    /// See [`cpu_latency`].
+    pub cpu_latency_us: Option<i32>,
 }
 
 /// Which robot `asa serve` drives.
@@ -78,6 +82,9 @@ pub struct AppState {
     blind: Arc<AtomicBool>,
     requests: Arc<api::Requests>,
     data: PathBuf,
+    /// Messages read from whoever held the operator seat, and those dropped (malformed or a
+    /// full control queue), over the server's life: a session's own counters go with it.
+    operator_totals: session::Counters,
 }
 
 impl AppState {
@@ -245,7 +252,24 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
     let probes = Arc::new(Mutex::new(control::Probes::default()));
     let (frame_tx, frame_rx) = watch::channel(None);
     let (event_tx, _) = broadcast::channel(64);
-    let status = Arc::new(RwLock::new(Status::default()));
+    // Held until `run` returns: the kernel drops the request with the file.
+    let cpu_latency = opts.cpu_latency_us.and_then(|us| match cpu_latency::CpuLatencyRequest::hold(us) {
+        Ok(r) => {
+            tracing::info!("holding a CPU wake-up latency request of {us} µs");
+            Some(r)
+        }
+        Err(e) => {
+            tracing::info!("no CPU latency request ({}: {e}); latency is the system's default", cpu_latency::DEVICE);
+            None
+        }
+    });
+    let status = Arc::new(RwLock::new(Status {
+        tuning: status::Tuning {
+            cpu_latency_request_us: cpu_latency.as_ref().map(|r| r.max_us()),
+            ..Default::default()
+        },
+        ..Default::default()
+    }));
     let stop = Arc::new(AtomicBool::new(false));
     let control = {
         let links = control::Links {
@@ -276,6 +300,7 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
         blind,
         requests,
         data: opts.data.clone(),
+        operator_totals: session::Counters::default(),
     });
     let app = Router::new()
         .route("/", get(root))

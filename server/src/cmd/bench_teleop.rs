@@ -54,15 +54,27 @@ pub struct SideFigures {
     /// Ours only: the server's share of e2e (socket read → command issued).
     pub server_p50_us: Option<f64>,
     pub server_p99_us: Option<f64>,
+    /// Ours only: socket read → the control loop picked the input up (part of the server's share).
+    pub handoff_p50_us: Option<f64>,
+    pub handoff_p99_us: Option<f64>,
 }
 
 #[derive(Debug, Clone, Serialize)]
 pub struct BenchTeleopReport {
     pub ours: SideFigures,
+    /// The peer as it ships (no host tuning): what the speedups are against.
     pub python_vuer: Option<SideFigures>,
     pub speedup_decode_p50: Option<f64>,
     pub speedup_e2e_p50: Option<f64>,
     pub speedup_e2e_p99: Option<f64>,
+    /// The CPU wake-up latency request our server held (µs), if any (see
+    /// `serve::cpu_latency`).
+    pub ours_cpu_latency_request_us: Option<i32>,
+    /// The peer again, with the bench holding the same CPU latency request for it: the
+    /// comparison with the host tuned alike for both.
+    pub python_vuer_cpu_latency: Option<SideFigures>,
+    pub speedup_e2e_p50_cpu_latency: Option<f64>,
+    pub speedup_e2e_p99_cpu_latency: Option<f64>,
     pub seconds: f64,
     pub hz: f64,
     pub viewers: usize,
@@ -94,12 +106,22 @@ impl std::fmt::Display for BenchTeleopReport {
         if let Some(p) = &self.python_vuer {
             row(f, "python vuer", p)?;
         }
-        write!(
+        if let Some(p) = &self.python_vuer_cpu_latency {
+            row(f, "vuer, tuned", p)?;
+        }
+        writeln!(
             f,
             "speedup: decode p50 {}, e2e p50 {}, e2e p99 {}",
             x(self.speedup_decode_p50),
             x(self.speedup_e2e_p50),
             x(self.speedup_e2e_p99)
+        )?;
+        write!(
+            f,
+            "with the peer under our CPU latency request ({}): e2e p50 {}, e2e p99 {}",
+            self.ours_cpu_latency_request_us.map_or("none held".to_owned(), |us| format!("{us} µs")),
+            x(self.speedup_e2e_p50_cpu_latency),
+            x(self.speedup_e2e_p99_cpu_latency)
         )
     }
 }
@@ -283,6 +305,57 @@ fn client(
     )
 }
 
+/// The PyPI `vuer` server end to end: the same client for `a.seconds`, send → handler.
+fn peer(
+    py: &Path,
+    script: &Path,
+    msgs: &Path,
+    a: &BenchTeleopArgs,
+    tmp: &Path,
+    tag: &str,
+) -> anyhow::Result<SideFigures> {
+    let vport = free_port()?;
+    let out = tmp.join(format!("vuer-{tag}.json"));
+    let mut vuer = Proc(
+        Command::new(py)
+            .arg(script)
+            .args(["vuer", "--port", &vport.to_string(), "--seconds", &(a.seconds + 120.0).to_string()])
+            .arg("--out")
+            .arg(&out)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .context("starting the vuer server")?,
+    );
+    wait_listening(vport, &mut vuer.0, "the vuer server")?;
+    tracing::info!("streaming to the Python vuer server ({tag}) for {} s", a.seconds);
+    client(py, script, &format!("ws://127.0.0.1:{vport}/"), msgs, a, 0)?;
+    // The peer writes its samples when the stop file appears.
+    std::fs::write(out.with_extension("stop"), b"")?;
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while vuer.0.try_wait()?.is_none() {
+        if Instant::now() > deadline {
+            bail!("the vuer server did not write its samples");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).context("the vuer samples")?)?;
+    let mut us: Vec<f64> = v["samples_ns"]
+        .as_array()
+        .map(|a| a.iter().filter_map(|x| x.as_f64()).map(|ns| ns / 1e3).collect())
+        .unwrap_or_default();
+    us.sort_by(f64::total_cmp);
+    if us.is_empty() {
+        bail!("the vuer server timed no CONTROLLER_MOVE");
+    }
+    Ok(SideFigures {
+        e2e_p50_us: percentile(&us, 0.5),
+        e2e_p99_us: percentile(&us, 0.99),
+        e2e_samples: us.len() as u64,
+        ..Default::default()
+    })
+}
+
 pub fn run(a: &BenchTeleopArgs) -> anyhow::Result<BenchTeleopReport> {
     if !(a.seconds > 0.0 && a.hz > 0.0) {
         bail!("--seconds and --hz must be positive");
@@ -326,68 +399,42 @@ pub fn run(a: &BenchTeleopArgs) -> anyhow::Result<BenchTeleopReport> {
         c["viewer_frames"].as_array().map(|v| v.iter().filter_map(|x| x.as_u64()).collect()).unwrap_or_default();
     let lat = get_json(port, &format!("/api/latency?token={token}"))?;
     let st = get_json(port, &format!("/api/status?token={token}"))?;
-    let operator = st["clients"].as_array().and_then(|c| c.iter().find(|c| c["role"] == "operator")).cloned();
     let (ours_operator_messages, ours_operator_dropped) =
-        operator.map(|o| (o["messages"].as_u64().unwrap_or(0), o["dropped"].as_u64().unwrap_or(0))).unwrap_or((0, 0));
+        (lat["operator_messages"].as_u64().unwrap_or(0), lat["operator_dropped"].as_u64().unwrap_or(0));
     drop(server);
     ours.e2e_p50_us = lat["p50_us"].as_f64();
     ours.e2e_p99_us = lat["p99_us"].as_f64();
     ours.e2e_samples = lat["probes"].as_u64().unwrap_or(0);
     ours.server_p50_us = lat["server_p50_us"].as_f64();
     ours.server_p99_us = lat["server_p99_us"].as_f64();
+    ours.handoff_p50_us = lat["handoff_p50_us"].as_f64();
+    ours.handoff_p99_us = lat["handoff_p99_us"].as_f64();
+    let ours_cpu_latency = st["tuning"]["cpu_latency_request_us"].as_i64().and_then(|v| i32::try_from(v).ok());
     if ours.e2e_samples == 0 {
         bail!("asa serve timed no probes (did the client connect as the operator?)");
     }
 
-    let python_vuer = if a.skip_python {
-        None
+    let (python_vuer, python_vuer_cpu_latency) = if a.skip_python {
+        (None, None)
     } else {
         let d = run_json(
             Command::new(&py).arg(&script).arg("decode").arg("--messages").arg(&msgs_path),
             "the Python decode",
         )?;
-        let vport = free_port()?;
-        let out = tmp.path().join("vuer.json");
-        let mut vuer = Proc(
-            Command::new(&py)
-                .arg(&script)
-                .args(["vuer", "--port", &vport.to_string(), "--seconds", &(a.seconds + 120.0).to_string()])
-                .arg("--out")
-                .arg(&out)
-                .stdout(Stdio::null())
-                .stderr(Stdio::null())
-                .spawn()
-                .context("starting the vuer server")?,
-        );
-        wait_listening(vport, &mut vuer.0, "the vuer server")?;
-        tracing::info!("streaming to the Python vuer server for {} s", a.seconds);
-        client(&py, &script, &format!("ws://127.0.0.1:{vport}/"), &msgs_path, a, 0)?;
-        // The peer writes its samples when the stop file appears.
-        std::fs::write(out.with_extension("stop"), b"")?;
-        let deadline = Instant::now() + Duration::from_secs(20);
-        while vuer.0.try_wait()?.is_none() {
-            if Instant::now() > deadline {
-                bail!("the vuer server did not write its samples");
-            }
-            std::thread::sleep(Duration::from_millis(50));
-        }
-        let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).context("the vuer samples")?)?;
-        let mut us: Vec<f64> = v["samples_ns"]
-            .as_array()
-            .map(|a| a.iter().filter_map(|x| x.as_f64()).map(|ns| ns / 1e3).collect())
-            .unwrap_or_default();
-        us.sort_by(f64::total_cmp);
-        if us.is_empty() {
-            bail!("the vuer server timed no CONTROLLER_MOVE");
-        }
-        Some(SideFigures {
-            decode_p50_us: d["decode_p50_us"].as_f64(),
-            decode_p99_us: d["decode_p99_us"].as_f64(),
-            e2e_p50_us: percentile(&us, 0.5),
-            e2e_p99_us: percentile(&us, 0.99),
-            e2e_samples: us.len() as u64,
-            ..Default::default()
-        })
+        let decode = |mut f: SideFigures| {
+            f.decode_p50_us = d["decode_p50_us"].as_f64();
+            f.decode_p99_us = d["decode_p99_us"].as_f64();
+            f
+        };
+        // The peer as it ships, then under the CPU latency request `asa serve` holds for
+        // itself, held here for it: how much of the difference is our code and how much the
+        // host's tuning.
+        let as_is = peer(&py, &script, &msgs_path, a, tmp.path(), "as-is")?;
+        let tuned = match crate::serve::cpu_latency::CpuLatencyRequest::hold(ours_cpu_latency.unwrap_or(0)) {
+            Ok(_held) if ours_cpu_latency.is_some() => Some(peer(&py, &script, &msgs_path, a, tmp.path(), "tuned")?),
+            _ => None,
+        };
+        (Some(decode(as_is)), tuned.map(decode))
     };
     let ratio = |p: Option<f64>, o: Option<f64>| p.zip(o).map(|(p, o)| p / o.max(1e-9));
     let py_side = python_vuer.clone().unwrap_or_default();
@@ -395,6 +442,14 @@ pub fn run(a: &BenchTeleopArgs) -> anyhow::Result<BenchTeleopReport> {
         speedup_decode_p50: ratio(py_side.decode_p50_us, ours.decode_p50_us).filter(|_| python_vuer.is_some()),
         speedup_e2e_p50: ratio(py_side.e2e_p50_us, ours.e2e_p50_us).filter(|_| python_vuer.is_some()),
         speedup_e2e_p99: ratio(py_side.e2e_p99_us, ours.e2e_p99_us).filter(|_| python_vuer.is_some()),
+        speedup_e2e_p50_cpu_latency: python_vuer_cpu_latency
+            .as_ref()
+            .and_then(|p| ratio(p.e2e_p50_us, ours.e2e_p50_us)),
+        speedup_e2e_p99_cpu_latency: python_vuer_cpu_latency
+            .as_ref()
+            .and_then(|p| ratio(p.e2e_p99_us, ours.e2e_p99_us)),
+        ours_cpu_latency_request_us: ours_cpu_latency,
+        python_vuer_cpu_latency,
         ours,
         python_vuer,
         seconds: a.seconds,

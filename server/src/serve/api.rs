@@ -211,16 +211,20 @@ pub async fn latency(State(state): State<Arc<AppState>>, Query(q): Query<Access>
     if let Err(refused) = authorized(&state, &q, &headers) {
         return refused;
     }
-    let (mut e2e, mut server, total): (Vec<f64>, Vec<f64>, u64) = match state.probes.lock() {
+    let us = |v: Vec<u64>| {
+        let mut v: Vec<f64> = v.into_iter().map(|ns| ns as f64 / 1e3).collect();
+        v.sort_by(f64::total_cmp);
+        v
+    };
+    let (e2e, server, hop, total) = match state.probes.lock() {
         Ok(p) => (
-            p.samples().iter().map(|s| s.send_to_command as f64 / 1e3).collect(),
-            p.samples().iter().map(|s| s.read_to_command as f64 / 1e3).collect(),
+            us(p.samples().iter().map(|s| s.send_to_command).collect()),
+            us(p.samples().iter().map(|s| s.read_to_command).collect()),
+            us(p.samples().iter().map(|s| s.read_to_loop).collect()),
             p.total,
         ),
         Err(_) => return internal(),
     };
-    e2e.sort_by(f64::total_cmp);
-    server.sort_by(f64::total_cmp);
     let pct = |v: &[f64], q: f64| v.get(((v.len() as f64 - 1.0) * q).round() as usize).copied();
     Json(json!({
         "probes": total,
@@ -230,6 +234,10 @@ pub async fn latency(State(state): State<Arc<AppState>>, Query(q): Query<Access>
         "max_us": e2e.last(),
         "server_p50_us": pct(&server, 0.5),
         "server_p99_us": pct(&server, 0.99),
+        "handoff_p50_us": pct(&hop, 0.5),
+        "handoff_p99_us": pct(&hop, 0.99),
+        "operator_messages": state.operator_totals.messages.load(Ordering::Relaxed),
+        "operator_dropped": state.operator_totals.dropped.load(Ordering::Relaxed),
     }))
     .into_response()
 }

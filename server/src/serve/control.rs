@@ -80,6 +80,8 @@ pub struct Probes {
 pub struct ProbeSample {
     pub send_to_command: u64,
     pub read_to_command: u64,
+    /// Socket read → the control loop picked the input up: the hand-off between threads.
+    pub read_to_loop: u64,
 }
 
 impl Probes {
@@ -129,8 +131,12 @@ pub struct Links {
 /// Runs the loop until `stop` is set; returns when the robot is disconnected.
 pub fn run(mut robot: Box<dyn Robot>, links: Links) -> anyhow::Result<()> {
     let Links { inputs, status, frames, events, flow, requests, probes, stop, task, realtime } = links;
-    if realtime && realtime_priority(20) {
+    let fifo = realtime && realtime_priority(20);
+    if fifo {
         tracing::info!("control loop under real-time (FIFO) scheduling");
+    }
+    if let Ok(mut st) = status.write() {
+        st.tuning.control_fifo = fifo;
     }
     let kin = Monte02::load()?;
     let mut commands = CommandBuilder::new(kin);
@@ -138,8 +144,8 @@ pub fn run(mut robot: Box<dyn Robot>, links: Links) -> anyhow::Result<()> {
     let start = Instant::now();
     let period = Duration::from_secs_f64(1.0 / CONTROL_HZ);
     let mut next_tick = Instant::now();
-    // Stamped inputs of this tick: (client send, socket read), both CLOCK_MONOTONIC ns.
-    let mut probed: Vec<(u64, u64)> = Vec::new();
+    // Stamped inputs of this tick: (client send, socket read, loop pick-up), CLOCK_MONOTONIC ns.
+    let mut probed: Vec<(u64, u64, u64)> = Vec::new();
     let (mono0, instant0) = (monotonic_ns(), Instant::now());
     let mono_of = |t: Instant| mono0 + t.saturating_duration_since(instant0).as_nanos() as u64;
     let (mut last_frame, mut frames_in_window, mut inputs_in_window, mut ticks) = (0u64, 0u32, 0u32, 0u32);
@@ -160,6 +166,7 @@ pub fn run(mut robot: Box<dyn Robot>, links: Links) -> anyhow::Result<()> {
             // Every sender gone: the server is shutting down.
             Err(RecvTimeoutError::Disconnected) => break,
         };
+        let woke_ns = monotonic_ns();
         if Instant::now() >= next_tick {
             next_tick += period;
             // A loop that fell behind starts afresh instead of bursting to catch up.
@@ -219,7 +226,7 @@ pub fn run(mut robot: Box<dyn Robot>, links: Links) -> anyhow::Result<()> {
         for input in first.into_iter().chain(std::iter::from_fn(|| inputs.try_recv().ok())) {
             inputs_in_window += 1;
             if let Some(p) = input.probe_ns {
-                probed.push((p, mono_of(input.received)));
+                probed.push((p, mono_of(input.received), woke_ns));
             }
             let at = input.received.duration_since(start).as_secs_f64();
             let happened = match &input.event {
@@ -265,10 +272,11 @@ pub fn run(mut robot: Box<dyn Robot>, links: Links) -> anyhow::Result<()> {
             // Drained whether or not the log can be locked, so it never grows.
             let samples = probed.drain(..);
             if let Ok(mut p) = probes.lock() {
-                for (sent_ns, read_ns) in samples {
+                for (sent_ns, read_ns, loop_ns) in samples {
                     p.push(ProbeSample {
                         send_to_command: issued.saturating_sub(sent_ns),
                         read_to_command: issued.saturating_sub(read_ns),
+                        read_to_loop: loop_ns.saturating_sub(read_ns),
                     });
                 }
             }

@@ -144,6 +144,9 @@ pub async fn run(socket: WebSocket, state: Arc<AppState>, role: Arc<RoleCell>, i
         }
         was_operator = operator;
         counters.messages.fetch_add(1, Ordering::Relaxed);
+        if operator {
+            state.operator_totals.messages.fetch_add(1, Ordering::Relaxed);
+        }
         let t = Instant::now();
         let decoded = decode::decode(&bytes);
         counters.decode_ns.store(t.elapsed().as_nanos() as u64, Ordering::Relaxed);
@@ -153,11 +156,15 @@ pub async fn run(socket: WebSocket, state: Arc<AppState>, role: Arc<RoleCell>, i
                 let input = Input { event: InputEvent::Client(d.event), received: t, probe_ns: d.probe_ns };
                 if inputs.try_send(input).is_err() {
                     counters.dropped.fetch_add(1, Ordering::Relaxed);
+                    state.operator_totals.dropped.fetch_add(1, Ordering::Relaxed);
                 }
             }
             Ok(_) => {}
             Err(e) => {
                 counters.dropped.fetch_add(1, Ordering::Relaxed);
+                if operator {
+                    state.operator_totals.dropped.fetch_add(1, Ordering::Relaxed);
+                }
                 // Counted always, logged at most once a second per session.
                 if last_drop_log.elapsed().as_secs() >= 1 {
                     last_drop_log = Instant::now();

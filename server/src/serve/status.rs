@@ -103,4 +103,15 @@ pub struct Status {
     pub rates: Rates,
     pub latency_us: Latency,
     pub task: String,
+    /// How the host is set up for latency, so a figure can be read with its conditions.
+    pub tuning: Tuning,
+}
+
+/// The host settings the server asked for and got.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct Tuning {
+    /// The control loop runs under real-time FIFO scheduling.
+    pub control_fifo: bool,
+    /// The CPU wake-up latency request held (µs), if any.
+    pub cpu_latency_request_us: Option<i32>,
 }
