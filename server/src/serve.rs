@@ -242,6 +242,7 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
     let mut flow_opts = FlowOptions::new(opts.data.clone(), task, robot.name().to_owned());
     if let Some(seed) = opts.episode_seed {
         flow_opts.seed = seed;
+        flow_opts.seed_given = true;
     }
     flow_opts.operator = opts.operator.clone();
     let flow = EpisodeFlow::new(flow_opts)?;

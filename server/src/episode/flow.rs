@@ -17,6 +17,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use asa_recorder::randomize::{Draw, PermutedBlocks};
+
+use super::sequence::{self, SequenceState};
 use asa_recorder::{EpisodeEvent, EpisodeMetadata, EpisodeWriter, Outcome, PendingFinish, WriterState};
 use asa_robot::tasks::Task;
 use serde::Serialize;
@@ -66,8 +68,12 @@ pub struct FlowOptions {
     /// `--data DIR`: episodes go to `DIR/episodes/<task>/`.
     pub data: PathBuf,
     pub task: Task,
-    /// Seed of the permuted-block sequence; recorded in every episode.
+    /// Seed of the permuted-block sequence; recorded in every episode. A saved sequence of
+    /// the task (see [`super::sequence`]) is continued instead, unless the seed was given
+    /// explicitly ([`Self::seed_given`]) and differs from the saved one.
     pub seed: u64,
+    /// Whether `seed` was asked for (`--episode-seed`) rather than drawn from the clock.
+    pub seed_given: bool,
     /// Draws per block: after each full block every config's count is within one of its
     /// target share.
     pub block_size: usize,
@@ -81,7 +87,16 @@ pub struct FlowOptions {
 impl FlowOptions {
     pub fn new(data: PathBuf, task: Task, robot: String) -> Self {
         let seed = asa_recorder::layout::now_ns() ^ u64::from(std::process::id()).rotate_left(32);
-        Self { data, task, seed, block_size: 10, writer: Default::default(), operator: String::new(), robot }
+        Self {
+            data,
+            task,
+            seed,
+            seed_given: false,
+            block_size: 10,
+            writer: Default::default(),
+            operator: String::new(),
+            robot,
+        }
     }
 }
 
@@ -97,9 +112,9 @@ struct Running {
 /// Counts per config, for the experimenter's page.
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct ConfigCount {
-    /// Prompted (drawn) so far.
+    /// Prompted so far in the task's sequence (the episodes earlier runs recorded included).
     pub drawn: u64,
-    /// Ended with success or failure (kept episodes).
+    /// Ended with success or failure (kept episodes), earlier runs included.
     pub done: u64,
     /// The target share (0..1).
     pub target: f64,
@@ -149,6 +164,8 @@ pub struct EpisodeView {
     pub episode_index: Option<u64>,
     pub draw_index: Option<u64>,
     pub seed: u64,
+    /// The draw at which this run continued the task's saved sequence, if it did.
+    pub resumed_at_draw: Option<u64>,
     /// Seconds since recording started (0 when not running).
     pub elapsed_s: f64,
     /// The current sub-task (0-based) and its instruction.
@@ -170,6 +187,11 @@ pub struct EpisodeView {
 pub struct EpisodeFlow {
     opts: FlowOptions,
     blocks: PermutedBlocks,
+    /// Where the sequence stands across restarts, and where it is saved.
+    sequence: SequenceState,
+    sequence_path: PathBuf,
+    /// The draw a saved sequence was continued at, when this run continued one.
+    resumed_at_draw: Option<u64>,
     phase: Phase,
     draw: Option<Draw>,
     running: Option<Running>,
@@ -193,20 +215,66 @@ pub struct EpisodeFlow {
 }
 
 impl EpisodeFlow {
-    pub fn new(opts: FlowOptions) -> Result<Self, FlowError> {
+    pub fn new(mut opts: FlowOptions) -> Result<Self, FlowError> {
         let configs: Vec<(String, f64)> = opts.task.configs.iter().map(|c| (c.name.clone(), c.weight)).collect();
-        let blocks =
+        let sequence_path = sequence::path(&opts.data, &opts.task.name);
+        let saved = match sequence::load(&sequence_path) {
+            Ok(s) => s,
+            Err(e) => {
+                // Kept for a person to look at; the task starts a new sequence.
+                let aside = sequence_path.with_extension("json.damaged");
+                let moved = std::fs::rename(&sequence_path, &aside).is_ok();
+                tracing::warn!(
+                    "{e}; starting a new sequence{}",
+                    if moved { format!(" ({} kept)", aside.display()) } else { String::new() }
+                );
+                None
+            }
+        };
+        let resumed = saved.filter(|s| s.continues(&configs, opts.block_size, opts.seed_given.then_some(opts.seed)));
+        let resumed_at_draw = resumed.as_ref().map(|s| s.next_draw);
+        let sequence = match resumed {
+            Some(s) => {
+                tracing::info!(
+                    seed = s.seed,
+                    draw = s.next_draw,
+                    "continuing the task's saved permuted-block sequence"
+                );
+                opts.seed = s.seed;
+                s
+            }
+            None => SequenceState {
+                task: opts.task.name.clone(),
+                seed: opts.seed,
+                block_size: opts.block_size,
+                configs: configs.clone(),
+                next_draw: 0,
+                recorded: BTreeMap::new(),
+                done: BTreeMap::new(),
+            },
+        };
+        let mut blocks =
             PermutedBlocks::new(&configs, opts.block_size, opts.seed).map_err(|e| FlowError::Config(e.to_string()))?;
+        blocks.skip_to(sequence.next_draw);
+        let sum: f64 = configs.iter().map(|c| c.1).sum();
         let counts = configs
             .iter()
             .map(|(n, w)| {
-                (n.clone(), ConfigCount { target: *w / configs.iter().map(|c| c.1).sum::<f64>(), ..Default::default() })
+                let count = ConfigCount {
+                    drawn: sequence.recorded.get(n).copied().unwrap_or(0),
+                    done: sequence.done.get(n).copied().unwrap_or(0),
+                    target: *w / sum,
+                };
+                (n.clone(), count)
             })
             .collect();
         let next_episode_index = existing_episodes(&opts.data, &opts.task.name);
         Ok(Self {
             opts,
             blocks,
+            sequence,
+            sequence_path,
+            resumed_at_draw,
             phase: Phase::Idle,
             draw: None,
             running: None,
@@ -367,6 +435,10 @@ impl EpisodeFlow {
         writer.phase_boundary();
         self.next_episode_index += 1;
         self.error = None;
+        // Recorded: a restart from here on offers the draw after this one.
+        self.sequence.next_draw = meta.draw_index + 1;
+        *self.sequence.recorded.entry(meta.config.clone()).or_default() += 1;
+        self.save_sequence();
         self.running = Some(Running { writer, meta, started: Instant::now(), marks: 0 });
         self.set_phase(Phase::Running);
         Ok(())
@@ -411,6 +483,8 @@ impl EpisodeFlow {
             if let Some(c) = self.counts.get_mut(&meta.config) {
                 c.done += 1;
             }
+            *self.sequence.done.entry(meta.config.clone()).or_default() += 1;
+            self.save_sequence();
         }
         self.episodes_ended += 1;
         let last = LastEpisode {
@@ -427,6 +501,15 @@ impl EpisodeFlow {
             self.next(now_ns)?;
         }
         Ok((writer, meta))
+    }
+
+    /// A sequence that cannot be saved costs only the balance across a restart: the episode
+    /// goes on, and the experimenter is told.
+    fn save_sequence(&mut self) {
+        if let Err(e) = sequence::save(&self.sequence_path, &self.sequence) {
+            tracing::warn!("{e}");
+            self.error = Some(format!("the randomization sequence could not be saved: {e}"));
+        }
     }
 
     /// Registers the episode [`Self::end`] just returned, now being finished in the background.
@@ -519,6 +602,7 @@ impl EpisodeFlow {
             episode_index: self.running.as_ref().map(|r| r.meta.episode_index),
             draw_index: self.draw.as_ref().map(|d| d.draw_index),
             seed: self.opts.seed,
+            resumed_at_draw: self.resumed_at_draw,
             elapsed_s: self.running.as_ref().map_or(0.0, |r| r.started.elapsed().as_secs_f64()),
             subtask_index,
             subtask_instruction: self.running.as_ref().and_then(|_| task.subtasks.get(subtask_index).cloned()),

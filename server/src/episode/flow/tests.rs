@@ -5,9 +5,15 @@ use asa_recorder::{EpisodeWriterOptions, Topic};
 use asa_robot::tasks::TaskCatalog;
 
 fn flow(dir: &Path, task: &str, seed: u64) -> EpisodeFlow {
+    flow_seeded(dir, task, seed, true)
+}
+
+/// `seed_given`: as with `--episode-seed` (else as if the seed came from the clock).
+fn flow_seeded(dir: &Path, task: &str, seed: u64, seed_given: bool) -> EpisodeFlow {
     let task = TaskCatalog::builtin().expect("catalog").task(task).expect("task").clone();
     let mut o = FlowOptions::new(dir.to_path_buf(), task, "test-robot".into());
     o.seed = seed;
+    o.seed_given = seed_given;
     o.writer = EpisodeWriterOptions { sync_on_finish: false, urdf: None, ..Default::default() };
     EpisodeFlow::new(o).expect("flow")
 }
@@ -227,4 +233,76 @@ fn a_full_disk_marks_the_episode_incomplete_and_the_protocol_goes_on() {
     let last = v.last.expect("last");
     assert!(last.finished && last.error.is_some(), "{last:?}");
     assert!(v.error.as_deref().is_some_and(|e| e.contains("incomplete")), "{:?}", v.error);
+}
+
+/// One recorded episode: prompt (already drawn), ready, start, end; returns its config.
+fn record_one(f: &mut EpisodeFlow, t: u64, outcome: Outcome) -> String {
+    f.next(t).expect("next");
+    let config = f.view().config.expect("drawn");
+    f.ready(t + 1).expect("ready");
+    start(f, t + 2);
+    end(f, outcome, t + 3);
+    config
+}
+
+#[test]
+fn a_restart_continues_the_saved_sequence_and_offers_an_unrecorded_draw_again() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let task = "ring_peg";
+    // The uninterrupted sequence for seed 11.
+    let configs: Vec<(String, f64)> = TaskCatalog::builtin()
+        .expect("catalog")
+        .task(task)
+        .expect("task")
+        .configs
+        .iter()
+        .map(|c| (c.name.clone(), c.weight))
+        .collect();
+    let mut reference = PermutedBlocks::new(&configs, 10, 11).expect("blocks");
+    let expected: Vec<String> = (0..20).map(|_| reference.next_draw().config).collect();
+
+    let mut got = Vec::new();
+    let mut f = flow(dir.path(), task, 11);
+    for i in 0..7 {
+        got.push(record_one(&mut f, 1000 * i, if i == 3 { Outcome::Discard } else { Outcome::Success }));
+    }
+    // The eighth is drawn (prompted) but the server stops before it is recorded.
+    f.next(9000).expect("next");
+    let offered = f.view().config.expect("drawn");
+    let (_, scene_seed) = f.take_scene_request().expect("scene");
+    wait_finished(&mut f);
+    drop(f);
+
+    // A restart without --episode-seed: a fresh clock seed, yet the saved sequence goes on.
+    let mut g = flow_seeded(dir.path(), task, 999, false);
+    let v = g.view();
+    assert_eq!((v.seed, v.resumed_at_draw), (11, Some(7)), "continued at the first unrecorded draw");
+    let counts: u64 = v.counts.values().map(|c| c.drawn).sum();
+    let done: u64 = v.counts.values().map(|c| c.done).sum();
+    assert_eq!((counts, done), (7, 6), "earlier runs' episodes counted (one was discarded)");
+    g.next(10_000).expect("next");
+    assert_eq!(g.view().config.as_deref(), Some(offered.as_str()), "the unrecorded draw is offered again");
+    assert_eq!(g.take_scene_request().map(|s| s.1), Some(scene_seed), "with the same scene");
+    g.ready(10_001).expect("ready");
+    start(&mut g, 10_002);
+    end(&mut g, Outcome::Success, 10_003);
+    got.push(offered);
+    for i in 0..12 {
+        got.push(record_one(&mut g, 20_000 + 1000 * i, Outcome::Failure));
+    }
+    assert_eq!(got, expected, "the restart changed nothing in the sequence");
+    wait_finished(&mut g);
+    drop(g);
+
+    // The same seed asked for explicitly continues too; a different one starts anew.
+    assert_eq!(flow(dir.path(), task, 11).view().resumed_at_draw, Some(20));
+    let h = flow(dir.path(), task, 5);
+    assert_eq!((h.view().seed, h.view().resumed_at_draw), (5, None));
+    drop(h);
+    // A damaged file is set aside, not lost, and the task starts a new sequence.
+    let path = super::sequence::path(dir.path(), task);
+    std::fs::write(&path, b"not json").expect("damage");
+    let k = flow_seeded(dir.path(), task, 5, false);
+    assert_eq!((k.view().seed, k.view().resumed_at_draw), (5, None));
+    assert_eq!(std::fs::read(path.with_extension("json.damaged")).expect("kept aside"), b"not json");
 }
