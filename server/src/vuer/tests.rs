@@ -220,6 +220,27 @@ fn malformed_poses_are_rejected_with_the_reason() {
     assert!(matches!(decode(&two), Err(DecodeError::Trailing(_))));
 }
 
+/// The official 0.1.6 client sends HEAD_MOVE on a timer from the moment it enters VR, with its
+/// `Float32Array(16)` still all zeros until the first viewer pose: no pose yet, ignored and
+/// not counted as malformed. A matrix with any non-zero entry and a bad last row still is.
+#[test]
+fn a_head_move_of_zeros_before_tracking_is_no_pose_yet_not_an_error() {
+    let zeros = pack(&map(vec![
+        ("ts", Value::from(1.7e12)),
+        ("etype", Value::from("HEAD_MOVE")),
+        ("key", Value::from("head_tracking")),
+        ("value", map(vec![("matrix", Value::Array(vec![Value::F32(0.0); 16]))])),
+    ]));
+    let d = decode(&zeros).expect("no pose yet is not an error");
+    assert!(matches!(d.event, ClientEvent::Ignored { .. }), "{:?}", d.event);
+    let mut almost = vec![Value::F32(0.0); 16];
+    almost[0] = Value::F32(1.0);
+    let bad =
+        pack(&map(vec![("etype", Value::from("HEAD_MOVE")), ("value", map(vec![("matrix", Value::Array(almost))]))]));
+    let err = decode(&bad).expect_err("a last row of zeros under a real rotation").to_string();
+    assert!(err.contains("not an affine transform"), "{err}");
+}
+
 /// Hostile input: random bytes, every truncation and thousands of bit flips of real
 /// messages, and deep nesting, decode to errors (or events) and never panic.
 #[test]

@@ -5,6 +5,9 @@ use super::pose::{self, PoseField};
 use super::wire::{Cursor, First, Item, Wire};
 use super::{ClientEvent, Matrix16};
 
+/// What an ignored head event before tracking starts is reported as.
+pub const NO_POSE_YET: &str = "HEAD_MOVE (no pose yet)";
+
 /// Reads the `n` entries of a HEAD_MOVE value map at `level`.
 pub fn head_move(cur: &mut Cursor<'_>, n: u32, level: u32, out: &mut ClientEvent) -> Wire<Result<(), String>> {
     let mut m = [0.0; 16];
@@ -43,9 +46,17 @@ fn matrix_of(cur: &mut Cursor<'_>, n: u32, level: u32, m: &mut Matrix16) -> Wire
     Ok(matrix.0.flatten())
 }
 
+/// An all-zero matrix is no pose yet, not a bad one: the official 0.1.6 client sends its
+/// `Float32Array(16)` on a timer from the moment the session enters VR, before the first
+/// viewer pose has been copied into it. Like a controller's `undefined` before tracking,
+/// it is ignored rather than counted as malformed.
 fn head(field: PoseField, matrix: Matrix16, missing: &str, out: &mut ClientEvent) -> Result<(), String> {
     match field {
         None => Err(missing.into()),
+        Some(Err(pose::PoseError::NotAffine)) if matrix.iter().all(|&x| x == 0.0) => {
+            *out = ClientEvent::Ignored { etype: NO_POSE_YET.into() };
+            Ok(())
+        }
         Some(Err(e)) => Err(e.to_string()),
         Some(Ok(())) => {
             *out = ClientEvent::Head { matrix };

@@ -63,6 +63,15 @@ fn matrix(v: &Value) -> Result<Matrix16, String> {
     Ok(m)
 }
 
+/// A head pose, or nothing yet: 16 zeros before tracking starts (see `head.rs`).
+fn head(v: &Value) -> Result<ClientEvent, String> {
+    let zeros = v.as_array().is_some_and(|a| a.len() == 16 && a.iter().all(|x| number(x) == Some(0.0)));
+    if zeros {
+        return Ok(ClientEvent::Ignored { etype: super::head::NO_POSE_YET.into() });
+    }
+    Ok(ClientEvent::Head { matrix: matrix(v)? })
+}
+
 fn controller_state(v: Option<&Value>) -> ControllerState {
     let Some(map) = v.and_then(Value::as_map) else { return ControllerState::default() };
     let f = |n: &str| field(map, n);
@@ -187,13 +196,13 @@ pub fn decode(bytes: &[u8]) -> Result<Decoded, DecodeError> {
         "HEAD_MOVE" => {
             let m = value_map()?;
             let matrix_v = field(m, "matrix").ok_or_else(|| bad("no matrix".into()))?;
-            ClientEvent::Head { matrix: matrix(matrix_v).map_err(bad)? }
+            head(matrix_v).map_err(bad)?
         }
         "CAMERA_MOVE" => {
             let m = value_map()?;
             let cam = field(m, "camera").and_then(Value::as_map).ok_or_else(|| bad("no camera".into()))?;
             let matrix_v = field(cam, "matrix").ok_or_else(|| bad("no camera.matrix".into()))?;
-            ClientEvent::Head { matrix: matrix(matrix_v).map_err(bad)? }
+            head(matrix_v).map_err(bad)?
         }
         "CONTROLLER_MOVE" => {
             let m = value_map()?;
