@@ -69,7 +69,7 @@ pub enum RobotChoice {
 /// What the handlers share.
 pub struct AppState {
     token: String,
-    inputs: std::sync::mpsc::SyncSender<control::Input>,
+    control: control::Control,
     probes: Arc<Mutex<control::Probes>>,
     frames: watch::Receiver<Option<CameraFrame>>,
     events: broadcast::Sender<crate::teleop::mapping::TeleopEvent>,
@@ -155,7 +155,7 @@ async fn root(
     };
     if took_over {
         // Whatever the previous operator was doing stops before the new one's first message.
-        session::send_reliably(&state.inputs, control::Input::now(control::InputEvent::OperatorGone)).await;
+        session::send_reliably(&state.control, control::Input::now(control::InputEvent::OperatorGone)).await;
     }
     tracing::info!(client = id, role = role.get().as_str(), %peer, "websocket connected");
     let state2 = state.clone();
@@ -272,7 +272,7 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
         ..Default::default()
     }));
     let stop = Arc::new(AtomicBool::new(false));
-    let control = {
+    let (control, control_thread) = {
         let links = control::Links {
             inputs: input_rx,
             status: status.clone(),
@@ -285,12 +285,12 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
             task: opts.task.clone(),
             realtime: opts.realtime,
         };
-        std::thread::Builder::new().name("asa-control".into()).spawn(move || control::run(robot, links))?
+        control::spawn(robot, links, input_tx)?
     };
 
     let state = Arc::new(AppState {
         token: token.clone(),
-        inputs: input_tx,
+        control,
         probes,
         frames: frame_rx,
         events: event_tx,
@@ -350,7 +350,7 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
         .with_context(|| format!("serving on {addr}"))
     });
     stop.store(true, Ordering::SeqCst);
-    if let Ok(Err(e)) = control.join() {
+    if let Ok(Err(e)) = control_thread.join() {
         tracing::error!("control loop: {e:#}");
     }
     result

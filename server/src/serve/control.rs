@@ -1,9 +1,10 @@
-//! The control loop: operator input in, robot commands out, on its own thread, so that
-//! neither the network nor the camera can stall the robot.
+//! The control loop: operator input in, robot commands out.
 //!
-//! It ticks at a fixed rate (the deadman, the camera hand-off, logging) and also the moment
-//! operator input arrives: a pose never waits for the next tick, so send → command is the
-//! cost of decode, mapping, filter and IK, not up to a tick period of waiting.
+//! A periodic thread of its own ticks at a fixed rate (the deadman, the camera hand-off,
+//! logging), so that neither the network nor the camera can stall the robot; and the loop
+//! also ticks the moment operator input arrives, on the socket's thread: a pose never waits
+//! for the next tick nor for another thread to wake, so send → command is the cost of
+//! decode, mapping, filter and IK.
 
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -13,7 +14,7 @@ use std::time::{Duration, Instant};
 use asa_robot::kinematics::Monte02;
 use asa_robot::monte02::JOINT_NAMES;
 use asa_robot::robot::{Action, CameraFrame, Robot, SceneSetUp};
-use std::sync::mpsc::{Receiver, RecvTimeoutError};
+use std::sync::mpsc::{Receiver, SyncSender, TrySendError};
 use tokio::sync::{broadcast, watch};
 
 use super::api::Requests;
@@ -128,64 +129,113 @@ pub struct Links {
     pub realtime: bool,
 }
 
-/// Runs the loop until `stop` is set; returns when the robot is disconnected.
-pub fn run(mut robot: Box<dyn Robot>, links: Links) -> anyhow::Result<()> {
-    let Links { inputs, status, frames, events, flow, requests, probes, stop, task, realtime } = links;
-    let fifo = realtime && realtime_priority(20);
-    if fifo {
-        tracing::info!("control loop under real-time (FIFO) scheduling");
+/// The loop's state, behind a mutex the periodic thread and the operator's socket share.
+///
+/// A pose is processed on the thread that read it, the moment it is read ([`Self::tick`]
+/// from the session): handing it to another thread costs a wake-up (about 15 µs at the
+/// median on this project's VMs, over 100 µs at p99). The periodic thread ticks at
+/// [`CONTROL_HZ`] for the deadman, the camera hand-off and logging, and takes the inputs a
+/// session queued because a tick was already running ([`Control::submit`]).
+pub struct ControlLoop {
+    robot: Box<dyn Robot>,
+    inputs: Receiver<Input>,
+    status: Arc<RwLock<Status>>,
+    frames: watch::Sender<Option<CameraFrame>>,
+    events: broadcast::Sender<TeleopEvent>,
+    flow: Arc<Mutex<EpisodeFlow>>,
+    requests: Arc<Requests>,
+    probes: Arc<Mutex<Probes>>,
+    task: String,
+    commands: CommandBuilder,
+    teleop: Teleop,
+    start: Instant,
+    /// The wall clock of `start`, to stamp inputs in Unix time for the episode file.
+    start_ns: u64,
+    /// CLOCK_MONOTONIC at `instant0`, to put `Instant`s on the clock probes are stamped with.
+    mono0: u64,
+    instant0: Instant,
+    /// Stamped inputs of this tick: (client send, socket read, loop pick-up), CLOCK_MONOTONIC ns.
+    probed: Vec<(u64, u64, u64)>,
+    last_frame: u64,
+    frames_in_window: u32,
+    inputs_in_window: u32,
+    ticks: u32,
+    window: Instant,
+    soft_stop: bool,
+    clutch: [bool; 2],
+    latency_us: f64,
+    latency_max_us: f64,
+    window_max: f64,
+    rates: status::Rates,
+    logger: EpisodeLogger,
+    was_recording: bool,
+    was_blind: bool,
+}
+
+impl ControlLoop {
+    pub fn new(robot: Box<dyn Robot>, links: Links) -> anyhow::Result<Self> {
+        let Links { inputs, status, frames, events, flow, requests, probes, stop: _, task, realtime: _ } = links;
+        let kin = Monte02::load()?;
+        let now = Instant::now();
+        Ok(Self {
+            robot,
+            inputs,
+            status,
+            frames,
+            events,
+            flow,
+            requests,
+            probes,
+            task,
+            commands: CommandBuilder::new(kin),
+            teleop: Teleop::new(TeleopParams::default()),
+            start: now,
+            start_ns: asa_recorder::layout::now_ns(),
+            mono0: monotonic_ns(),
+            instant0: now,
+            probed: Vec::new(),
+            last_frame: 0,
+            frames_in_window: 0,
+            inputs_in_window: 0,
+            ticks: 0,
+            window: now,
+            soft_stop: false,
+            clutch: [false; 2],
+            latency_us: 0.0,
+            latency_max_us: 0.0,
+            window_max: 0.0,
+            rates: status::Rates::default(),
+            logger: EpisodeLogger::new(crate::episode::logger::RECORD_HZ),
+            was_recording: false,
+            was_blind: false,
+        })
     }
-    if let Ok(mut st) = status.write() {
-        st.tuning.control_fifo = fifo;
+
+    fn mono_of(&self, t: Instant) -> u64 {
+        self.mono0 + t.saturating_duration_since(self.instant0).as_nanos() as u64
     }
-    let kin = Monte02::load()?;
-    let mut commands = CommandBuilder::new(kin);
-    let mut teleop = Teleop::new(TeleopParams::default());
-    let start = Instant::now();
-    let period = Duration::from_secs_f64(1.0 / CONTROL_HZ);
-    let mut next_tick = Instant::now();
-    // Stamped inputs of this tick: (client send, socket read, loop pick-up), CLOCK_MONOTONIC ns.
-    let mut probed: Vec<(u64, u64, u64)> = Vec::new();
-    let (mono0, instant0) = (monotonic_ns(), Instant::now());
-    let mono_of = |t: Instant| mono0 + t.saturating_duration_since(instant0).as_nanos() as u64;
-    let (mut last_frame, mut frames_in_window, mut inputs_in_window, mut ticks) = (0u64, 0u32, 0u32, 0u32);
-    let mut window = Instant::now();
-    let (mut soft_stop, mut clutch) = (false, [false; 2]);
-    let (mut latency_us, mut latency_max_us, mut window_max) = (0.0f64, 0.0f64, 0.0f64);
-    let mut rates = status::Rates::default();
-    let mut logger = EpisodeLogger::new(crate::episode::logger::RECORD_HZ);
-    let (mut was_recording, mut was_blind) = (false, false);
-    // The wall clock of `start`, to stamp inputs in Unix time for the episode file.
-    let start_ns = asa_recorder::layout::now_ns();
-    let unix_ns = |t: Instant| start_ns + t.duration_since(start).as_nanos() as u64;
-    while !stop.load(Ordering::Relaxed) {
-        // Wait for operator input or the next periodic tick, whichever comes first.
-        let first = match inputs.recv_timeout(next_tick.saturating_duration_since(Instant::now())) {
-            Ok(input) => Some(input),
-            Err(RecvTimeoutError::Timeout) => None,
-            // Every sender gone: the server is shutting down.
-            Err(RecvTimeoutError::Disconnected) => break,
-        };
-        let woke_ns = monotonic_ns();
-        if Instant::now() >= next_tick {
-            next_tick += period;
-            // A loop that fell behind starts afresh instead of bursting to catch up.
-            if next_tick < Instant::now() {
-                next_tick = Instant::now() + period;
-            }
-        }
+
+    fn unix_ns(&self, t: Instant) -> u64 {
+        self.start_ns + t.saturating_duration_since(self.start).as_nanos() as u64
+    }
+
+    /// One control step: the inputs queued so far, then `given` (read just now by the caller),
+    /// then targets, IK and the command; then the camera hand-off, the episode log and the
+    /// status. Queued inputs go first so that order is kept.
+    pub fn tick(&mut self, given: Option<Input>) -> anyhow::Result<()> {
+        let picked_ns = monotonic_ns();
         // The blind phase: set the drawn scene up (the twin does it itself) before anything
         // else this tick, so the observation below is already the new scene.
-        let (scene, blind) = match flow.lock() {
+        let (scene, blind) = match self.flow.lock() {
             Ok(mut f) => (f.take_scene_request(), f.is_blind()),
             Err(_) => anyhow::bail!("the episode state is poisoned"),
         };
         if let Some((config, seed)) = scene {
-            let outcome = robot.set_up_scene(&config, seed);
-            let mut f = flow.lock().map_err(|_| anyhow::anyhow!("the episode state is poisoned"))?;
+            let outcome = self.robot.set_up_scene(&config, seed);
+            let mut f = self.flow.lock().map_err(|_| anyhow::anyhow!("the episode state is poisoned"))?;
             match outcome {
                 Ok(SceneSetUp::Done { home }) => {
-                    commands.hold_at(home);
+                    self.commands.hold_at(home);
                     f.scene_set_up("sim", true);
                     tracing::info!(%config, seed, "scene set up for the next episode");
                 }
@@ -196,56 +246,56 @@ pub fn run(mut robot: Box<dyn Robot>, links: Links) -> anyhow::Result<()> {
                 }
             }
         }
-        if blind && !was_blind {
+        if blind && !self.was_blind {
             // Nothing the operator did before the view went dark carries over into the episode.
-            for e in teleop.operator_gone() {
-                let _ = events.send(e);
+            for e in self.teleop.operator_gone() {
+                let _ = self.events.send(e);
                 if let TeleopEvent::ClutchReleased(s) = e {
-                    clutch[s as usize] = false;
+                    self.clutch[s as usize] = false;
                 }
             }
         }
-        was_blind = blind;
-        match requests.soft_stop.swap(0, Ordering::SeqCst) {
-            1 if !soft_stop => {
-                soft_stop = true;
-                let _ = events.send(TeleopEvent::SoftStop);
+        self.was_blind = blind;
+        match self.requests.soft_stop.swap(0, Ordering::SeqCst) {
+            1 if !self.soft_stop => {
+                self.soft_stop = true;
+                let _ = self.events.send(TeleopEvent::SoftStop);
             }
-            2 => soft_stop = false,
+            2 => self.soft_stop = false,
             _ => {}
         }
-        let obs = robot.get_observation()?;
+        let obs = self.robot.get_observation()?;
         let received_ns = asa_recorder::layout::now_ns();
-        let ee_now = commands.end_effectors(&obs.joint_positions);
         // A clutch engages from where the arm is commanded to be, not from the measured pose,
         // which sags under gravity: anchoring there would drop the hand at every engage.
-        let ee_anchor = commands.end_effectors(&commands.last_or(&obs.joint_positions));
-        let now_s = start.elapsed().as_secs_f64();
+        let ee_anchor = self.commands.end_effectors(&self.commands.last_or(&obs.joint_positions));
+        let now_s = self.start.elapsed().as_secs_f64();
         let mut newest_input: Option<Instant> = None;
         let mut new_marks = 0u32;
-        for input in first.into_iter().chain(std::iter::from_fn(|| inputs.try_recv().ok())) {
-            inputs_in_window += 1;
+        let queued: Vec<Input> = std::iter::from_fn(|| self.inputs.try_recv().ok()).collect();
+        for input in queued.into_iter().chain(given) {
+            self.inputs_in_window += 1;
             if let Some(p) = input.probe_ns {
-                probed.push((p, mono_of(input.received), woke_ns));
+                self.probed.push((p, self.mono_of(input.received), picked_ns));
             }
-            let at = input.received.duration_since(start).as_secs_f64();
+            let at = input.received.saturating_duration_since(self.start).as_secs_f64();
             let happened = match &input.event {
                 InputEvent::Client(e) => {
-                    logger.observe_input(e, unix_ns(input.received));
+                    self.logger.observe_input(e, self.unix_ns(input.received));
                     // While blind the operator drives nothing: the scene is being set up.
-                    if blind { Vec::new() } else { teleop.on_event(e, at, ee_anchor) }
+                    if blind { Vec::new() } else { self.teleop.on_event(e, at, ee_anchor) }
                 }
-                InputEvent::OperatorGone => teleop.operator_gone(),
+                InputEvent::OperatorGone => self.teleop.operator_gone(),
             };
             for e in happened {
                 // Sessions turn these into haptics and HUD updates; none listening is fine.
-                let _ = events.send(e);
+                let _ = self.events.send(e);
                 match e {
                     TeleopEvent::SubtaskMark => new_marks += 1,
-                    TeleopEvent::SoftStop => soft_stop = true,
-                    TeleopEvent::Recentered => soft_stop = false,
-                    TeleopEvent::ClutchEngaged(s) => clutch[s as usize] = true,
-                    TeleopEvent::ClutchReleased(s) => clutch[s as usize] = false,
+                    TeleopEvent::SoftStop => self.soft_stop = true,
+                    TeleopEvent::Recentered => self.soft_stop = false,
+                    TeleopEvent::ClutchEngaged(s) => self.clutch[s as usize] = true,
+                    TeleopEvent::ClutchReleased(s) => self.clutch[s as usize] = false,
                 }
             }
             if matches!(input.event, InputEvent::Client(_)) {
@@ -254,24 +304,24 @@ pub fn run(mut robot: Box<dyn Robot>, links: Links) -> anyhow::Result<()> {
         }
         let t_map = Instant::now();
         let mut t_ik = t_map;
-        let action = if soft_stop || blind {
+        let action = if self.soft_stop || blind {
             // Soft stop or blind phase: everything holds at its last command (not at the
             // measured pose, which sags under gravity); recenter resumes from there.
-            Action::hold(&commands.held(&obs.joint_positions))
+            Action::hold(&self.commands.held(&obs.joint_positions))
         } else {
-            let targets = teleop.targets(now_s);
+            let targets = self.teleop.targets(now_s);
             t_ik = Instant::now();
-            commands.build(&targets, &obs.joint_positions)
+            self.commands.build(&targets, &obs.joint_positions)
         };
         // The deadman releases clutches inside `targets` without events: read the state.
-        clutch = teleop.clutched();
+        self.clutch = self.teleop.clutched();
         let t_send = Instant::now();
-        let sent = robot.send_action(&action)?;
-        if !probed.is_empty() {
+        let sent = self.robot.send_action(&action)?;
+        if !self.probed.is_empty() {
             let issued = monotonic_ns();
             // Drained whether or not the log can be locked, so it never grows.
-            let samples = probed.drain(..);
-            if let Ok(mut p) = probes.lock() {
+            let samples = self.probed.drain(..);
+            if let Ok(mut p) = self.probes.lock() {
                 for (sent_ns, read_ns, loop_ns) in samples {
                     p.push(ProbeSample {
                         send_to_command: issued.saturating_sub(sent_ns),
@@ -281,56 +331,59 @@ pub fn run(mut robot: Box<dyn Robot>, links: Links) -> anyhow::Result<()> {
                 }
             }
         }
+        // Measured end-effector poses, for the log and the status: after the command, off the
+        // input's path.
+        let ee_now = self.commands.end_effectors(&obs.joint_positions);
         let map_us = t_ik.duration_since(t_map).as_secs_f64() * 1e6;
         let ik_us = t_send.duration_since(t_ik).as_secs_f64() * 1e6;
         let send_us = t_send.elapsed().as_secs_f64() * 1e6;
         if let Some(t) = newest_input {
-            latency_us = t.elapsed().as_secs_f64() * 1e6;
-            window_max = window_max.max(latency_us);
+            self.latency_us = t.elapsed().as_secs_f64() * 1e6;
+            self.window_max = self.window_max.max(self.latency_us);
         }
-        if let Some(f) = obs.head_camera.as_ref().filter(|f| f.sequence != last_frame) {
-            last_frame = f.sequence;
-            frames_in_window += 1;
-            frames.send_replace(Some(f.clone()));
+        if let Some(f) = obs.head_camera.as_ref().filter(|f| f.sequence != self.last_frame) {
+            self.last_frame = f.sequence;
+            self.frames_in_window += 1;
+            self.frames.send_replace(Some(f.clone()));
         }
-        if let Ok(mut f) = flow.lock() {
+        if let Ok(mut f) = self.flow.lock() {
             for _ in 0..new_marks {
                 let _ = f.mark(asa_recorder::layout::now_ns(), false);
             }
-            f.set_soft_stop(soft_stop);
-            if ticks % 9 == 0 {
+            f.set_soft_stop(self.soft_stop);
+            if self.ticks % 9 == 0 {
                 f.reap();
             }
             let recording = f.writer().is_some();
-            if recording && !was_recording {
-                logger.restart();
+            if recording && !self.was_recording {
+                self.logger.restart();
             }
-            was_recording = recording;
+            self.was_recording = recording;
             if let Some(w) = f.writer() {
-                let head = commands.head_in_base(&obs.joint_positions);
-                logger.log(w, &Tick { obs: &obs, received_ns, sent: &sent, end_effectors: &ee_now, head: &head });
+                let head = self.commands.head_in_base(&obs.joint_positions);
+                self.logger.log(w, &Tick { obs: &obs, received_ns, sent: &sent, end_effectors: &ee_now, head: &head });
             }
         }
-        ticks += 1;
-        if window.elapsed() >= Duration::from_secs(1) {
-            let s = window.elapsed().as_secs_f64();
-            rates = status::Rates {
-                control_hz: f64::from(ticks) / s,
-                camera_hz: f64::from(frames_in_window) / s,
-                operator_input_hz: f64::from(inputs_in_window) / s,
+        self.ticks += 1;
+        if self.window.elapsed() >= Duration::from_secs(1) {
+            let s = self.window.elapsed().as_secs_f64();
+            self.rates = status::Rates {
+                control_hz: f64::from(self.ticks) / s,
+                camera_hz: f64::from(self.frames_in_window) / s,
+                operator_input_hz: f64::from(self.inputs_in_window) / s,
             };
-            latency_max_us = window_max;
-            (ticks, frames_in_window, inputs_in_window, window_max) = (0, 0, 0, 0.0);
-            window = Instant::now();
+            self.latency_max_us = self.window_max;
+            (self.ticks, self.frames_in_window, self.inputs_in_window, self.window_max) = (0, 0, 0, 0.0);
+            self.window = Instant::now();
         }
-        if let Ok(mut st) = status.write() {
-            let ee = commands.end_effectors(&obs.joint_positions);
+        if let Ok(mut st) = self.status.write() {
+            let ee = &ee_now;
             let e = |p: &nalgebra::Isometry3<f64>| {
                 let q = p.rotation.quaternion();
                 status::EndEffector { position: p.translation.vector.into(), quaternion: [q.i, q.j, q.k, q.w] }
             };
             st.robot = status::RobotStatus {
-                name: robot.name().to_owned(),
+                name: self.robot.name().to_owned(),
                 joint_positions: JOINT_NAMES
                     .iter()
                     .zip(obs.joint_positions)
@@ -345,22 +398,128 @@ pub fn run(mut robot: Box<dyn Robot>, links: Links) -> anyhow::Result<()> {
                     v: obs.chassis.v,
                     omega: obs.chassis.omega,
                 },
-                clutch,
+                clutch: self.clutch,
                 chassis_command: status::ChassisCommand { v: sent.chassis.v, omega: sent.chassis.omega },
             };
-            st.rates = rates.clone();
+            st.rates = self.rates.clone();
             st.latency_us = status::Latency {
-                input_to_command_us: latency_us,
-                input_to_command_max_us: latency_max_us,
+                input_to_command_us: self.latency_us,
+                input_to_command_max_us: self.latency_max_us,
                 map_us,
                 ik_us,
                 map_ik_us: map_us + ik_us,
                 send_us,
                 ..Default::default()
             };
-            st.task = task.clone();
+            st.task = self.task.clone();
+        }
+        Ok(())
+    }
+}
+
+/// The control loop as the server holds it: the shared state, the periodic thread to wake,
+/// and the queue for inputs that arrive while a tick runs.
+#[derive(Clone)]
+pub struct Control {
+    core: Arc<Mutex<ControlLoop>>,
+    queue: SyncSender<Input>,
+    periodic: std::thread::Thread,
+    stop: Arc<AtomicBool>,
+}
+
+/// Why an input was not taken.
+#[derive(Debug)]
+pub enum Refused {
+    /// The queue is full (the loop is stuck): counted as a drop by the caller.
+    Full(Box<Input>),
+    /// The loop has stopped.
+    Stopped,
+}
+
+impl Control {
+    /// Processes `input` now on the calling thread when no tick is running; else queues it
+    /// for the tick that is (or the next one) and wakes the periodic thread. Never waits.
+    pub fn submit(&self, input: Input) -> Result<(), Refused> {
+        if self.stop.load(Ordering::Relaxed) {
+            return Err(Refused::Stopped);
+        }
+        match self.core.try_lock() {
+            Ok(mut core) => {
+                if let Err(e) = core.tick(Some(input)) {
+                    tracing::error!("control loop: {e:#}");
+                    self.stop.store(true, Ordering::SeqCst);
+                    self.periodic.unpark();
+                }
+                Ok(())
+            }
+            Err(_) => match self.queue.try_send(input) {
+                Ok(()) => {
+                    self.periodic.unpark();
+                    Ok(())
+                }
+                Err(TrySendError::Full(back)) => Err(Refused::Full(Box::new(back))),
+                Err(TrySendError::Disconnected(_)) => Err(Refused::Stopped),
+            },
         }
     }
-    robot.disconnect()?;
-    Ok(())
+}
+
+/// Starts the periodic thread; returns the handle sessions submit input through, and the
+/// thread (it returns when `stop` is set, after disconnecting the robot).
+pub fn spawn(
+    robot: Box<dyn Robot>,
+    links: Links,
+    queue: SyncSender<Input>,
+) -> anyhow::Result<(Control, std::thread::JoinHandle<anyhow::Result<()>>)> {
+    let (stop, realtime) = (links.stop.clone(), links.realtime);
+    let status = links.status.clone();
+    let core = Arc::new(Mutex::new(ControlLoop::new(robot, links)?));
+    let thread_core = core.clone();
+    let thread_stop = stop.clone();
+    let handle = std::thread::Builder::new()
+        .name("asa-control".into())
+        .spawn(move || periodic(thread_core, thread_stop, status, realtime))?;
+    let periodic = handle.thread().clone();
+    Ok((Control { core, queue, periodic, stop }, handle))
+}
+
+fn periodic(
+    core: Arc<Mutex<ControlLoop>>,
+    stop: Arc<AtomicBool>,
+    status: Arc<RwLock<Status>>,
+    realtime: bool,
+) -> anyhow::Result<()> {
+    let fifo = realtime && realtime_priority(20);
+    if fifo {
+        tracing::info!("control loop under real-time (FIFO) scheduling");
+    }
+    if let Ok(mut st) = status.write() {
+        st.tuning.control_fifo = fifo;
+    }
+    let period = Duration::from_secs_f64(1.0 / CONTROL_HZ);
+    let mut next_tick = Instant::now();
+    let result = loop {
+        if stop.load(Ordering::Relaxed) {
+            break Ok(());
+        }
+        // Until the next periodic tick, or until a session queues input and wakes us.
+        std::thread::park_timeout(next_tick.saturating_duration_since(Instant::now()));
+        if Instant::now() >= next_tick {
+            next_tick += period;
+            // A loop that fell behind starts afresh instead of bursting to catch up.
+            if next_tick < Instant::now() {
+                next_tick = Instant::now() + period;
+            }
+        }
+        let Ok(mut c) = core.lock() else { break Err(anyhow::anyhow!("the control state is poisoned")) };
+        if let Err(e) = c.tick(None) {
+            break Err(e);
+        }
+    };
+    stop.store(true, Ordering::SeqCst);
+    match core.lock() {
+        Ok(mut c) => c.robot.disconnect()?,
+        Err(_) => tracing::error!("the control state is poisoned; the robot was not disconnected cleanly"),
+    }
+    result
 }

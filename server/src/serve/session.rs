@@ -12,13 +12,12 @@ use std::time::Instant;
 use axum::extract::ws::{Message, WebSocket};
 use futures_util::stream::SplitSink;
 use futures_util::{SinkExt, StreamExt};
-use std::sync::mpsc::{SyncSender, TrySendError};
 use tokio::sync::watch;
 
 use asa_robot::kinematics::Side;
 
 use super::AppState;
-use super::control::{Input, InputEvent};
+use super::control::{Control, Input, InputEvent, Refused};
 use crate::teleop::mapping::TeleopEvent;
 use crate::vuer::{decode, encode};
 
@@ -102,14 +101,14 @@ fn haptic_for(e: TeleopEvent) -> Option<(Option<(f64, f64)>, Option<(f64, f64)>)
     }
 }
 
-/// Sends without blocking the runtime and without losing the message: waits for room when
+/// Submits without blocking the runtime and without losing the message: waits for room when
 /// the control loop's queue is full (a stop must never be dropped).
-pub async fn send_reliably(inputs: &SyncSender<Input>, mut input: Input) {
+pub async fn send_reliably(control: &Control, mut input: Input) {
     loop {
-        match inputs.try_send(input) {
-            Ok(()) | Err(TrySendError::Disconnected(_)) => return,
-            Err(TrySendError::Full(back)) => {
-                input = back;
+        match control.submit(input) {
+            Ok(()) | Err(Refused::Stopped) => return,
+            Err(Refused::Full(back)) => {
+                input = *back;
                 tokio::time::sleep(std::time::Duration::from_millis(1)).await;
             }
         }
@@ -123,7 +122,7 @@ pub async fn run(socket: WebSocket, state: Arc<AppState>, role: Arc<RoleCell>, i
     // the reading of its own poses (a blocked send would leave them in the socket buffer).
     let (sink, mut stream) = socket.split();
     let mut writer = tokio::spawn(write_loop(sink, state.clone(), role.clone(), counters.clone(), t0));
-    let inputs: SyncSender<Input> = state.inputs.clone();
+    let control = state.control.clone();
     let mut last_drop_log = Instant::now() - std::time::Duration::from_secs(10);
     let mut was_operator = role.get() == Role::Operator;
     loop {
@@ -154,7 +153,8 @@ pub async fn run(socket: WebSocket, state: Arc<AppState>, role: Arc<RoleCell>, i
             Ok(d) if operator => {
                 // Received = when the frame was read, before decoding.
                 let input = Input { event: InputEvent::Client(d.event), received: t, probe_ns: d.probe_ns };
-                if inputs.try_send(input).is_err() {
+                // Processed right here when no tick runs (see `Control::submit`).
+                if control.submit(input).is_err() {
                     counters.dropped.fetch_add(1, Ordering::Relaxed);
                     state.operator_totals.dropped.fetch_add(1, Ordering::Relaxed);
                 }
@@ -181,7 +181,7 @@ pub async fn run(socket: WebSocket, state: Arc<AppState>, role: Arc<RoleCell>, i
     if role.get() == Role::Operator {
         // Safety: a closed operator socket stops the base now; the send waits for room so the
         // stop is never lost to a full queue.
-        send_reliably(&inputs, Input::now(InputEvent::OperatorGone)).await;
+        send_reliably(&control, Input::now(InputEvent::OperatorGone)).await;
     }
     state.remove_client(id);
 }
