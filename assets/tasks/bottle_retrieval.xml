@@ -2,6 +2,8 @@
      stands on the top or bottom shelf. A side table receives it. Placement: catalog.json. -->
 <mujoco model="bottle_retrieval">
   <include file="../monte02/monte02.xml"/>
+  <!-- The held bottle must not creep out of the fingers (soft contacts slip slowly without it). -->
+  <option noslip_iterations="4"/>
   <default>
     <default class="cabinet">
       <geom type="box" rgba="0.9 0.88 0.82 1" condim="4" friction="1 0.01 0.001"/>
@@ -11,7 +13,7 @@
     </default>
     <default class="door">
       <!-- Axis down: the doors open outward (towards the robot) at the angles the catalog and
-           predicates use (left 0..1.9, right -1.9..0). -->
+           predicates use (left 0..3.0, right -3.0..0: nearly flat against the front). -->
       <joint type="hinge" axis="0 0 -1" damping="0.5" armature="0.01"/>
       <geom type="box" rgba="0.62 0.48 0.36 1" mass="1.0"/>
     </default>
@@ -29,12 +31,12 @@
       <geom class="cabinet" name="shelf_bottom" pos="0 0 0.69" size="0.19 0.28 0.01"/>
       <geom class="cabinet" name="shelf_top" pos="0 0 0.99" size="0.19 0.28 0.01"/>
       <body name="door_left" pos="-0.21 0.3 0.99">
-        <joint name="door_left_hinge" class="door" range="0 1.9"/>
+        <joint name="door_left_hinge" class="door" range="0 3.0"/>
         <geom class="door" name="door_left" pos="0 -0.15 0" size="0.01 0.15 0.3"/>
         <geom class="door" name="door_left_handle" pos="-0.03 -0.26 0" size="0.01 0.01 0.06" rgba="0.2 0.2 0.22 1" mass="0.05"/>
       </body>
       <body name="door_right" pos="-0.21 -0.3 0.99">
-        <joint name="door_right_hinge" class="door" range="-1.9 0"/>
+        <joint name="door_right_hinge" class="door" range="-3.0 0"/>
         <geom class="door" name="door_right" pos="0 0.15 0" size="0.01 0.15 0.3"/>
         <geom class="door" name="door_right_handle" pos="-0.03 0.26 0" size="0.01 0.01 0.06" rgba="0.2 0.2 0.22 1" mass="0.05"/>
       </body>
@@ -45,7 +47,7 @@
     </body>
     <body name="bottle" pos="1.0 0 1.09">
       <freejoint/>
-      <geom name="bottle_body" type="cylinder" size="0.032 0.07" rgba="0.1 0.7 0.3 1" mass="0.2"/>
+      <geom name="bottle_body" type="cylinder" size="0.032 0.07" rgba="0.1 0.7 0.3 1" mass="0.2" condim="4" friction="1 0.02 0.001"/>
       <geom name="bottle_neck" type="cylinder" size="0.012 0.02" pos="0 0 0.09" rgba="0.1 0.7 0.3 1" mass="0.01"/>
     </body>
   </worldbody>

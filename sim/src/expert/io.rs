@@ -222,6 +222,21 @@ impl<'a> Io<'a> {
     /// `target` in the base frame at `speed` m/s, by tracking IK at every control step; then
     /// lets the servos settle. Fails when the target cannot be reached.
     pub fn move_tcp(&mut self, side: Side, target: Isometry3<f64>, speed: f64) -> Step {
+        self.track(side, target, speed)?;
+        self.settle(side, 1.0)
+    }
+
+    /// [`Io::move_tcp`] through a sequence of poses without stopping at the intermediate ones:
+    /// for arcs (a door about its hinge), which a stop at every chord would make slow.
+    pub fn move_along(&mut self, side: Side, path: &[Isometry3<f64>], speed: f64) -> Step {
+        for target in path {
+            self.track(side, *target, speed)?;
+        }
+        self.settle(side, 1.0)
+    }
+
+    /// The straight move of [`Io::move_tcp`], without the settling at its end.
+    fn track(&mut self, side: Side, target: Isometry3<f64>, speed: f64) -> Step {
         let start = self.tcp(side);
         let dist = (target.translation.vector - start.translation.vector).norm();
         let angle = start.rotation.angle_to(&target.rotation);
@@ -263,7 +278,7 @@ impl<'a> Io<'a> {
             self.targets[arm_range(side)].copy_from_slice(q.as_slice());
             self.step()?;
         }
-        self.settle(side, 1.0)
+        Ok(())
     }
 
     /// Moves an arm to a TCP pose through joint space: a global IK solve (seeded from the
