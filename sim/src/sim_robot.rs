@@ -205,10 +205,10 @@ impl Robot for SimRobot {
                 if let Some(e) = m.error.take() {
                     return Err(RobotError::Sim(e));
                 }
-                if m.resets_done > before {
-                    if let Some(obs) = m.observation.as_ref() {
-                        return Ok(SceneSetUp::Done { home: obs.joint_positions });
-                    }
+                if m.resets_done > before
+                    && let Some(obs) = m.observation.as_ref()
+                {
+                    return Ok(SceneSetUp::Done { home: obs.joint_positions });
                 }
             }
             if Instant::now() > deadline {
@@ -252,12 +252,11 @@ fn physics_loop(mut world: SimWorld, mut camera: Option<HeadCamera>, opts: &SimR
             Err(_) => return,
         };
         let reset_done = reset.is_some();
-        if let Some((config, seed)) = reset {
-            if let Err(e) = world.reset(&config, seed) {
-                if let Ok(mut m) = shared.mailbox.lock() {
-                    m.error = Some(e.to_string());
-                }
-            }
+        if let Some((config, seed)) = reset
+            && let Err(e) = world.reset(&config, seed)
+            && let Ok(mut m) = shared.mailbox.lock()
+        {
+            m.error = Some(e.to_string());
         }
         // An action taken together with a reset was meant for the old scene.
         if let Some(a) = action.filter(|_| !reset_done) {
@@ -319,8 +318,10 @@ mod tests {
             sent = robot.send_action(&action).expect("send");
             let obs = robot.get_observation().expect("observation");
             let yaw = obs.joint_positions[crate::world::HEAD_YAW];
-            if (yaw - 0.5).abs() < 0.02 && obs.chassis.theta > 0.2 && obs.head_camera.is_some() {
-                let frame = obs.head_camera.expect("frame");
+            if (yaw - 0.5).abs() < 0.02
+                && obs.chassis.theta > 0.2
+                && let Some(frame) = obs.head_camera
+            {
                 assert_eq!((frame.width, frame.height), (640, 480));
                 assert_eq!(&frame.jpeg[..2], &[0xFF, 0xD8]);
                 assert!(frame.capture_time_ns > 0);

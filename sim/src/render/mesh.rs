@@ -126,7 +126,7 @@ mod tests {
     use super::*;
 
     fn check(m: &Mesh) {
-        assert!(m.indices.len() % 3 == 0 && !m.indices.is_empty());
+        assert!(m.indices.len().is_multiple_of(3) && !m.indices.is_empty());
         assert!(m.indices.iter().all(|&i| (i as usize) < m.vertices.len()));
         for v in &m.vertices {
             let n = v.normal;
