@@ -21,40 +21,13 @@ const DROP_X: f64 = 0.5;
 const DROP_Y: f64 = 0.08;
 const DROP_Z: f64 = 0.72;
 
-/// Search turn rate (rad/s, clockwise) and the chassis' acceleration bounds for carrying.
+/// Search turn rate (rad/s, clockwise) and the bound on its changes per control step, so that
+/// the held cans do not swing as the sweep starts and stops.
 const SEARCH_OMEGA: f64 = 0.4;
 const MAX_DOMEGA: f64 = 0.4 / super::io::RATE_HZ;
-const MAX_DV: f64 = 0.2 / super::io::RATE_HZ;
 
 fn slew(cur: f64, to: f64) -> f64 {
     cur + (to - cur).clamp(-MAX_DOMEGA, MAX_DOMEGA)
-}
-
-/// `Io::drive_to` with bounded accelerations, so that the held cans do not swing.
-fn drive_smooth(io: &mut Io, goal: PlanarPose, max_time: f64) -> Step {
-    use asa_robot::control::chassis::{ChassisController, ChassisParams, ChassisStage};
-    let mut ctl = ChassisController::new(ChassisParams::default());
-    ctl.set_target(goal);
-    let (mut v, mut w) = (0.0f64, 0.0f64);
-    for _ in 0..(max_time * super::io::RATE_HZ) as usize {
-        let c = ctl.step(&io.chassis_pose());
-        if c.stage == ChassisStage::Reached {
-            break;
-        }
-        v += (c.v - v).clamp(-MAX_DV, MAX_DV);
-        w = slew(w, c.omega);
-        io.set_twist(v, w);
-        io.step()?;
-    }
-    // Brake gently.
-    while v.abs() > 1e-3 || w.abs() > 1e-3 {
-        v += (-v).clamp(-MAX_DV, MAX_DV);
-        w = slew(w, 0.0);
-        io.set_twist(v, w);
-        io.step()?;
-    }
-    io.set_twist(0.0, 0.0);
-    io.wait(0.3)
 }
 
 fn trace(msg: impl FnOnce() -> String) {
@@ -119,7 +92,7 @@ pub fn run(io: &mut Io, _rng: &mut SplitMix64) -> Step {
     let theta = (by - c.y).atan2(bx - c.x);
     let goal = PlanarPose { x: bx - DROP_X * theta.cos(), y: by - DROP_X * theta.sin(), theta };
     io.look(0.0, 0.6)?;
-    drive_smooth(io, goal, 30.0)?;
+    io.drive_to(goal, 30.0)?;
     trace(|| format!("at {:?} (goal {goal:?})", io.chassis_pose()));
     trace(|| format!("driven: {:?} {:?}", io.world.object_pose("can_left"), io.world.object_pose("can_right")));
 
