@@ -1,6 +1,6 @@
 //! Between the `Robot` interface's types and the ROS 2 messages on the link.
 
-use asa_robot::monte02::JOINT_NAMES;
+use asa_robot::monte02::{self, JOINT_NAMES};
 use asa_robot::msg::{
     CompressedImage, Header, JointState, Odometry, Point, Pose, PoseWithCovariance, Quaternion, Time, Twist,
     TwistWithCovariance, Vector3,
@@ -69,9 +69,16 @@ pub fn chassis_from_odometry(o: &Odometry) -> ChassisState {
     }
 }
 
+/// A head-camera frame as the head camera's link publishes it.
 pub fn compressed_image(frame: &CameraFrame) -> CompressedImage {
+    camera_image(frame, monte02::HEAD_CAMERA_LINK)
+}
+
+/// A camera frame stamped with its capture time in the frame of the camera's link (e.g.
+/// `link_l_wrist_camera`), so a reader can place it with `/tf` and the URDF.
+pub fn camera_image(frame: &CameraFrame, frame_id: &str) -> CompressedImage {
     CompressedImage {
-        header: header(frame.capture_time_ns, "link_head_camera"),
+        header: header(frame.capture_time_ns, frame_id),
         format: "jpeg".into(),
         data: frame.jpeg.as_ref().clone(),
     }

@@ -5,7 +5,7 @@
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use asa_robot::monte02::JOINT_NAMES;
+use asa_robot::monte02::{self, JOINT_NAMES};
 use asa_robot::msg::{self, CompressedImage, JointState, Odometry};
 use asa_robot::robot::{
     Action, CameraFrame, ChassisLimits, ChassisState, Features, NUM_JOINTS, Observation, Robot, RobotError,
@@ -17,12 +17,29 @@ use crate::{Endpoint, Topics, convert};
 /// State older than this means the robot is gone (it publishes at 30 Hz).
 pub const STALE_AFTER: Duration = Duration::from_secs(1);
 
+/// The link carries no image size; Monte02's cameras (head and wrists) are all 640×480.
+const CAMERA_WIDTH: u32 = 640;
+const CAMERA_HEIGHT: u32 = 480;
+
+fn camera_frame(img: CompressedImage, sequence: u64) -> CameraFrame {
+    CameraFrame {
+        jpeg: Arc::new(img.data),
+        width: CAMERA_WIDTH,
+        height: CAMERA_HEIGHT,
+        capture_time_ns: img.header.stamp.as_nanos(),
+        sequence,
+    }
+}
+
 #[derive(Default)]
 struct Latest {
     joints: Option<([f64; NUM_JOINTS], [f64; NUM_JOINTS], u64, Instant)>,
     chassis: Option<ChassisState>,
     frame: Option<CameraFrame>,
     frames: u64,
+    /// [left, right], as in `Observation::wrist_cameras`.
+    wrist_frames: [Option<CameraFrame>; 2],
+    wrist_counts: [u64; 2],
     /// Messages from the robot that did not decode (counted, never fatal).
     dropped: u64,
 }
@@ -37,6 +54,7 @@ pub struct ZenohRobot {
     latest: Arc<Mutex<Latest>>,
     name: String,
     chassis_limits: ChassisLimits,
+    wrist_cameras: bool,
 }
 
 /// Subscribes to one key: each sample is decoded as `T` and handed to `update` under the lock;
@@ -77,7 +95,16 @@ impl ZenohRobot {
             subscribers: Vec::new(),
             latest: Arc::new(Mutex::new(Latest::default())),
             chassis_limits: ChassisLimits::default(),
+            wrist_cameras: false,
         }
+    }
+
+    /// Also subscribes to the wrist cameras. Off by default: zenoh then does not route their
+    /// frames here at all, which spares the link two more image streams nobody uses. The
+    /// rate is the robot's (`asa sim --wrist-camera-fps`).
+    pub fn with_wrist_cameras(mut self, on: bool) -> Self {
+        self.wrist_cameras = on;
+        self
     }
 
     /// Waits until the robot's first joint state arrives (or `timeout`).
@@ -125,19 +152,23 @@ impl Robot for ZenohRobot {
         })?;
         let image = subscribe(&session, &self.topics.head_camera, &self.latest, |l, img: CompressedImage| {
             l.frames += 1;
-            l.frame = Some(CameraFrame {
-                jpeg: Arc::new(img.data),
-                // The link carries no size; the head camera's is 640×480.
-                width: 640,
-                height: 480,
-                capture_time_ns: img.header.stamp.as_nanos(),
-                sequence: l.frames,
-            });
+            l.frame = Some(camera_frame(img, l.frames));
             Ok(())
         })?;
+        let mut wrists = Vec::new();
+        if self.wrist_cameras {
+            for (i, key) in self.topics.wrist_cameras.iter().enumerate() {
+                wrists.push(subscribe(&session, key, &self.latest, move |l, img: CompressedImage| {
+                    l.wrist_counts[i] += 1;
+                    l.wrist_frames[i] = Some(camera_frame(img, l.wrist_counts[i]));
+                    Ok(())
+                })?);
+            }
+        }
         let cmd = session.declare_publisher(self.topics.joint_command.clone()).wait().map_err(link_err)?;
         let vel = session.declare_publisher(self.topics.cmd_vel.clone()).wait().map_err(link_err)?;
         self.subscribers = vec![joints, odom, image];
+        self.subscribers.extend(wrists);
         self.publishers = Some((cmd, vel));
         self.session = Some(session);
         Ok(())
@@ -148,7 +179,11 @@ impl Robot for ZenohRobot {
     }
 
     fn observation_features(&self) -> Features {
-        Features { joints: &JOINT_NAMES, cameras: vec![("head_camera", 640, 480)], chassis: true }
+        let mut cameras = vec![(monte02::HEAD_CAMERA, CAMERA_WIDTH, CAMERA_HEIGHT)];
+        if self.wrist_cameras {
+            cameras.extend(monte02::WRIST_CAMERAS.map(|c| (c, CAMERA_WIDTH, CAMERA_HEIGHT)));
+        }
+        Features { joints: &JOINT_NAMES, cameras, chassis: true }
     }
 
     fn action_features(&self) -> Features {
@@ -170,6 +205,7 @@ impl Robot for ZenohRobot {
             joint_velocities: v,
             chassis: l.chassis.unwrap_or_default(),
             head_camera: l.frame.clone(),
+            wrist_cameras: l.wrist_frames.clone(),
         })
     }
 

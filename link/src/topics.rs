@@ -14,6 +14,9 @@ pub struct Topics {
     pub odom: String,
     /// sensor_msgs/msg/CompressedImage, JPEG, head camera (robot → server).
     pub head_camera: String,
+    /// sensor_msgs/msg/CompressedImage, JPEG, [left, right] wrist cameras (robot → server);
+    /// named like the head's, after the MJCF cameras.
+    pub wrist_cameras: [String; 2],
     /// sensor_msgs/msg/JointState as position targets (server → robot).
     pub joint_command: String,
     /// geometry_msgs/msg/Twist for the chassis (server → robot).
@@ -30,6 +33,7 @@ impl Topics {
             joint_states: key("joint_states"),
             odom: key("odom"),
             head_camera: key("head_camera/image/compressed"),
+            wrist_cameras: [key("left_wrist_camera/image/compressed"), key("right_wrist_camera/image/compressed")],
             joint_command: key("joint_command"),
             cmd_vel: key("cmd_vel"),
             alive: key("alive"),
@@ -52,6 +56,8 @@ mod tests {
         let t = Topics::new("/monte02/");
         assert_eq!(t.joint_states, "monte02/joint_states");
         assert_eq!(t.head_camera, "monte02/head_camera/image/compressed");
+        assert_eq!(t.wrist_cameras[0], "monte02/left_wrist_camera/image/compressed");
+        assert_eq!(t.wrist_cameras[1], "monte02/right_wrist_camera/image/compressed");
         assert_eq!(Topics::new("").cmd_vel, "cmd_vel");
     }
 }

@@ -22,6 +22,9 @@ pub const HEAD_LINK: &str = "link_h2_head";
 /// The head RGB-D camera's link (x forward) and its MJCF camera name.
 pub const HEAD_CAMERA_LINK: &str = "link_head_camera";
 pub const HEAD_CAMERA: &str = "head_camera";
+/// The wrist cameras' MJCF names and links, [left, right] (the builder below names them so).
+pub const WRIST_CAMERAS: [&str; 2] = ["left_wrist_camera", "right_wrist_camera"];
+pub const WRIST_CAMERA_LINKS: [&str; 2] = ["link_l_wrist_camera", "link_r_wrist_camera"];
 /// Maximum gripper opening w_max of the paper (m).
 pub const GRIPPER_MAX_WIDTH: f64 = 0.1;
 /// Distance between the wheel contact points (m).
@@ -477,6 +480,16 @@ mod tests {
         let mut sorted_b = JOINT_NAMES.to_vec();
         sorted_b.sort();
         assert_eq!(sorted_a, sorted_b);
+    }
+
+    #[test]
+    fn the_camera_names_are_the_description_s_cameras_on_their_links() {
+        let d = description();
+        let cams: Vec<(&str, &str)> = d.cameras.iter().map(|c| (c.name.as_str(), c.link.as_str())).collect();
+        assert!(cams.contains(&(HEAD_CAMERA, HEAD_CAMERA_LINK)), "{cams:?}");
+        for (name, link) in WRIST_CAMERAS.into_iter().zip(WRIST_CAMERA_LINKS) {
+            assert!(cams.contains(&(name, link)), "{name} on {link} missing from {cams:?}");
+        }
     }
 
     #[test]

@@ -73,6 +73,11 @@ pub struct Observation {
     pub chassis: ChassisState,
     /// The newest head-camera frame, when one is available.
     pub head_camera: Option<CameraFrame>,
+    /// The newest wrist-camera frames, [left, right] like every two-arm array here. Each is
+    /// `None` until its camera has delivered a frame, and stays `None` where the wrist
+    /// cameras are off (the default: they cost two more renders per frame period) or the
+    /// robot does not publish them.
+    pub wrist_cameras: [Option<CameraFrame>; 2],
 }
 
 /// Why a robot call failed.

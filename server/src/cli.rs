@@ -24,7 +24,8 @@ pub enum Command {
     /// Run the teleop server (HTTPS + WSS, Vuer-compatible) with the embedded sim or a robot on
     /// zenoh; prints the URLs to open on the headset and the experimenter's machine.
     Serve(ServeArgs),
-    /// Run the MuJoCo twin as a standalone zenoh robot node (state and head camera at 30 Hz).
+    /// Run the MuJoCo twin as a standalone zenoh robot node (state and head camera at 30 Hz,
+    /// wrist cameras with --wrist-camera-fps).
     Sim(cmd::sim::SimArgs),
     /// List, inspect, label, delete (to trash) and recover recorded episodes.
     #[command(subcommand)]
@@ -72,6 +73,13 @@ pub struct ServeArgs {
     /// Head-camera frames per second streamed to the headset.
     #[arg(long, default_value_t = 30.0)]
     pub camera_fps: f64,
+    /// Frames per second of each wrist camera, recorded in episodes (0 = off, the default).
+    /// The twin renders them; without a GPU every frame is a software render, and on a
+    /// 2-core machine three 640×480 streams at 30 fps would take most of the CPU from the
+    /// operator's head stream, so keep this low. With --robot zenoh any value > 0 subscribes
+    /// to the robot's wrist cameras at the robot's rate.
+    #[arg(long, default_value_t = 0.0, value_parser = cmd::sim::non_negative_fps)]
+    pub wrist_camera_fps: f64,
     /// Which robot to drive: the in-process twin, or a robot on the zenoh link.
     #[arg(long, value_enum, default_value_t = RobotKind::Sim)]
     pub robot: RobotKind,
@@ -155,6 +163,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 cert: a.cert.zip(a.key),
                 no_tls: a.no_tls,
                 camera_fps: a.camera_fps,
+                wrist_camera_fps: a.wrist_camera_fps,
                 robot: match a.robot {
                     RobotKind::Sim => crate::serve::RobotChoice::Sim,
                     RobotKind::Zenoh => {
@@ -213,5 +222,10 @@ mod tests {
         assert_eq!(s.port, 8012);
         assert_eq!(s.task, "croissant_search");
         assert!(s.token.is_none());
+        assert_eq!(s.wrist_camera_fps, 0.0, "wrist cameras are off unless asked for");
+        let cli = Cli::try_parse_from(["asa", "sim", "--wrist-camera-fps", "5"]).expect("parse");
+        let Command::Sim(s) = cli.command else { panic!("not sim") };
+        assert_eq!(s.wrist_camera_fps, 5.0);
+        assert!(Cli::try_parse_from(["asa", "serve", "--wrist-camera-fps", "-1"]).is_err());
     }
 }

@@ -44,6 +44,8 @@ pub struct ServeOptions {
     pub cert: Option<(PathBuf, PathBuf)>,
     pub no_tls: bool,
     pub camera_fps: f64,
+    /// Frames per second of each wrist camera (0 = off); see `asa serve --help`.
+    pub wrist_camera_fps: f64,
     pub robot: RobotChoice,
     /// Seed of the episodes' permuted-block draws (default: from the clock; always recorded).
     pub episode_seed: Option<u64>,
@@ -217,13 +219,15 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
             let mut r = SimRobot::new(SimRobotOptions {
                 task: opts.task.clone(),
                 camera_fps: opts.camera_fps,
+                wrist_camera_fps: opts.wrist_camera_fps,
                 ..Default::default()
             })?;
             r.connect().context("starting the simulated robot")?;
             Box::new(r)
         }
         RobotChoice::Zenoh { connect, namespace } => {
-            let mut r = asa_link::robot::ZenohRobot::new(asa_link::Endpoint::Connect(connect.clone()), namespace);
+            let mut r = asa_link::robot::ZenohRobot::new(asa_link::Endpoint::Connect(connect.clone()), namespace)
+                .with_wrist_cameras(opts.wrist_camera_fps > 0.0);
             r.connect().with_context(|| format!("connecting to the robot at {connect}"))?;
             r.wait_for_state(std::time::Duration::from_secs(20)).with_context(|| {
                 format!("waiting for the robot at {connect} (is `asa sim --listen {connect}` running?)")

@@ -5,6 +5,7 @@ use std::time::{Duration, Instant};
 
 use asa_link::convert;
 use asa_link::{Endpoint, Topics};
+use asa_robot::monte02;
 use asa_robot::msg::{self, JointState, Twist};
 use asa_robot::robot::{Action, ChassisTwist, Robot};
 use zenoh::Wait;
@@ -15,7 +16,7 @@ use crate::sim_robot::{SimRobot, SimRobotOptions};
 pub const CMD_VEL_TIMEOUT: Duration = Duration::from_millis(250);
 
 /// Options of the node. Defaults: listen on `tcp/127.0.0.1:7447`, namespace `monte02`,
-/// state at 30 Hz, the camera at 30 Hz, real time, run until stopped.
+/// state at 30 Hz, the head camera at 30 Hz, wrist cameras off, real time, run until stopped.
 #[derive(Debug, Clone)]
 pub struct NodeOptions {
     pub sim: SimRobotOptions,
@@ -54,6 +55,8 @@ pub enum NodeError {
 pub struct NodeStats {
     pub states_published: u64,
     pub frames_published: u64,
+    /// Wrist-camera frames, [left, right].
+    pub wrist_frames_published: [u64; 2],
     pub commands_applied: u64,
     /// Commands that could not be decoded or applied (bad CDR, unknown joint, non-finite).
     pub commands_dropped: u64,
@@ -72,6 +75,16 @@ pub fn run(opts: &NodeOptions) -> Result<NodeStats, NodeError> {
     let pub_joints = session.declare_publisher(topics.joint_states.clone()).wait().map_err(z)?;
     let pub_odom = session.declare_publisher(topics.odom.clone()).wait().map_err(z)?;
     let pub_image = session.declare_publisher(topics.head_camera.clone()).wait().map_err(z)?;
+    // Declared only when rendered, so a subscriber can tell "off" from "not yet".
+    let pub_wrists = if opts.sim.wrist_camera_fps > 0.0 {
+        let mut p = Vec::with_capacity(2);
+        for key in &topics.wrist_cameras {
+            p.push(session.declare_publisher(key.clone()).wait().map_err(z)?);
+        }
+        p
+    } else {
+        Vec::new()
+    };
     let sub_cmd = session.declare_subscriber(topics.joint_command.clone()).wait().map_err(z)?;
     let sub_vel = session.declare_subscriber(topics.cmd_vel.clone()).wait().map_err(z)?;
     let _alive = session.liveliness().declare_token(topics.alive.clone()).wait().map_err(z)?;
@@ -84,6 +97,7 @@ pub fn run(opts: &NodeOptions) -> Result<NodeStats, NodeError> {
     let mut twist = ChassisTwist::default();
     let mut twist_at: Option<Instant> = None;
     let mut last_frame = 0;
+    let mut last_wrist = [0; 2];
     let mut buf = Vec::new();
     let mut last_log = Instant::now();
     loop {
@@ -138,6 +152,15 @@ pub fn run(opts: &NodeOptions) -> Result<NodeStats, NodeError> {
             if msg::encode_into(&convert::compressed_image(frame), &mut buf).is_ok() {
                 pub_image.put(buf.clone()).wait().map_err(z)?;
                 stats.frames_published += 1;
+            }
+        }
+        for (i, publisher) in pub_wrists.iter().enumerate() {
+            if let Some(frame) = obs.wrist_cameras[i].as_ref().filter(|f| f.sequence != last_wrist[i]) {
+                last_wrist[i] = frame.sequence;
+                if msg::encode_into(&convert::camera_image(frame, monte02::WRIST_CAMERA_LINKS[i]), &mut buf).is_ok() {
+                    publisher.put(buf.clone()).wait().map_err(z)?;
+                    stats.wrist_frames_published[i] += 1;
+                }
             }
         }
         if last_log.elapsed() > Duration::from_secs(10) {

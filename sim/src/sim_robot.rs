@@ -1,6 +1,6 @@
 //! The twin behind the `Robot` interface: a physics thread that runs the scene in real time
 //! (or as fast as it can), takes the newest action and publishes the newest observation and
-//! head-camera frame.
+//! camera frames (head, and the wrists when asked for).
 //!
 //! The server's control loop never waits on physics or rendering: `send_action` and
 //! `get_observation` only touch a mutex-protected mailbox.
@@ -11,15 +11,16 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use asa_robot::limits::Limits;
-use asa_robot::monte02::JOINT_NAMES;
+use asa_robot::monte02::{self, JOINT_NAMES};
 use asa_robot::robot::{Action, CameraFrame, Features, NUM_JOINTS, Observation, Robot, RobotError, SceneSetUp};
 use asa_robot::tasks::TaskCatalog;
 
-use crate::camera::HeadCamera;
+use crate::camera::{Camera, HeadCamera};
 use crate::render::Gpu;
 use crate::world::SimWorld;
 
-/// How the twin runs. Defaults: real time, 30 Hz camera, the task's first config, seed 0.
+/// How the twin runs. Defaults: real time, 30 Hz head camera, wrist cameras off, the task's
+/// first config, seed 0.
 #[derive(Debug, Clone)]
 pub struct SimRobotOptions {
     pub task: String,
@@ -28,6 +29,10 @@ pub struct SimRobotOptions {
     pub seed: u64,
     /// Head-camera frames per second; 0 = no camera (evaluation without images).
     pub camera_fps: f64,
+    /// Frames per second of each wrist camera; 0 = off. Off by default: without a GPU every
+    /// frame is a software render, and two more 640×480 streams at the head's rate would take
+    /// most of a small machine's CPU from the operator's head stream.
+    pub wrist_camera_fps: f64,
     /// Pace physics to the wall clock (teleop), or run as fast as possible (evaluation).
     pub realtime: bool,
     /// Physics is advanced in slices of this length between mailbox exchanges (s).
@@ -41,6 +46,7 @@ impl Default for SimRobotOptions {
             config: None,
             seed: 0,
             camera_fps: 30.0,
+            wrist_camera_fps: 0.0,
             realtime: true,
             control_period: 0.01,
         }
@@ -52,6 +58,7 @@ struct Mailbox {
     action: Option<Action>,
     observation: Option<Observation>,
     frame: Option<CameraFrame>,
+    wrist_frames: [Option<CameraFrame>; 2],
     reset: Option<(String, u64)>,
     error: Option<String>,
     steps: u64,
@@ -118,12 +125,7 @@ impl Robot for SimRobot {
         let mut world = SimWorld::new(&task).map_err(|e| RobotError::Sim(e.to_string()))?;
         let config = self.opts.config.clone().unwrap_or_else(|| task.configs[0].name.clone());
         world.reset(&config, self.opts.seed).map_err(|e| RobotError::Sim(e.to_string()))?;
-        let camera = if self.opts.camera_fps > 0.0 {
-            let gpu = Arc::new(Gpu::new().map_err(|e| RobotError::Sim(e.to_string()))?);
-            Some(HeadCamera::new(gpu, &world))
-        } else {
-            None
-        };
+        let streams = camera_streams(&world, &self.opts).map_err(|e| RobotError::Sim(e.to_string()))?;
         {
             let mut m = self.lock()?;
             m.observation = Some(world.observation());
@@ -134,7 +136,7 @@ impl Robot for SimRobot {
         let opts = self.opts.clone();
         let thread = std::thread::Builder::new()
             .name("asa-sim-physics".into())
-            .spawn(move || physics_loop(world, camera, &opts, &shared))
+            .spawn(move || physics_loop(world, streams, &opts, &shared))
             .map_err(|e| RobotError::Sim(e.to_string()))?;
         self.thread = Some(thread);
         Ok(())
@@ -145,11 +147,11 @@ impl Robot for SimRobot {
     }
 
     fn observation_features(&self) -> Features {
-        Features {
-            joints: &JOINT_NAMES,
-            cameras: vec![("head_camera", HeadCamera::WIDTH, HeadCamera::HEIGHT)],
-            chassis: true,
+        let mut cameras = vec![(monte02::HEAD_CAMERA, Camera::WIDTH, Camera::HEIGHT)];
+        if self.opts.wrist_camera_fps > 0.0 {
+            cameras.extend(monte02::WRIST_CAMERAS.map(|c| (c, Camera::WIDTH, Camera::HEIGHT)));
         }
+        Features { joints: &JOINT_NAMES, cameras, chassis: true }
     }
 
     fn action_features(&self) -> Features {
@@ -166,6 +168,7 @@ impl Robot for SimRobot {
         }
         let mut obs = m.observation.clone().ok_or(RobotError::NotConnected)?;
         obs.head_camera = m.frame.clone();
+        obs.wrist_cameras = m.wrist_frames.clone();
         Ok(obs)
     }
 
@@ -240,12 +243,64 @@ impl Mailbox {
     }
 }
 
-fn physics_loop(mut world: SimWorld, mut camera: Option<HeadCamera>, opts: &SimRobotOptions, shared: &Shared) {
+/// Which observation field a camera fills.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Slot {
+    Head,
+    Wrist(usize),
+}
+
+/// A camera with its rate, due by simulated time so that a run faster than real time (an
+/// evaluation) still gets frames at the scene's pace.
+struct Stream {
+    camera: Camera,
+    slot: Slot,
+    period: f64,
+    next: f64,
+}
+
+/// The cameras the options ask for, sharing one GPU (or software renderer); none when every
+/// rate is 0, so evaluations without images never start a renderer.
+fn camera_streams(world: &SimWorld, opts: &SimRobotOptions) -> Result<Vec<Stream>, crate::camera::CameraError> {
+    let (head, wrist) = (opts.camera_fps > 0.0, opts.wrist_camera_fps > 0.0);
+    if !head && !wrist {
+        return Ok(Vec::new());
+    }
+    let gpu = Arc::new(Gpu::new()?);
+    let mut streams = Vec::with_capacity(3);
+    if head {
+        let camera = HeadCamera::new(gpu.clone(), world).into_camera();
+        streams.push(Stream { camera, slot: Slot::Head, period: 1.0 / opts.camera_fps, next: 0.0 });
+    }
+    if wrist {
+        let period = 1.0 / opts.wrist_camera_fps;
+        for (i, name) in monte02::WRIST_CAMERAS.into_iter().enumerate() {
+            let camera = Camera::new(gpu.clone(), world, name, Camera::WIDTH, Camera::HEIGHT, false)?;
+            // The right wrist starts half a period after the left, so the two renders fall
+            // in different physics slices.
+            let next = period * i as f64 / 2.0;
+            streams.push(Stream { camera, slot: Slot::Wrist(i), period, next });
+        }
+    }
+    Ok(streams)
+}
+
+/// The stream to render in this slice: the head when due (the operator watches it), else the
+/// most overdue wrist. One render per slice keeps a slice's stall to one frame's render time.
+fn due(streams: &[Stream], now: f64) -> Option<usize> {
+    let is_wrist = |s: &Stream| s.slot != Slot::Head;
+    streams
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| now >= s.next)
+        .min_by(|(_, a), (_, b)| is_wrist(a).cmp(&is_wrist(b)).then(a.next.total_cmp(&b.next)))
+        .map(|(i, _)| i)
+}
+
+fn physics_loop(mut world: SimWorld, mut streams: Vec<Stream>, opts: &SimRobotOptions, shared: &Shared) {
     let period = opts.control_period.max(world.model().opt().timestep);
-    let frame_period = if opts.camera_fps > 0.0 { 1.0 / opts.camera_fps } else { f64::INFINITY };
     let start = Instant::now();
     let mut sim_elapsed = 0.0;
-    let mut next_frame = 0.0;
     while !shared.stop.load(Ordering::Relaxed) {
         let (action, reset) = match shared.mailbox.lock() {
             Ok(mut m) => (m.action.take(), m.reset.take()),
@@ -265,13 +320,11 @@ fn physics_loop(mut world: SimWorld, mut camera: Option<HeadCamera>, opts: &SimR
         }
         world.step_for(period);
         sim_elapsed += period;
-        let frame = match camera.as_mut() {
-            Some(cam) if sim_elapsed >= next_frame => {
-                next_frame = sim_elapsed + frame_period;
-                Some(cam.capture(&world))
-            }
-            _ => None,
-        };
+        let frame = due(&streams, sim_elapsed).map(|i| {
+            let s = &mut streams[i];
+            s.next = sim_elapsed + s.period;
+            (s.slot, s.camera.capture(&world))
+        });
         if let Ok(mut m) = shared.mailbox.lock() {
             m.observation = Some(world.observation());
             m.steps += 1;
@@ -280,8 +333,9 @@ fn physics_loop(mut world: SimWorld, mut camera: Option<HeadCamera>, opts: &SimR
                 m.resets_done += 1;
             }
             match frame {
-                Some(Ok(f)) => m.frame = Some(f),
-                Some(Err(e)) => m.error = Some(e.to_string()),
+                Some((Slot::Head, Ok(f))) => m.frame = Some(f),
+                Some((Slot::Wrist(i), Ok(f))) => m.wrist_frames[i] = Some(f),
+                Some((_, Err(e))) => m.error = Some(e.to_string()),
                 None => {}
             }
         }
@@ -302,7 +356,11 @@ mod tests {
     /// the twin follow in real time, get camera frames, and get back clipped commands.
     #[test]
     fn the_twin_follows_commands_through_the_robot_interface() {
-        let mut robot = SimRobot::new(SimRobotOptions { camera_fps: 10.0, ..Default::default() }).expect("robot");
+        let mut robot =
+            SimRobot::new(SimRobotOptions { camera_fps: 10.0, wrist_camera_fps: 5.0, ..Default::default() })
+                .expect("robot");
+        let cameras: Vec<_> = robot.observation_features().cameras.iter().map(|c| c.0).collect();
+        assert_eq!(cameras, ["head_camera", "left_wrist_camera", "right_wrist_camera"]);
         assert!(matches!(robot.get_observation(), Err(RobotError::NotConnected)));
         robot.connect().expect("connect");
         let obs = robot.get_observation().expect("observation");
@@ -319,11 +377,17 @@ mod tests {
             sent = robot.send_action(&action).expect("send");
             let obs = robot.get_observation().expect("observation");
             let yaw = obs.joint_positions[crate::world::HEAD_YAW];
-            if (yaw - 0.5).abs() < 0.02 && obs.chassis.theta > 0.2 && obs.head_camera.is_some() {
+            let wrists = obs.wrist_cameras.iter().all(Option::is_some);
+            if (yaw - 0.5).abs() < 0.02 && obs.chassis.theta > 0.2 && obs.head_camera.is_some() && wrists {
                 let frame = obs.head_camera.expect("frame");
-                assert_eq!((frame.width, frame.height), (640, 480));
-                assert_eq!(&frame.jpeg[..2], &[0xFF, 0xD8]);
-                assert!(frame.capture_time_ns > 0);
+                for f in obs.wrist_cameras.iter().flatten().chain([&frame]) {
+                    assert_eq!((f.width, f.height), (640, 480));
+                    assert_eq!(&f.jpeg[..2], &[0xFF, 0xD8]);
+                    assert!(f.capture_time_ns > 0);
+                }
+                let [l, r] = obs.wrist_cameras.map(|f| f.expect("wrist frame"));
+                assert_ne!(l.jpeg, frame.jpeg, "the left wrist frame is the head's");
+                assert_ne!(l.jpeg, r.jpeg, "both wrists show the same frame");
                 break;
             }
             assert!(Instant::now() < deadline, "the twin did not follow: yaw {yaw}, theta {}", obs.chassis.theta);
@@ -331,5 +395,17 @@ mod tests {
         assert!(sent.joint_targets.iter().all(|q| q.is_finite()));
         robot.disconnect().expect("disconnect");
         assert!(!robot.is_connected());
+    }
+
+    /// Wrist cameras are off by default, and then no wrist frame ever appears.
+    #[test]
+    fn wrist_cameras_are_off_by_default() {
+        let opts = SimRobotOptions::default();
+        assert_eq!(opts.wrist_camera_fps, 0.0);
+        let mut robot = SimRobot::new(SimRobotOptions { camera_fps: 0.0, ..opts }).expect("robot");
+        assert_eq!(robot.observation_features().cameras.len(), 1);
+        robot.connect().expect("connect");
+        std::thread::sleep(Duration::from_millis(300));
+        assert_eq!(robot.get_observation().expect("observation").wrist_cameras, [None, None]);
     }
 }

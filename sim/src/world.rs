@@ -28,6 +28,8 @@ pub enum WorldError {
     Scene { scene: String, what: String },
     #[error(transparent)]
     Catalog(#[from] asa_robot::tasks::CatalogError),
+    #[error("no camera {0:?} in the scene")]
+    UnknownCamera(String),
 }
 
 /// Where one joint lives in MuJoCo's arrays.
@@ -222,7 +224,7 @@ impl SimWorld {
         self.data.time()
     }
 
-    /// The robot's state as the robot link reports it (no camera frame: see `HeadCamera`).
+    /// The robot's state as the robot link reports it (no camera frames: see `Camera`).
     pub fn observation(&self) -> Observation {
         let (qpos, qvel) = (self.data.qpos(), self.data.qvel());
         let mut joint_positions = [0.0; NUM_JOINTS];
@@ -237,6 +239,7 @@ impl SimWorld {
             joint_velocities,
             chassis: self.chassis_state(),
             head_camera: None,
+            wrist_cameras: [None, None],
         }
     }
 
@@ -258,6 +261,29 @@ impl SimWorld {
     pub fn head_camera_view(&self) -> CameraView {
         let id = self.head_camera;
         CameraView::from_mujoco(self.data.cam_xpos()[id], self.data.cam_xmat()[id], self.model.cam_fovy()[id])
+    }
+
+    /// MuJoCo's id of the head camera, which every scene has (checked at load).
+    pub fn head_camera_id(&self) -> usize {
+        self.head_camera
+    }
+
+    /// MuJoCo's id of the MJCF camera `name`, so a camera resolves its name once, not per frame.
+    pub fn camera_id(&self, name: &str) -> Result<usize, WorldError> {
+        self.model.name_to_id(MjtObjBase::mjOBJ_CAMERA, name).ok_or_else(|| WorldError::UnknownCamera(name.to_owned()))
+    }
+
+    /// The MJCF camera `name` as it is now (head, `left_wrist_camera`, `right_wrist_camera`, …).
+    pub fn camera_view(&self, name: &str) -> Result<CameraView, WorldError> {
+        let id = self.camera_id(name)?;
+        self.camera_view_at(id).ok_or_else(|| WorldError::UnknownCamera(name.to_owned()))
+    }
+
+    /// The camera with MuJoCo id `id` as it is now; `None` for an id this scene does not have
+    /// (one resolved in another scene).
+    pub fn camera_view_at(&self, id: usize) -> Option<CameraView> {
+        let (pos, mat) = (self.data.cam_xpos().get(id)?, self.data.cam_xmat().get(id)?);
+        Some(CameraView::from_mujoco(*pos, *mat, *self.model.cam_fovy().get(id)?))
     }
 
     /// A free object's world position and orientation (w, x, y, z).

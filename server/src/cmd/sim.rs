@@ -27,6 +27,12 @@ pub struct SimArgs {
     /// Head-camera frames per second (0 = no camera).
     #[arg(long, default_value_t = 30.0)]
     pub camera_fps: f64,
+    /// Frames per second of each wrist camera, published on
+    /// `<ns>/{left,right}_wrist_camera/image/compressed` (0 = off, the default). Without a
+    /// GPU every frame is a software render: on a 2-core machine three 640×480 streams at
+    /// 30 fps would take most of the CPU from the operator's head stream, so keep this low.
+    #[arg(long, default_value_t = 0.0, value_parser = non_negative_fps)]
+    pub wrist_camera_fps: f64,
     /// Run physics as fast as possible instead of in real time.
     #[arg(long)]
     pub fast: bool,
@@ -47,6 +53,7 @@ pub fn run(args: &SimArgs) -> anyhow::Result<ExitCode> {
             config: args.config.clone(),
             seed: args.seed,
             camera_fps: args.camera_fps,
+            wrist_camera_fps: args.wrist_camera_fps,
             realtime: !args.fast,
             ..Default::default()
         },
@@ -58,8 +65,22 @@ pub fn run(args: &SimArgs) -> anyhow::Result<ExitCode> {
     eprintln!("asa sim: task {} on {} (namespace {})", args.task, args.listen, args.namespace);
     let stats = node::run(&opts)?;
     eprintln!(
-        "asa sim: published {} states and {} frames; applied {} commands, dropped {}",
-        stats.states_published, stats.frames_published, stats.commands_applied, stats.commands_dropped
+        "asa sim: published {} states, {} head and {}+{} wrist frames; applied {} commands, dropped {}",
+        stats.states_published,
+        stats.frames_published,
+        stats.wrist_frames_published[0],
+        stats.wrist_frames_published[1],
+        stats.commands_applied,
+        stats.commands_dropped
     );
     Ok(ExitCode::SUCCESS)
+}
+
+/// A frame rate: finite and ≥ 0 (0 = off); a negative or NaN rate is a typo, not "off".
+pub fn non_negative_fps(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        Ok(_) => Err(format!("{s} is not a frame rate ≥ 0")),
+        Err(e) => Err(e.to_string()),
+    }
 }

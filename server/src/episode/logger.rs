@@ -9,6 +9,7 @@
 use asa_link::convert;
 use asa_recorder::topics::{Joy, PoseStamped};
 use asa_recorder::{EpisodeWriter, Topic};
+use asa_robot::monte02;
 use asa_robot::msg::{self, Header, Time};
 use asa_robot::robot::{Action, Observation};
 use nalgebra::{Isometry3, Matrix3, Rotation3, UnitQuaternion};
@@ -17,6 +18,9 @@ use crate::vuer::decode::{ClientEvent, ControllerState, Matrix16};
 
 /// The recording rate of state topics (DESIGN.md: 30 Hz).
 pub const RECORD_HZ: f64 = 30.0;
+
+/// Where `Observation::wrist_cameras` ([left, right]) is recorded.
+const WRIST_TOPICS: [Topic; 2] = [Topic::LeftWristCamera, Topic::RightWristCamera];
 
 /// The newest operator input, with the time it arrived (Unix ns).
 #[derive(Debug, Clone, Default)]
@@ -47,6 +51,8 @@ pub struct EpisodeLogger {
     /// When the next state write is due (Unix ns); 0 = at once.
     next_ns: u64,
     last_frame: Option<u64>,
+    /// The wrist cameras' last recorded frames, [left, right].
+    last_wrist: [Option<u64>; 2],
     operator: OperatorInput,
     /// Whether a message failed to encode (never expected; said once, not fatal).
     encode_failed: bool,
@@ -56,13 +62,21 @@ impl EpisodeLogger {
     /// A logger writing state at `record_hz` (the control loop ticks faster, and also on input).
     pub fn new(record_hz: f64) -> Self {
         let period_ns = (1e9 / record_hz.max(1.0)) as u64;
-        Self { period_ns, next_ns: 0, last_frame: None, operator: OperatorInput::default(), encode_failed: false }
+        Self {
+            period_ns,
+            next_ns: 0,
+            last_frame: None,
+            last_wrist: [None; 2],
+            operator: OperatorInput::default(),
+            encode_failed: false,
+        }
     }
 
     /// Starts a new episode: the first tick writes at once.
     pub fn restart(&mut self) {
         self.next_ns = 0;
         self.last_frame = None;
+        self.last_wrist = [None; 2];
         self.operator.fresh = true;
     }
 
@@ -90,12 +104,19 @@ impl EpisodeLogger {
         }
     }
 
-    /// Writes this tick's messages when it falls on the recording rate; the head camera's
-    /// frame whenever a new one arrived.
+    /// Writes this tick's messages when it falls on the recording rate; each camera's frame
+    /// (head, wrists) whenever a new one arrived.
     pub fn log(&mut self, w: &EpisodeWriter, t: &Tick<'_>) {
         if let Some(f) = t.obs.head_camera.as_ref().filter(|f| Some(f.sequence) != self.last_frame) {
             self.last_frame = Some(f.sequence);
             self.put(w, Topic::HeadCamera, t.received_ns, f.capture_time_ns, &convert::compressed_image(f));
+        }
+        for (i, topic) in WRIST_TOPICS.into_iter().enumerate() {
+            if let Some(f) = t.obs.wrist_cameras[i].as_ref().filter(|f| Some(f.sequence) != self.last_wrist[i]) {
+                self.last_wrist[i] = Some(f.sequence);
+                let image = convert::camera_image(f, monte02::WRIST_CAMERA_LINKS[i]);
+                self.put(w, topic, t.received_ns, f.capture_time_ns, &image);
+            }
         }
         if t.received_ns < self.next_ns {
             return;
