@@ -70,10 +70,10 @@ fn subscribe<T: msg::RosMessage + Send + 'static>(
         .declare_subscriber(key.to_owned())
         .callback(move |s| {
             let decoded = msg::decode::<T>(&s.payload().to_bytes());
-            if let Ok(mut l) = latest.lock() {
-                if decoded.map_err(|_| ()).and_then(|m| update(&mut l, m)).is_err() {
-                    l.dropped += 1;
-                }
+            if let Ok(mut l) = latest.lock()
+                && decoded.map_err(|_| ()).and_then(|m| update(&mut l, m)).is_err()
+            {
+                l.dropped += 1;
             }
         })
         .wait()

@@ -74,10 +74,12 @@ pub struct ServeArgs {
     #[arg(long, default_value_t = 30.0)]
     pub camera_fps: f64,
     /// Frames per second of each wrist camera, recorded in episodes (0 = off, the default).
-    /// The twin renders them; without a GPU every frame is a software render, and on a
-    /// 2-core machine three 640×480 streams at 30 fps would take most of the CPU from the
-    /// operator's head stream, so keep this low. With --robot zenoh any value > 0 subscribes
-    /// to the robot's wrist cameras at the robot's rate.
+    /// The twin renders them in its physics thread; without a GPU every frame is a software
+    /// render (measured on a 2-core machine with llvmpipe: about 0.3 of a core per 640×480
+    /// stream at 25–30 fps), so two wrists at the head's rate double the rendering cost and
+    /// take that CPU from the operator's head stream and the control loop. Keep it low (5 is
+    /// plenty for recording). With --robot zenoh any value > 0 subscribes to the robot's
+    /// wrist cameras, at the robot's rate.
     #[arg(long, default_value_t = 0.0, value_parser = cmd::sim::non_negative_fps)]
     pub wrist_camera_fps: f64,
     /// Which robot to drive: the in-process twin, or a robot on the zenoh link.

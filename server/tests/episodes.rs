@@ -69,7 +69,7 @@ fn wait_for(port: u16, what: &str, timeout: Duration, ok: impl Fn(&serde_json::V
 async fn a_blind_protocol_episode_is_recorded_and_every_message_decodes_in_third_party_readers() {
     let dir = tempfile::tempdir().expect("tmp");
     let port = free_port();
-    let _server = start_with(port, false, dir.path(), 10.0, &["--episode-seed", "42"]);
+    let _server = start_with(port, false, dir.path(), 10.0, &["--episode-seed", "42", "--wrist-camera-fps", "5"]);
     wait_for(port, "the robot", Duration::from_secs(20), |s| {
         s["robot"]["name"].as_str().is_some_and(|n| !n.is_empty())
     });
@@ -161,6 +161,8 @@ async fn a_blind_protocol_episode_is_recorded_and_every_message_decodes_in_third
         "/joint_states",
         "/odom",
         "/head_camera/image/compressed",
+        "/left_wrist_camera/image/compressed",
+        "/right_wrist_camera/image/compressed",
         "/joint_command",
         "/cmd_vel",
         "/tf",
@@ -175,7 +177,14 @@ async fn a_blind_protocol_episode_is_recorded_and_every_message_decodes_in_third
     // (an overloaded machine renders fewer frames); here it only has to be recorded.
     let js = ours["/joint_states"] as f64 / info.duration_s;
     assert!((20.0..40.0).contains(&js), "joint_states at {js:.1} Hz over {:.2} s", info.duration_s);
-    assert!(ours["/head_camera/image/compressed"] >= 3, "{ours:?}");
+    let cameras = [
+        "/head_camera/image/compressed",
+        "/left_wrist_camera/image/compressed",
+        "/right_wrist_camera/image/compressed",
+    ];
+    for camera in cameras {
+        assert!(ours[camera] >= 3, "{camera}: {ours:?}");
+    }
 
     // Third-party readers decode every single message.
     let out = asa_tests::interop_python()
@@ -190,7 +199,7 @@ async fn a_blind_protocol_episode_is_recorded_and_every_message_decodes_in_third
         assert_eq!(counts, ours, "{reader} decoded a different set of messages");
     }
     assert_eq!(py["joint_names"], 23);
-    assert_eq!(py["jpeg_frames"].as_u64(), Some(ours["/head_camera/image/compressed"]));
+    assert_eq!(py["jpeg_frames"].as_u64(), Some(cameras.iter().map(|c| ours[*c]).sum()), "every frame a JPEG");
     assert_eq!(py["tf_children"], serde_json::json!(["link_base", "link_h2_head", "link_l_tcp", "link_r_tcp"]));
     let events: Vec<String> =
         py["events"].as_array().expect("events").iter().map(|e| e["event"].as_str().unwrap_or("").to_owned()).collect();

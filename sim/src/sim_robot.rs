@@ -30,8 +30,9 @@ pub struct SimRobotOptions {
     /// Head-camera frames per second; 0 = no camera (evaluation without images).
     pub camera_fps: f64,
     /// Frames per second of each wrist camera; 0 = off. Off by default: without a GPU every
-    /// frame is a software render, and two more 640×480 streams at the head's rate would take
-    /// most of a small machine's CPU from the operator's head stream.
+    /// frame is a software render (about 0.3 of a core per 640×480 stream at 25–30 fps with
+    /// llvmpipe), and two more streams at the head's rate would double the rendering the
+    /// operator's head stream competes with.
     pub wrist_camera_fps: f64,
     /// Pace physics to the wall clock (teleop), or run as fast as possible (evaluation).
     pub realtime: bool,
@@ -208,10 +209,10 @@ impl Robot for SimRobot {
                 if let Some(e) = m.error.take() {
                     return Err(RobotError::Sim(e));
                 }
-                if m.resets_done > before {
-                    if let Some(obs) = m.observation.as_ref() {
-                        return Ok(SceneSetUp::Done { home: obs.joint_positions });
-                    }
+                if m.resets_done > before
+                    && let Some(obs) = m.observation.as_ref()
+                {
+                    return Ok(SceneSetUp::Done { home: obs.joint_positions });
                 }
             }
             if Instant::now() > deadline {
@@ -307,12 +308,11 @@ fn physics_loop(mut world: SimWorld, mut streams: Vec<Stream>, opts: &SimRobotOp
             Err(_) => return,
         };
         let reset_done = reset.is_some();
-        if let Some((config, seed)) = reset {
-            if let Err(e) = world.reset(&config, seed) {
-                if let Ok(mut m) = shared.mailbox.lock() {
-                    m.error = Some(e.to_string());
-                }
-            }
+        if let Some((config, seed)) = reset
+            && let Err(e) = world.reset(&config, seed)
+            && let Ok(mut m) = shared.mailbox.lock()
+        {
+            m.error = Some(e.to_string());
         }
         // An action taken together with a reset was meant for the old scene.
         if let Some(a) = action.filter(|_| !reset_done) {
@@ -377,16 +377,16 @@ mod tests {
             sent = robot.send_action(&action).expect("send");
             let obs = robot.get_observation().expect("observation");
             let yaw = obs.joint_positions[crate::world::HEAD_YAW];
-            let wrists = obs.wrist_cameras.iter().all(Option::is_some);
-            if (yaw - 0.5).abs() < 0.02 && obs.chassis.theta > 0.2 && obs.head_camera.is_some() && wrists {
-                let frame = obs.head_camera.expect("frame");
-                for f in obs.wrist_cameras.iter().flatten().chain([&frame]) {
+            if (yaw - 0.5).abs() < 0.02
+                && obs.chassis.theta > 0.2
+                && let (Some(head), [Some(l), Some(r)]) = (&obs.head_camera, &obs.wrist_cameras)
+            {
+                for f in [head, l, r] {
                     assert_eq!((f.width, f.height), (640, 480));
                     assert_eq!(&f.jpeg[..2], &[0xFF, 0xD8]);
                     assert!(f.capture_time_ns > 0);
                 }
-                let [l, r] = obs.wrist_cameras.map(|f| f.expect("wrist frame"));
-                assert_ne!(l.jpeg, frame.jpeg, "the left wrist frame is the head's");
+                assert_ne!(l.jpeg, head.jpeg, "the left wrist frame is the head's");
                 assert_ne!(l.jpeg, r.jpeg, "both wrists show the same frame");
                 break;
             }

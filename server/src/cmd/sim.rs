@@ -29,8 +29,9 @@ pub struct SimArgs {
     pub camera_fps: f64,
     /// Frames per second of each wrist camera, published on
     /// `<ns>/{left,right}_wrist_camera/image/compressed` (0 = off, the default). Without a
-    /// GPU every frame is a software render: on a 2-core machine three 640×480 streams at
-    /// 30 fps would take most of the CPU from the operator's head stream, so keep this low.
+    /// GPU every frame is a software render (on a 2-core machine with llvmpipe, about 0.3 of
+    /// a core per 640×480 stream at 25–30 fps): two wrists at the head's rate double the
+    /// rendering cost and take that CPU from the head stream, so keep this low.
     #[arg(long, default_value_t = 0.0, value_parser = non_negative_fps)]
     pub wrist_camera_fps: f64,
     /// Run physics as fast as possible instead of in real time.

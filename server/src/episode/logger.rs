@@ -155,10 +155,10 @@ impl EpisodeLogger {
     fn put<T: msg::RosMessage>(&mut self, w: &EpisodeWriter, topic: Topic, log: u64, publish: u64, m: &T) {
         // A full queue is counted by the writer itself (and shown live); an encode failure
         // is ours to report.
-        if let Err(e) = w.log_msg(topic, log, publish, m) {
-            if !std::mem::replace(&mut self.encode_failed, true) {
-                tracing::error!("episode logging: {e}");
-            }
+        if let Err(e) = w.log_msg(topic, log, publish, m)
+            && !std::mem::replace(&mut self.encode_failed, true)
+        {
+            tracing::error!("episode logging: {e}");
         }
     }
 }
