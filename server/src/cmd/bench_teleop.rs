@@ -247,11 +247,16 @@ fn percentile(sorted: &[f64], q: f64) -> Option<f64> {
     sorted.get(((sorted.len() as f64 - 1.0) * q).round() as usize).copied()
 }
 
-/// Our decoder alone on the CONTROLLER_MOVE messages (3 passes after a warm-up pass).
+/// Passes over the messages for decode alone, on both sides; the first warms caches (and, in
+/// Python, imports) and is not counted. Ten counted passes keep the p50 of a ~0.5 µs decode
+/// steady from run to run.
+const DECODE_PASSES: usize = 11;
+
+/// Our decoder alone on the CONTROLLER_MOVE messages.
 fn our_decode(msgs: &[Vec<u8>]) -> (Option<f64>, Option<f64>) {
     let controllers: Vec<&Vec<u8>> = msgs.iter().step_by(2).collect();
-    let mut us = Vec::with_capacity(controllers.len() * 3);
-    for pass in 0..4 {
+    let mut us = Vec::with_capacity(controllers.len() * DECODE_PASSES);
+    for pass in 0..DECODE_PASSES {
         for m in &controllers {
             let t = Instant::now();
             let d = crate::vuer::decode::decode(m);
@@ -418,7 +423,12 @@ pub fn run(a: &BenchTeleopArgs) -> anyhow::Result<BenchTeleopReport> {
         (None, None)
     } else {
         let d = run_json(
-            Command::new(&py).arg(&script).arg("decode").arg("--messages").arg(&msgs_path),
+            Command::new(&py)
+                .arg(&script)
+                .arg("decode")
+                .arg("--messages")
+                .arg(&msgs_path)
+                .args(["--repeat", &DECODE_PASSES.to_string()]),
             "the Python decode",
         )?;
         let decode = |mut f: SideFigures| {
