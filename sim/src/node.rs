@@ -15,6 +15,9 @@ use crate::sim_robot::{SimRobot, SimRobotOptions};
 /// A chassis command older than this stops the base (the deadman of the link).
 pub const CMD_VEL_TIMEOUT: Duration = Duration::from_millis(250);
 
+/// Loop iterations per state message (see the pacer in [`run`]).
+const FRAME_POLLS_PER_STATE: f64 = 4.0;
+
 /// Options of the node. Defaults: listen on `tcp/127.0.0.1:7447`, namespace `monte02`,
 /// state at 30 Hz, the head camera at 30 Hz, wrist cameras off, real time, run until stopped.
 #[derive(Debug, Clone)]
@@ -48,6 +51,8 @@ pub enum NodeError {
     Zenoh(String),
     #[error(transparent)]
     Robot(#[from] asa_robot::robot::RobotError),
+    #[error("the state rate must be a positive number of Hz, not {0}")]
+    StateRate(f64),
 }
 
 /// What the node counted while it ran.
@@ -91,7 +96,13 @@ pub fn run(opts: &NodeOptions) -> Result<NodeStats, NodeError> {
     tracing::info!(endpoint = ?opts.endpoint, namespace = %opts.namespace, task = %opts.sim.task, "sim node up");
 
     let start = Instant::now();
-    let mut pacer = asa_robot::pacer::Pacer::new(opts.state_hz);
+    // The loop polls faster than it publishes state, so that a camera frame goes out as soon
+    // as the twin has it: frames come on their own schedule, and a 30 Hz loop taking the
+    // newest frame per tick would drop one whenever two fell between its ticks.
+    let state_period =
+        Duration::try_from_secs_f64(1.0 / opts.state_hz).map_err(|_| NodeError::StateRate(opts.state_hz))?;
+    let mut pacer = asa_robot::pacer::Pacer::new(opts.state_hz * FRAME_POLLS_PER_STATE);
+    let mut next_state = Instant::now();
     let mut stats = NodeStats::default();
     let mut targets = robot.get_observation()?.joint_positions;
     let mut twist = ChassisTwist::default();
@@ -140,13 +151,19 @@ pub fn run(opts: &NodeOptions) -> Result<NodeStats, NodeError> {
         robot.send_action(&Action { joint_targets: targets, chassis: twist })?;
 
         let obs = robot.get_observation()?;
-        if msg::encode_into(&convert::joint_state(&obs), &mut buf).is_ok() {
-            pub_joints.put(buf.clone()).wait().map_err(z)?;
+        if Instant::now() >= next_state {
+            next_state += state_period;
+            if next_state < Instant::now() {
+                next_state = Instant::now() + state_period;
+            }
+            if msg::encode_into(&convert::joint_state(&obs), &mut buf).is_ok() {
+                pub_joints.put(buf.clone()).wait().map_err(z)?;
+            }
+            if msg::encode_into(&convert::odometry(obs.time_ns, &obs.chassis), &mut buf).is_ok() {
+                pub_odom.put(buf.clone()).wait().map_err(z)?;
+            }
+            stats.states_published += 1;
         }
-        if msg::encode_into(&convert::odometry(obs.time_ns, &obs.chassis), &mut buf).is_ok() {
-            pub_odom.put(buf.clone()).wait().map_err(z)?;
-        }
-        stats.states_published += 1;
         if let Some(frame) = obs.head_camera.as_ref().filter(|f| f.sequence != last_frame) {
             last_frame = frame.sequence;
             if msg::encode_into(&convert::compressed_image(frame), &mut buf).is_ok() {

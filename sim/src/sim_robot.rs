@@ -298,6 +298,15 @@ fn due(streams: &[Stream], now: f64) -> Option<usize> {
         .map(|(i, _)| i)
 }
 
+/// When a stream rendered at `now` is due next. From when the frame was due, not from the
+/// slice it was rendered in: scheduling from the slice rounds every period up to whole
+/// slices (30 fps in 10 ms slices came out as 25). A stream more than a period behind starts
+/// afresh instead of bursting.
+fn next_due(due: f64, period: f64, now: f64) -> f64 {
+    let next = due + period;
+    if next <= now { now + period } else { next }
+}
+
 fn physics_loop(mut world: SimWorld, mut streams: Vec<Stream>, opts: &SimRobotOptions, shared: &Shared) {
     let period = opts.control_period.max(world.model().opt().timestep);
     let start = Instant::now();
@@ -322,7 +331,7 @@ fn physics_loop(mut world: SimWorld, mut streams: Vec<Stream>, opts: &SimRobotOp
         sim_elapsed += period;
         let frame = due(&streams, sim_elapsed).map(|i| {
             let s = &mut streams[i];
-            s.next = sim_elapsed + s.period;
+            s.next = next_due(s.next, s.period, sim_elapsed);
             (s.slot, s.camera.capture(&world))
         });
         if let Ok(mut m) = shared.mailbox.lock() {
@@ -350,6 +359,24 @@ fn physics_loop(mut world: SimWorld, mut streams: Vec<Stream>, opts: &SimRobotOp
 
 #[cfg(test)]
 mod tests {
+    /// Sim time, so exact: 30 fps in 10 ms slices is 30 frames a second, not 25.
+    #[test]
+    fn a_stream_keeps_its_rate_in_whole_physics_slices() {
+        for (fps, slice) in [(30.0, 0.01), (25.0, 0.01), (10.0, 0.01), (30.0, 0.002)] {
+            let (period, mut next, mut frames) = (1.0 / fps, 0.0, 0);
+            for k in 1..=(10.0 / slice) as u32 {
+                let now = f64::from(k) * slice;
+                if now + 1e-9 >= next {
+                    frames += 1;
+                    next = next_due(next, period, now);
+                }
+            }
+            assert!((frames as f64 - 10.0 * fps).abs() <= 1.0, "{fps} fps in {slice} s slices: {frames} in 10 s");
+        }
+        // Far behind (a stall): the next frame is a period from now, not a burst of catch-ups.
+        assert_eq!(next_due(0.1, 0.1, 5.0), 5.1);
+    }
+
     use super::*;
 
     /// Through the Robot interface: connect, observe, command the head and the chassis, see
