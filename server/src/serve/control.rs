@@ -225,9 +225,12 @@ impl ControlLoop {
     pub fn tick(&mut self, given: Option<Input>) -> anyhow::Result<()> {
         let picked_ns = monotonic_ns();
         // The blind phase: set the drawn scene up (the twin does it itself) before anything
-        // else this tick, so the observation below is already the new scene.
+        // else this tick, so the observation below is already the new scene. Only the
+        // periodic thread does it: the twin's reset takes milliseconds, which must not be
+        // spent on a socket's thread (the operator is blind meanwhile; nothing is driven).
+        let periodic = given.is_none();
         let (scene, blind) = match self.flow.lock() {
-            Ok(mut f) => (f.take_scene_request(), f.is_blind()),
+            Ok(mut f) => (if periodic { f.take_scene_request() } else { None }, f.is_blind()),
             Err(_) => anyhow::bail!("the episode state is poisoned"),
         };
         if let Some((config, seed)) = scene {
