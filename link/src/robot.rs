@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use asa_robot::monte02::{self, JOINT_NAMES};
 use asa_robot::msg::{self, CompressedImage, JointState, Odometry};
 use asa_robot::robot::{
-    Action, CameraFrame, ChassisLimits, ChassisState, Features, NUM_JOINTS, Observation, Robot, RobotError,
+    Action, CameraFrame, ChassisLimits, ChassisState, Features, FrameNotify, NUM_JOINTS, Observation, Robot, RobotError,
 };
 use zenoh::Wait;
 
@@ -55,6 +55,8 @@ pub struct ZenohRobot {
     name: String,
     chassis_limits: ChassisLimits,
     wrist_cameras: bool,
+    /// Called for each head frame received ([`Robot::on_new_frame`]).
+    frame_notify: Arc<Mutex<Option<FrameNotify>>>,
 }
 
 /// Subscribes to one key: each sample is decoded as `T` and handed to `update` under the lock;
@@ -96,6 +98,7 @@ impl ZenohRobot {
             latest: Arc::new(Mutex::new(Latest::default())),
             chassis_limits: ChassisLimits::default(),
             wrist_cameras: false,
+            frame_notify: Arc::new(Mutex::new(None)),
         }
     }
 
@@ -150,9 +153,15 @@ impl Robot for ZenohRobot {
             l.chassis = Some(convert::chassis_from_odometry(&o));
             Ok(())
         })?;
-        let image = subscribe(&session, &self.topics.head_camera, &self.latest, |l, img: CompressedImage| {
+        let notify = self.frame_notify.clone();
+        let image = subscribe(&session, &self.topics.head_camera, &self.latest, move |l, img: CompressedImage| {
             l.frames += 1;
             l.frame = Some(camera_frame(img, l.frames));
+            if let Ok(n) = notify.lock()
+                && let Some(n) = n.as_ref()
+            {
+                n();
+            }
             Ok(())
         })?;
         let mut wrists = Vec::new();
@@ -223,6 +232,12 @@ impl Robot for ZenohRobot {
         cmd.put(js).wait().map_err(link_err)?;
         vel.put(tw).wait().map_err(link_err)?;
         Ok(sent)
+    }
+
+    fn on_new_frame(&mut self, notify: FrameNotify) {
+        if let Ok(mut n) = self.frame_notify.lock() {
+            *n = Some(notify);
+        }
     }
 
     fn disconnect(&mut self) -> Result<(), RobotError> {

@@ -122,7 +122,16 @@ pub trait Robot: Send {
     fn set_up_scene(&mut self, _config: &str, _seed: u64) -> Result<SceneSetUp, RobotError> {
         Ok(SceneSetUp::ByPerson)
     }
+    /// Asks to have `notify` called whenever a new head-camera frame arrives, so that a caller
+    /// forwarding frames (the teleop server, to the operator's headset) does it at once rather
+    /// than at its next periodic tick — up to a tick of camera latency saved. It must be cheap
+    /// and must not block (a thread unpark). The default never calls it: the caller's ticks
+    /// still pick every frame up.
+    fn on_new_frame(&mut self, _notify: FrameNotify) {}
 }
+
+/// See [`Robot::on_new_frame`].
+pub type FrameNotify = std::sync::Arc<dyn Fn() + Send + Sync>;
 
 /// Who put the scene into its drawn config (see [`Robot::set_up_scene`]).
 #[derive(Debug, Clone, Copy, PartialEq)]

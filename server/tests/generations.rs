@@ -181,8 +181,16 @@ async fn drive_one_generation(port: u16, generation: Generation) {
     assert!((yaw - 0.3).abs() < 0.03, "{generation:?}: head yaw {yaw}");
 
     // Clutch in at z = -0.3, move 10 cm forward: the hand goes 10 cm along the base's +x.
-    stream(&mut ws, Duration::from_millis(400), |_| vec![generation.controllers([0.2, 1.0, -0.3], 1.0, 0.0)]).await;
-    let engaged = status(port);
+    // Streamed until the server reports the clutch (at most 3 s), not for a fixed time: a
+    // loaded machine may take longer than 400 ms to start a debug server's first ticks.
+    let deadline = Instant::now() + Duration::from_secs(3);
+    let engaged = loop {
+        stream(&mut ws, Duration::from_millis(400), |_| vec![generation.controllers([0.2, 1.0, -0.3], 1.0, 0.0)]).await;
+        let st = status(port);
+        if st["robot"]["clutch"][1] == true || Instant::now() > deadline {
+            break st;
+        }
+    };
     assert_eq!(engaged["robot"]["clutch"][1], true, "{generation:?}: clutch");
     let start = vec3(&engaged["robot"]["end_effectors"]["right"]["position"]);
     stream(&mut ws, Duration::from_millis(2500), |t| {

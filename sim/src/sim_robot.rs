@@ -12,7 +12,9 @@ use std::time::{Duration, Instant};
 
 use asa_robot::limits::Limits;
 use asa_robot::monte02::{self, JOINT_NAMES};
-use asa_robot::robot::{Action, CameraFrame, Features, NUM_JOINTS, Observation, Robot, RobotError, SceneSetUp};
+use asa_robot::robot::{
+    Action, CameraFrame, Features, FrameNotify, NUM_JOINTS, Observation, Robot, RobotError, SceneSetUp,
+};
 use asa_robot::tasks::TaskCatalog;
 
 use crate::camera::{Camera, HeadCamera};
@@ -70,6 +72,8 @@ struct Mailbox {
 struct Shared {
     mailbox: Mutex<Mailbox>,
     stop: AtomicBool,
+    /// Called after each new head frame is in the mailbox ([`Robot::on_new_frame`]).
+    frame_notify: Mutex<Option<FrameNotify>>,
 }
 
 /// The MuJoCo twin as a [`Robot`].
@@ -88,7 +92,11 @@ impl SimRobot {
         Ok(Self {
             name: format!("monte02-sim/{}", opts.task),
             opts,
-            shared: Arc::new(Shared { mailbox: Mutex::new(Mailbox::default()), stop: AtomicBool::new(false) }),
+            shared: Arc::new(Shared {
+                mailbox: Mutex::new(Mailbox::default()),
+                stop: AtomicBool::new(false),
+                frame_notify: Mutex::new(None),
+            }),
             thread: None,
             limits,
             last_sent: None,
@@ -222,6 +230,12 @@ impl Robot for SimRobot {
         }
     }
 
+    fn on_new_frame(&mut self, notify: FrameNotify) {
+        if let Ok(mut n) = self.shared.frame_notify.lock() {
+            *n = Some(notify);
+        }
+    }
+
     fn disconnect(&mut self) -> Result<(), RobotError> {
         self.shared.stop.store(true, Ordering::SeqCst);
         if let Some(t) = self.thread.take() {
@@ -334,6 +348,7 @@ fn physics_loop(mut world: SimWorld, mut streams: Vec<Stream>, opts: &SimRobotOp
             s.next = next_due(s.next, s.period, sim_elapsed);
             (s.slot, s.camera.capture(&world))
         });
+        let mut new_head_frame = false;
         if let Ok(mut m) = shared.mailbox.lock() {
             m.observation = Some(world.observation());
             m.steps += 1;
@@ -342,11 +357,21 @@ fn physics_loop(mut world: SimWorld, mut streams: Vec<Stream>, opts: &SimRobotOp
                 m.resets_done += 1;
             }
             match frame {
-                Some((Slot::Head, Ok(f))) => m.frame = Some(f),
+                Some((Slot::Head, Ok(f))) => {
+                    m.frame = Some(f);
+                    new_head_frame = true;
+                }
                 Some((Slot::Wrist(i), Ok(f))) => m.wrist_frames[i] = Some(f),
                 Some((_, Err(e))) => m.error = Some(e.to_string()),
                 None => {}
             }
+        }
+        // Outside the mailbox lock: the one notified reads the mailbox next.
+        if new_head_frame
+            && let Ok(n) = shared.frame_notify.lock()
+            && let Some(notify) = n.as_ref()
+        {
+            notify();
         }
         if opts.realtime {
             let ahead = sim_elapsed - start.elapsed().as_secs_f64();
@@ -359,6 +384,33 @@ fn physics_loop(mut world: SimWorld, mut streams: Vec<Stream>, opts: &SimRobotOp
 
 #[cfg(test)]
 mod tests {
+    /// Whoever forwards frames hears of each new head frame as it lands, not at its next tick.
+    #[test]
+    fn a_new_head_frame_is_announced() {
+        use std::sync::atomic::AtomicU64;
+        let mut robot = SimRobot::new(SimRobotOptions { camera_fps: 20.0, ..Default::default() }).expect("robot");
+        let heard = Arc::new(AtomicU64::new(0));
+        let h = heard.clone();
+        robot.on_new_frame(Arc::new(move || {
+            h.fetch_add(1, Ordering::SeqCst);
+        }));
+        robot.connect().expect("connect");
+        let deadline = Instant::now() + Duration::from_secs(20);
+        while heard.load(Ordering::SeqCst) < 3 {
+            assert!(Instant::now() < deadline, "no frame announced");
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        let obs = robot.get_observation().expect("observation");
+        let frame = obs.head_camera.expect("the announced frame is in the observation");
+        assert!(
+            frame.sequence >= 3,
+            "announced {} frames, the newest is #{}",
+            heard.load(Ordering::SeqCst),
+            frame.sequence
+        );
+        robot.disconnect().expect("disconnect");
+    }
+
     /// Sim time, so exact: 30 fps in 10 ms slices is 30 frames a second, not 25.
     #[test]
     fn a_stream_keeps_its_rate_in_whole_physics_slices() {

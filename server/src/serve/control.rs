@@ -483,6 +483,13 @@ pub fn spawn(
         .name("asa-control".into())
         .spawn(move || periodic(thread_core, thread_stop, status, realtime))?;
     let periodic = handle.thread().clone();
+    // A new camera frame wakes the periodic thread, which hands it to the sessions at once:
+    // waiting for the next 90 Hz tick added up to 11 ms to capture → headset.
+    let wake = periodic.clone();
+    match core.lock() {
+        Ok(mut c) => c.robot.on_new_frame(Arc::new(move || wake.unpark())),
+        Err(_) => anyhow::bail!("the control state is poisoned"),
+    }
     Ok((Control { core, queue, periodic, stop }, handle))
 }
 
