@@ -163,7 +163,13 @@ fn a_zenoh_peer_gets_both_wrist_cameras_and_the_robot_client_observes_them() {
     robot.disconnect().expect("disconnect");
 
     // Without asking, the client does not subscribe: head frames come, wrist frames never do.
+    // Each head frame is announced to whoever forwards frames (Robot::on_new_frame).
     let mut plain = asa_link::robot::ZenohRobot::new(Endpoint::Connect(format!("tcp/127.0.0.1:{port}")), "monte02");
+    let announced = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(0));
+    let a = announced.clone();
+    plain.on_new_frame(std::sync::Arc::new(move || {
+        a.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+    }));
     plain.connect().expect("connect");
     plain.wait_for_state(Duration::from_secs(20)).expect("state");
     let deadline = Instant::now() + Duration::from_secs(20);
@@ -171,7 +177,11 @@ fn a_zenoh_peer_gets_both_wrist_cameras_and_the_robot_client_observes_them() {
         let obs = plain.get_observation().expect("observation");
         if obs.head_camera.is_some() {
             std::thread::sleep(Duration::from_millis(500));
-            assert_eq!(plain.get_observation().expect("observation").wrist_cameras, [None, None]);
+            let later = plain.get_observation().expect("observation");
+            assert_eq!(later.wrist_cameras, [None, None]);
+            let newest = later.head_camera.expect("head frame").sequence;
+            let heard = announced.load(std::sync::atomic::Ordering::SeqCst);
+            assert!(heard >= 1 && heard >= newest, "{heard} frames announced, {newest} received");
             break;
         }
         assert!(Instant::now() < deadline, "no head frame");
