@@ -64,8 +64,7 @@ pub fn save(path: &Path, state: &SequenceState) -> Result<(), SequenceError> {
         std::fs::create_dir_all(dir).map_err(err)?;
     }
     let tmp = path.with_extension("json.tmp");
-    // Serializing plain numbers, strings and maps cannot fail.
-    let bytes = serde_json::to_vec_pretty(state).unwrap_or_default();
+    let bytes = serde_json::to_vec_pretty(state).map_err(|e| err(std::io::Error::other(e)))?;
     std::fs::write(&tmp, bytes).map_err(err)?;
     std::fs::rename(&tmp, path).map_err(err)
 }
