@@ -119,12 +119,27 @@ impl Seek for GateSink {
 }
 impl EpisodeSink for GateSink {}
 
+/// Opens the gate when dropped: a failed assertion must not leave the writer waiting on a
+/// stalled disk for ever (dropping the writer joins its thread), hanging the test run.
+struct OpenOnDrop(Arc<AtomicBool>);
+
+impl Drop for OpenOnDrop {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Release);
+    }
+}
+
 #[test]
 fn a_full_queue_drops_counts_per_topic_and_never_blocks() {
     let open = Arc::new(AtomicBool::new(true));
     let sink = GateSink { inner: Default::default(), open: open.clone() };
-    let opts = EpisodeWriterOptions { queue_capacity: 8, buffer_size: 16, urdf: None, ..small_opts() };
+    // One message per chunk: the writer blocks on the stalled disk with at most one message
+    // taken from the queue, however the threads are scheduled (with 4 KiB chunks it could
+    // drain dozens into memory first on a loaded machine).
+    let opts = EpisodeWriterOptions { queue_capacity: 8, buffer_size: 16, urdf: None, chunk_size: 1, ..small_opts() };
     let w = EpisodeWriter::with_sink(sink, &meta(), &opts).unwrap();
+    // Declared after the writer, so dropped (the gate opened) before it.
+    let _gate = OpenOnDrop(open.clone());
     open.store(false, Ordering::Release);
     let mut accepted = 0u64;
     let t = std::time::Instant::now();
@@ -134,7 +149,9 @@ fn a_full_queue_drops_counts_per_topic_and_never_blocks() {
             accepted += 1;
         }
     }
-    assert!(t.elapsed() < Duration::from_millis(100), "log must not wait on the stalled disk");
+    // A log that waited on the stalled disk would wait for ever; 2 s only absorbs a loaded
+    // machine's scheduling.
+    assert!(t.elapsed() < Duration::from_secs(2), "log must not wait on the stalled disk");
     let st = w.status();
     assert!(accepted <= 10, "accepted {accepted}");
     assert_eq!(st.dropped_total, 200 - accepted);
