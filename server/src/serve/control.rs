@@ -134,7 +134,8 @@ pub struct Links {
 /// A pose is processed on the thread that read it, the moment it is read ([`Self::tick`]
 /// from the session): handing it to another thread costs a wake-up (about 15 µs at the
 /// median on this project's VMs, over 100 µs at p99). The periodic thread ticks at
-/// [`CONTROL_HZ`] for the deadman, the camera hand-off and logging, and takes the inputs a
+/// [`CONTROL_HZ`] for the deadman, the camera hand-off, logging and the status (and scene
+/// set-up, which only it does), and takes the inputs a
 /// session queued because a tick was already running ([`Control::submit`]).
 pub struct ControlLoop {
     robot: Box<dyn Robot>,
@@ -379,7 +380,9 @@ impl ControlLoop {
             (self.ticks, self.frames_in_window, self.inputs_in_window, self.window_max) = (0, 0, 0, 0.0);
             self.window = Instant::now();
         }
-        if let Ok(mut st) = self.status.write() {
+        // The status is for pages and scripts polling at a few Hz: the periodic thread's 90 Hz
+        // keeps it fresh, and a socket's thread skips the allocations it costs.
+        if periodic && let Ok(mut st) = self.status.write() {
             let ee = &ee_now;
             let e = |p: &nalgebra::Isometry3<f64>| {
                 let q = p.rotation.quaternion();
