@@ -19,8 +19,13 @@ use crate::vuer::decode::{ClientEvent, ControllerState, Matrix16};
 /// The recording rate of state topics (DESIGN.md: 30 Hz).
 pub const RECORD_HZ: f64 = 30.0;
 
-/// Where `Observation::wrist_cameras` ([left, right]) is recorded.
-const WRIST_TOPICS: [Topic; 2] = [Topic::LeftWristCamera, Topic::RightWristCamera];
+/// Where each camera of an observation is recorded — the head, then the wrists [left, right]
+/// — and the link its frames are stamped in.
+const CAMERAS: [(Topic, &str); 3] = [
+    (Topic::HeadCamera, monte02::HEAD_CAMERA_LINK),
+    (Topic::LeftWristCamera, monte02::WRIST_CAMERA_LINKS[0]),
+    (Topic::RightWristCamera, monte02::WRIST_CAMERA_LINKS[1]),
+];
 
 /// The newest operator input, with the time it arrived (Unix ns).
 #[derive(Debug, Clone, Default)]
@@ -50,9 +55,8 @@ pub struct EpisodeLogger {
     period_ns: u64,
     /// When the next state write is due (Unix ns); 0 = at once.
     next_ns: u64,
-    last_frame: Option<u64>,
-    /// The wrist cameras' last recorded frames, [left, right].
-    last_wrist: [Option<u64>; 2],
+    /// Each camera's last recorded frame, in [`CAMERAS`] order.
+    last_frames: [Option<u64>; 3],
     operator: OperatorInput,
     /// Whether a message failed to encode (never expected; said once, not fatal).
     encode_failed: bool,
@@ -62,21 +66,13 @@ impl EpisodeLogger {
     /// A logger writing state at `record_hz` (the control loop ticks faster, and also on input).
     pub fn new(record_hz: f64) -> Self {
         let period_ns = (1e9 / record_hz.max(1.0)) as u64;
-        Self {
-            period_ns,
-            next_ns: 0,
-            last_frame: None,
-            last_wrist: [None; 2],
-            operator: OperatorInput::default(),
-            encode_failed: false,
-        }
+        Self { period_ns, next_ns: 0, last_frames: [None; 3], operator: OperatorInput::default(), encode_failed: false }
     }
 
     /// Starts a new episode: the first tick writes at once.
     pub fn restart(&mut self) {
         self.next_ns = 0;
-        self.last_frame = None;
-        self.last_wrist = [None; 2];
+        self.last_frames = [None; 3];
         self.operator.fresh = true;
     }
 
@@ -107,15 +103,11 @@ impl EpisodeLogger {
     /// Writes this tick's messages when it falls on the recording rate; each camera's frame
     /// (head, wrists) whenever a new one arrived.
     pub fn log(&mut self, w: &EpisodeWriter, t: &Tick<'_>) {
-        if let Some(f) = t.obs.head_camera.as_ref().filter(|f| Some(f.sequence) != self.last_frame) {
-            self.last_frame = Some(f.sequence);
-            self.put(w, Topic::HeadCamera, t.received_ns, f.capture_time_ns, &convert::compressed_image(f));
-        }
-        for (i, topic) in WRIST_TOPICS.into_iter().enumerate() {
-            if let Some(f) = t.obs.wrist_cameras[i].as_ref().filter(|f| Some(f.sequence) != self.last_wrist[i]) {
-                self.last_wrist[i] = Some(f.sequence);
-                let image = convert::camera_image(f, monte02::WRIST_CAMERA_LINKS[i]);
-                self.put(w, topic, t.received_ns, f.capture_time_ns, &image);
+        let frames = [&t.obs.head_camera, &t.obs.wrist_cameras[0], &t.obs.wrist_cameras[1]];
+        for (i, (topic, link)) in CAMERAS.into_iter().enumerate() {
+            if let Some(f) = frames[i].as_ref().filter(|f| Some(f.sequence) != self.last_frames[i]) {
+                self.last_frames[i] = Some(f.sequence);
+                self.put(w, topic, t.received_ns, f.capture_time_ns, &convert::camera_image(f, link));
             }
         }
         if t.received_ns < self.next_ns {
