@@ -4,7 +4,7 @@
 
 mod api;
 mod auth;
-mod control;
+pub(crate) mod control;
 pub mod cpu_latency;
 mod pages;
 mod session;

@@ -20,6 +20,8 @@ use anyhow::{Context as _, bail};
 use rmpv::Value;
 use serde::Serialize;
 
+use crate::serve::control::percentile;
+
 /// Options of `asa bench teleop`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct BenchTeleopArgs {
@@ -241,10 +243,6 @@ fn write_messages(path: &Path, msgs: &[Vec<u8>]) -> anyhow::Result<()> {
     }
     f.flush()?;
     Ok(())
-}
-
-fn percentile(sorted: &[f64], q: f64) -> Option<f64> {
-    sorted.get(((sorted.len() as f64 - 1.0) * q).round() as usize).copied()
 }
 
 /// Passes over the messages for decode alone, on both sides; the first warms caches (and, in

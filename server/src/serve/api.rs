@@ -18,6 +18,7 @@ use serde_json::json;
 
 use asa_recorder::{EpisodeWriter, Outcome};
 
+use super::control::{ProbeSample, percentile};
 use super::{Access, AppState, auth};
 use crate::episode::FlowError;
 
@@ -211,31 +212,30 @@ pub async fn latency(State(state): State<Arc<AppState>>, Query(q): Query<Access>
     if let Err(refused) = authorized(&state, &q, &headers) {
         return refused;
     }
-    let us = |v: Vec<u64>| {
-        let mut v: Vec<f64> = v.into_iter().map(|ns| ns as f64 / 1e3).collect();
+    // Copied under the lock, sorted outside it: the control loop pushes probes on the input
+    // path and must not wait for three sorts of up to 2^18 samples.
+    let (samples, total) = match state.probes.lock() {
+        Ok(p) => (p.samples().to_vec(), p.total),
+        Err(_) => return internal(),
+    };
+    let sorted_us = |ns: fn(&ProbeSample) -> u64| {
+        let mut v: Vec<f64> = samples.iter().map(|s| ns(s) as f64 / 1e3).collect();
         v.sort_by(f64::total_cmp);
         v
     };
-    let (e2e, server, hop, total) = match state.probes.lock() {
-        Ok(p) => (
-            us(p.samples().iter().map(|s| s.send_to_command).collect()),
-            us(p.samples().iter().map(|s| s.read_to_command).collect()),
-            us(p.samples().iter().map(|s| s.read_to_loop).collect()),
-            p.total,
-        ),
-        Err(_) => return internal(),
-    };
-    let pct = |v: &[f64], q: f64| v.get(((v.len() as f64 - 1.0) * q).round() as usize).copied();
+    let e2e = sorted_us(|s| s.send_to_command);
+    let server = sorted_us(|s| s.read_to_command);
+    let hop = sorted_us(|s| s.read_to_loop);
     Json(json!({
         "probes": total,
         "held": e2e.len(),
-        "p50_us": pct(&e2e, 0.5),
-        "p99_us": pct(&e2e, 0.99),
+        "p50_us": percentile(&e2e, 0.5),
+        "p99_us": percentile(&e2e, 0.99),
         "max_us": e2e.last(),
-        "server_p50_us": pct(&server, 0.5),
-        "server_p99_us": pct(&server, 0.99),
-        "handoff_p50_us": pct(&hop, 0.5),
-        "handoff_p99_us": pct(&hop, 0.99),
+        "server_p50_us": percentile(&server, 0.5),
+        "server_p99_us": percentile(&server, 0.99),
+        "handoff_p50_us": percentile(&hop, 0.5),
+        "handoff_p99_us": percentile(&hop, 0.99),
         "operator_messages": state.operator_totals.messages.load(Ordering::Relaxed),
         "operator_dropped": state.operator_totals.dropped.load(Ordering::Relaxed),
     }))

@@ -104,6 +104,11 @@ impl Probes {
     }
 }
 
+/// The nearest-rank `q` quantile of `sorted` (ascending); `None` when empty.
+pub fn percentile(sorted: &[f64], q: f64) -> Option<f64> {
+    sorted.get(((sorted.len() as f64 - 1.0) * q).round() as usize).copied()
+}
+
 #[derive(Debug)]
 pub enum InputEvent {
     Client(ClientEvent),
