@@ -18,7 +18,7 @@ use std::time::Instant;
 
 use asa_recorder::randomize::{Draw, PermutedBlocks};
 
-use super::sequence::{self, SequenceState};
+use super::sequence::{self, SequenceSaver, SequenceState};
 use asa_recorder::{EpisodeEvent, EpisodeMetadata, EpisodeWriter, Outcome, PendingFinish, WriterState};
 use asa_robot::tasks::Task;
 use serde::Serialize;
@@ -189,7 +189,7 @@ pub struct EpisodeFlow {
     blocks: PermutedBlocks,
     /// Where the sequence stands across restarts, and where it is saved.
     sequence: SequenceState,
-    sequence_path: PathBuf,
+    saver: SequenceSaver,
     /// The draw a saved sequence was continued at, when this run continued one.
     resumed_at_draw: Option<u64>,
     phase: Phase,
@@ -273,7 +273,7 @@ impl EpisodeFlow {
             opts,
             blocks,
             sequence,
-            sequence_path,
+            saver: SequenceSaver::new(sequence_path),
             resumed_at_draw,
             phase: Phase::Idle,
             draw: None,
@@ -503,13 +503,10 @@ impl EpisodeFlow {
         Ok((writer, meta))
     }
 
-    /// A sequence that cannot be saved costs only the balance across a restart: the episode
-    /// goes on, and the experimenter is told.
+    /// Off the lock (see [`SequenceSaver`]). A sequence that cannot be saved costs only the
+    /// balance across a restart: the episode goes on, and the experimenter is told.
     fn save_sequence(&mut self) {
-        if let Err(e) = sequence::save(&self.sequence_path, &self.sequence) {
-            tracing::warn!("{e}");
-            self.error = Some(format!("the randomization sequence could not be saved: {e}"));
-        }
+        self.saver.save(&self.sequence);
     }
 
     /// Registers the episode [`Self::end`] just returned, now being finished in the background.
@@ -574,7 +571,7 @@ impl EpisodeFlow {
         let prompt = config.as_ref().and_then(|c| task.config(c).ok()).map(|c| c.prompt.clone());
         let subtask_index = self.running.as_ref().map_or(0, |r| r.marks as usize);
         let mut recorder = RecorderView { disk_free_bytes: disk_free(&self.opts.data), ..Default::default() };
-        let mut error = self.error.clone();
+        let mut error = self.error.clone().or_else(|| self.saver.error());
         if let Some(r) = &self.running {
             let s = r.writer.status();
             if let Some(e) = &s.error {

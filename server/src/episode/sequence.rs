@@ -4,12 +4,16 @@
 //! block unbalanced.
 //!
 //! The state is small and written whole, atomically (temporary file, then rename), when an
-//! episode starts recording and when one ends. A draw that was prompted but never recorded is
+//! episode starts recording and when one ends — by a [`SequenceSaver`] thread, in order, so
+//! that the flow's lock (which the control loop takes every tick) never waits on the disk. A draw that was prompted but never recorded is
 //! offered again after a restart: the file says where the next unrecorded draw is, and the
 //! sequence is deterministic from its seed.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::mpsc::{Sender, channel};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
 
 use serde::{Deserialize, Serialize};
 
@@ -67,6 +71,67 @@ pub fn save(path: &Path, state: &SequenceState) -> Result<(), SequenceError> {
     let bytes = serde_json::to_vec_pretty(state).map_err(|e| err(std::io::Error::other(e)))?;
     std::fs::write(&tmp, bytes).map_err(err)?;
     std::fs::rename(&tmp, path).map_err(err)
+}
+
+/// Saves states off the caller's thread, oldest first; when several are waiting only the newest
+/// is written. Dropping it waits for what was handed over to be on disk.
+pub struct SequenceSaver {
+    tx: Option<Sender<SequenceState>>,
+    thread: Option<JoinHandle<()>>,
+    /// The last save's failure, until a save succeeds.
+    error: Arc<Mutex<Option<String>>>,
+}
+
+impl SequenceSaver {
+    pub fn new(path: PathBuf) -> Self {
+        let (tx, rx) = channel::<SequenceState>();
+        let error = Arc::new(Mutex::new(None));
+        let err = error.clone();
+        let thread = std::thread::Builder::new()
+            .name("sequence-saver".into())
+            .spawn(move || {
+                while let Ok(mut state) = rx.recv() {
+                    while let Ok(newer) = rx.try_recv() {
+                        state = newer;
+                    }
+                    let outcome = save(&path, &state).map_err(|e| {
+                        tracing::warn!("{e}");
+                        format!("the randomization sequence could not be saved: {e}")
+                    });
+                    if let Ok(mut slot) = err.lock() {
+                        *slot = outcome.err();
+                    }
+                }
+            })
+            .ok();
+        if thread.is_none()
+            && let Ok(mut slot) = error.lock()
+        {
+            *slot = Some("the randomization sequence cannot be saved: no thread for it".into());
+        }
+        Self { tx: thread.as_ref().map(|_| tx), thread, error }
+    }
+
+    /// Hands `state` over to be written; never waits.
+    pub fn save(&self, state: &SequenceState) {
+        if let Some(tx) = &self.tx {
+            let _ = tx.send(state.clone());
+        }
+    }
+
+    /// Why the last save failed, if it did (shown to the experimenter).
+    pub fn error(&self) -> Option<String> {
+        self.error.lock().ok().and_then(|e| e.clone())
+    }
+}
+
+impl Drop for SequenceSaver {
+    fn drop(&mut self) {
+        drop(self.tx.take());
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
 }
 
 impl SequenceState {
