@@ -7,7 +7,8 @@
 #   mujoco    libmujoco.so from the PyPI `mujoco` wheel, at the version mujoco-rs binds
 #   npm       client_web's packages, from its committed lockfile
 #   venv      a Python virtual environment for interop tests (requirements-interop.txt)
-#   vuer      the official Vuer web client (from the PyPI `vuer` wheel) for the browser tests
+#   vuer      the official Vuer web clients of three generations (from the PyPI `vuer` wheels:
+#             0.1.6, 0.0.60, 0.0.32rc7) for the browser tests
 # Usage: scripts/setup.sh [apt|mujoco|npm|venv|vuer ...]   (no argument: all of them)
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -100,18 +101,26 @@ step_venv() {
 }
 
 # The official Vuer client ships only inside the Python package: take its client_build/ out of
-# the wheel (no dependencies installed) for the browser tests to serve.
-VUER_VERSION=0.1.6
+# each generation's wheel (no dependencies installed) for the browser tests to serve.
+# 0.1.6 bundles the 0.0.98+ client (vuer 0.1.x), 0.0.60 is xr_teleoperate's / televuer's,
+# 0.0.32rc7 OpenTeleVision's.
+VUER_VERSIONS=(0.1.6 0.0.60 0.0.32rc7)
 step_vuer() {
-  local dest=client_web/.cache/vuer-$VUER_VERSION
+  local v
+  for v in "${VUER_VERSIONS[@]}"; do vuer_bundle "$v"; done
+}
+
+vuer_bundle() {
+  local version=$1
+  local dest=client_web/.cache/vuer-$version
   [ -f "$dest/client_build/index.html" ] && return 0
-  log "vuer: fetching the client bundle of vuer $VUER_VERSION from its PyPI wheel"
+  log "vuer: fetching the client bundle of vuer $version from its PyPI wheel"
   local tmp
   tmp=$(mktemp -d)
-  python3 -m pip download --quiet --no-deps "vuer==$VUER_VERSION" -d "$tmp" --only-binary=:all:
+  python3 -m pip download --quiet --no-deps "vuer==$version" -d "$tmp" --only-binary=:all:
   rm -rf "$dest"
   mkdir -p "$dest"
-  python3 - "$tmp" "$dest" "$VUER_VERSION" <<'PY'
+  python3 - "$tmp" "$dest" "$version" <<'PY'
 import glob, os, sys, zipfile
 tmp, dest, version = sys.argv[1:]
 wheels = glob.glob(f"{tmp}/vuer-{version}-*.whl")
@@ -121,7 +130,8 @@ prefix = "vuer/client_build/"
 with zipfile.ZipFile(wheels[0]) as z:
     for name in z.namelist():
         rel = name[len("vuer/"):]
-        if not name.startswith(prefix) or name.endswith("/") or ".." in rel.split("/"):
+        # Source maps are half of some bundles and nothing the browser needs.
+        if not name.startswith(prefix) or name.endswith("/") or name.endswith(".map") or ".." in rel.split("/"):
             continue
         out = os.path.join(dest, rel)
         os.makedirs(os.path.dirname(out), exist_ok=True)
@@ -129,7 +139,7 @@ with zipfile.ZipFile(wheels[0]) as z:
             f.write(src.read())
 PY
   rm -rf "$tmp"
-  [ -f "$dest/client_build/index.html" ] || { log "vuer: no client_build/index.html in the wheel"; exit 1; }
+  [ -f "$dest/client_build/index.html" ] || { log "vuer: no client_build/index.html in the $version wheel"; exit 1; }
 }
 
 steps=("$@")

@@ -103,6 +103,9 @@ struct Access {
     role: Option<String>,
     /// `takeover=1` with `role=operator`: take the seat from the connected operator.
     takeover: Option<String>,
+    /// The Vuer client's version, for a client that cannot tell it itself (OpenTeleVision's
+    /// 0.0.32rc7: `?ws=…&vuer=0.0.32rc7`); see `vuer::generation`.
+    vuer: Option<String>,
 }
 
 async fn root(
@@ -161,8 +164,9 @@ async fn root(
     }
     tracing::info!(client = id, role = role.get().as_str(), %peer, "websocket connected");
     let state2 = state.clone();
+    let hint = q.vuer;
     ws.max_message_size(crate::vuer::decode::MAX_MESSAGE_BYTES)
-        .on_upgrade(move |socket| session::run(socket, state2, role, id, counters))
+        .on_upgrade(move |socket| session::run(socket, state2, role, id, counters, hint))
 }
 
 async fn api_status(State(state): State<Arc<AppState>>, Query(q): Query<Access>, headers: HeaderMap) -> Response {
@@ -186,6 +190,8 @@ async fn api_status(State(state): State<Arc<AppState>>, Query(q): Query<Access>,
                 messages: c.counters.messages.load(Ordering::Relaxed),
                 dropped: c.counters.dropped.load(Ordering::Relaxed),
                 frames_sent: c.counters.frames_sent.load(Ordering::Relaxed),
+                hand_messages: c.counters.hands.load(Ordering::Relaxed),
+                scene_for: c.counters.scene.lock().ok().and_then(|g| g.map(|g| g.to_string())),
             })
             .collect();
         if let Some(op) = clients.iter().find(|c| c.role.get() == Role::Operator) {

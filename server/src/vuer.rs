@@ -4,6 +4,7 @@
 
 pub mod decode;
 pub mod encode;
+pub mod generation;
 
 #[cfg(test)]
 mod tests;

@@ -1,8 +1,9 @@
 //! `asa serve` against websocket clients speaking each Vuer client generation's dialect
 //! (0.0.32rc7 of OpenTeleVision, 0.0.60 of xr_teleoperate, 0.0.98+ of vuer 0.1.x): the scene
-//! arrives, a clutched controller motion puts the simulated hand at the mapped target, a head
-//! turn turns the robot's head, garbage does not end the session, the base stops when the
-//! socket closes, and an explicit takeover moves the operator seat.
+//! arrives with only the elements that generation renders, a head turn turns the robot's
+//! head, a clutched controller motion puts the simulated hand at the mapped target (0.0.32rc7
+//! has no controllers: its hands arrive), garbage does not end the session, the base stops
+//! when the socket closes, and an explicit takeover moves the operator seat.
 
 mod common;
 
@@ -42,14 +43,54 @@ fn now_s() -> f64 {
 }
 
 impl Generation {
-    fn init(self) -> Vec<u8> {
+    /// What the client sends on open: the 0.0.x bundles call for a bare INIT but drop it (see
+    /// `vuer::generation`), so 0.0.32rc7 sends nothing here and 0.0.60's bare INIT is sent
+    /// anyway, as a fixed client would.
+    fn init(self) -> Option<Vec<u8>> {
         match self {
-            Generation::V0098 => pack(&map(vec![
+            Generation::V0098 => Some(pack(&map(vec![
                 ("etype", Value::from("INIT")),
                 ("value", map(vec![("client", Value::from("browser")), ("pkgVersion", Value::from("0.0.98"))])),
-            ])),
-            _ => pack(&map(vec![("etype", Value::from("INIT"))])),
+            ]))),
+            Generation::V0060 => Some(pack(&map(vec![("etype", Value::from("INIT"))]))),
+            Generation::V0032 => None,
         }
+    }
+
+    /// What its socket URL adds: OpenTeleVision's client names itself there.
+    fn url_hint(self) -> &'static str {
+        match self {
+            Generation::V0032 => "&vuer=0.0.32rc7",
+            _ => "",
+        }
+    }
+
+    /// The scene elements this generation renders, and those it must not be sent.
+    fn scene(self) -> (&'static [&'static str], &'static [&'static str]) {
+        match self {
+            Generation::V0032 => (&["Hands"], &["MotionControllers", "Head"]),
+            Generation::V0060 => (&["MotionControllers", "Hands"], &["Head"]),
+            Generation::V0098 => (&["MotionControllers", "Hands", "Head"], &[]),
+        }
+    }
+
+    /// 0.0.32rc7's HAND_MOVE: a wrist matrix and 25 landmark positions per hand.
+    fn hands(self) -> Vec<u8> {
+        let landmarks: Vec<Value> = (0..25)
+            .map(|j| Value::Array(vec![Value::F64(0.1), Value::F64(1.0 + f64::from(j) * 0.01), Value::F64(-0.3)]))
+            .collect();
+        pack(&map(vec![
+            ("etype", Value::from("HAND_MOVE")),
+            ("key", Value::from("hands")),
+            (
+                "value",
+                map(vec![
+                    ("rightHand", pose([0.1, 1.0, -0.3], 0.0)),
+                    ("rightLandmarks", Value::Array(landmarks)),
+                    ("rightState", map(vec![("pinching", Value::Boolean(false))])),
+                ]),
+            ),
+        ]))
     }
 
     fn head(self, yaw: f64) -> Vec<u8> {
@@ -149,10 +190,13 @@ fn vec3(v: &serde_json::Value) -> [f64; 3] {
 }
 
 async fn drive_one_generation(port: u16, generation: Generation) {
-    let (mut ws, _) =
-        tokio_tungstenite::connect_async(format!("ws://127.0.0.1:{port}/?token={TOKEN}")).await.expect("connect");
-    send(&mut ws, generation.init()).await;
-    // The scene: motion controllers with both sides on, hands streaming, the head.
+    let url = format!("ws://127.0.0.1:{port}/?token={TOKEN}{}", generation.url_hint());
+    let (mut ws, _) = tokio_tungstenite::connect_async(url).await.expect("connect");
+    if let Some(init) = generation.init() {
+        send(&mut ws, init).await;
+    }
+    // The scene: what this generation renders (motion controllers with both sides on, hands
+    // streaming, the head), and nothing it would throw on.
     let deadline = Instant::now() + Duration::from_secs(10);
     loop {
         assert!(Instant::now() < deadline, "{generation:?}: no scene");
@@ -161,14 +205,17 @@ async fn drive_one_generation(port: u16, generation: Generation) {
         };
         let text = format!("{:?}", rmpv::decode::read_value(&mut &b[..]).expect("msgpack"));
         if text.contains("\"SET\"") {
-            for needle in [
-                "MotionControllers",
-                "Hands",
-                "Head",
-                "Ok(\"left\") }), Boolean(true)",
-                "Ok(\"right\") }), Boolean(true)",
-            ] {
-                assert!(text.contains(needle), "{generation:?}: scene lacks {needle}: {text}");
+            let (has, lacks) = generation.scene();
+            for tag in has {
+                assert!(text.contains(&format!("\"{tag}\"")), "{generation:?}: scene lacks {tag}: {text}");
+            }
+            for tag in lacks {
+                assert!(!text.contains(&format!("\"{tag}\"")), "{generation:?}: scene has {tag}: {text}");
+            }
+            if has.contains(&"MotionControllers") {
+                for needle in ["Ok(\"left\") }), Boolean(true)", "Ok(\"right\") }), Boolean(true)"] {
+                    assert!(text.contains(needle), "{generation:?}: scene lacks {needle}: {text}");
+                }
             }
             break;
         }
@@ -179,6 +226,17 @@ async fn drive_one_generation(port: u16, generation: Generation) {
     stream(&mut ws, Duration::from_millis(1500), |_| vec![generation.head(0.3)]).await;
     let yaw = status(port)["robot"]["head"]["yaw"].as_f64().expect("yaw");
     assert!((yaw - 0.3).abs() < 0.03, "{generation:?}: head yaw {yaw}");
+
+    if generation == Generation::V0032 {
+        // No controllers in this generation: its hands arrive, none of them dropped.
+        stream(&mut ws, Duration::from_millis(500), |_| vec![generation.hands()]).await;
+        let st = status(port);
+        let me = st["clients"].as_array().expect("clients").iter().find(|c| c["role"] == "operator").cloned();
+        let me = me.expect("operator");
+        assert!(me["hand_messages"].as_u64() >= Some(5), "{generation:?}: hands counted: {me}");
+        assert_eq!(me["dropped"].as_u64(), Some(0), "{generation:?}: {me}");
+        return;
+    }
 
     // Clutch in at z = -0.3, move 10 cm forward: the hand goes 10 cm along the base's +x.
     // Streamed until the server reports the clutch (at most 3 s), not for a fixed time: a

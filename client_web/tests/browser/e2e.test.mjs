@@ -8,7 +8,7 @@
 import assert from "node:assert/strict";
 import fs from "node:fs";
 import { after, before, describe, test } from "node:test";
-import { Server, fmt, launchBrowser, near, saveArtifact, staticServer, sub, vuerClientDir, waitFor, xrPage } from "./harness.mjs";
+import { Server, fmt, launchBrowser, near, offlineControllerProfiles, saveArtifact, staticServer, sub, vuerClientDir, waitFor, xrPage } from "./harness.mjs";
 
 /** How close the end-effector must come to the commanded displacement (m). */
 const TOL = 0.015;
@@ -227,30 +227,80 @@ describe("ASA's operator page on an emulated Quest 3", () => {
   });
 });
 
-describe("the official Vuer client (0.1.6) against asa serve", () => {
-  test("its controller data arrives and drives the robot", async (t) => {
-    assert.ok(fs.existsSync(`${vuerClientDir}/index.html`), `no Vuer client at ${vuerClientDir}: run scripts/setup.sh vuer`);
-    // Its own server without a camera, and a small window: the official client is heavy
-    // (React, and a texture upload per camera frame), and on two cores its XR loop must still
-    // beat the server's 250 ms deadman or every gap re-engages the clutch.
+/**
+ * The official client of each Vuer generation, served from its own root as its wheel ships it
+ * (extracted by `scripts/setup.sh vuer`). `enter` is its button for immersive-vr; `hint` what
+ * its socket URL adds where its bare INIT cannot say which generation it is.
+ */
+const officialClients = [
+  { version: "0.1.6", enter: "Virtual Reality", scene: "0.0.98+" },
+  { version: "0.0.60", enter: "Virtual Reality", scene: "0.0.60 (no Head element)" },
+];
+
+for (const client of officialClients) {
+  describe(`the official Vuer client (${client.version}) against asa serve`, () => {
+    test("it enters VR and its controller data drives the robot", async (t) => {
+      const dir = vuerClientDir(client.version);
+      assert.ok(fs.existsSync(`${dir}/index.html`), `no Vuer client at ${dir}: run scripts/setup.sh vuer`);
+      // Its own server without a camera, and a small window: the official client is heavy
+      // (React, and a texture upload per camera frame), and on two cores its XR loop must still
+      // beat the server's 250 ms deadman or every gap re-engages the clutch.
+      const server = await Server.start({ cameraFps: 0 });
+      t.after(() => server.stop());
+      const { server: files, port } = await staticServer(dir);
+      t.after(() => files.close());
+      const page = await xrPage(browser, { viewport: { width: 320, height: 240 } });
+      t.after(() => page.context().close());
+      const ws = encodeURIComponent(`ws://127.0.0.1:${server.port}/?token=${server.token}${client.hint ?? ""}`);
+      await page.goto(`http://127.0.0.1:${port}/?ws=${ws}`);
+      // Without ?role= the first client takes the free operator seat; the scene follows its INIT.
+      const st = await server.waitStatus("the Vuer client to connect as the operator and get its scene", (st) => operators(st)[0]?.scene_for, 30000);
+      assert.equal(operators(st)[0].scene_for, client.scene, "the scene made for the generation its INIT told");
+      // Its own overlay covers the button in a small window: click it as a script would.
+      const enter = page.getByText(client.enter).first();
+      await enter.waitFor({ timeout: 20000 });
+      await enter.evaluate((b) => b.click());
+      await server.waitStatus("its poses at the server", (st) => st.rates.operator_input_hz > 0 && operators(st)[0].messages > 10, 30000);
+      const d = await withOneRetry(server, `Vuer ${client.version}`, releaseXr(page), () => clutchAndMove(server, page));
+      console.log(`# Vuer ${client.version}: end-effector moved ${fmt(d)} for ${fmt(MOVE)}`);
+      saveArtifact(`vuer-${client.version}-xr-view.png`, await page.screenshot());
+      assert.deepEqual(page.errors.filter((e) => /THREE namespace/.test(e)), [], "the client rendered its scene");
+    });
+  });
+}
+
+describe("the official Vuer client (0.0.32rc7, OpenTeleVision's) against asa serve", () => {
+  // This generation has no MotionControllers: it streams hands (and the head by CAMERA_MOVE),
+  // and its INIT never leaves the page, so it names itself in the socket URL.
+  test("it enters VR; its hands arrive and its head turns the robot's head", async (t) => {
+    const dir = vuerClientDir("0.0.32rc7");
+    assert.ok(fs.existsSync(`${dir}/index.html`), `no Vuer client at ${dir}: run scripts/setup.sh vuer`);
     const server = await Server.start({ cameraFps: 0 });
     t.after(() => server.stop());
-    const { server: files, port } = await staticServer(vuerClientDir);
+    const { server: files, port } = await staticServer(dir);
     t.after(() => files.close());
     const page = await xrPage(browser, { viewport: { width: 320, height: 240 } });
     t.after(() => page.context().close());
-    const ws = encodeURIComponent(`ws://127.0.0.1:${server.port}/?token=${server.token}`);
+    await offlineControllerProfiles(page);
+    const ws = encodeURIComponent(`ws://127.0.0.1:${server.port}/?token=${server.token}&vuer=0.0.32rc7`);
     await page.goto(`http://127.0.0.1:${port}/?ws=${ws}`);
-    // Without ?role= the first client takes the free operator seat.
-    await server.waitStatus("the Vuer client to connect as the operator", (st) => operators(st).length === 1, 30000);
-    // Its own overlay covers the button in a small window: click it as a script would.
-    const enter = page.getByText("Virtual Reality").first();
+    const st = await server.waitStatus("the client to connect as the operator and get its scene", (st) => operators(st)[0]?.scene_for, 30000);
+    assert.equal(operators(st)[0].scene_for, "0.0.32 (hands only)");
+    const enter = page.getByText("Enter VR").first();
     await enter.waitFor({ timeout: 20000 });
     await enter.evaluate((b) => b.click());
-    await server.waitStatus("its poses at the server", (st) => st.rates.operator_input_hz > 0 && operators(st)[0].messages > 10, 30000);
-    const d = await withOneRetry(server, "Vuer client", releaseXr(page), () => clutchAndMove(server, page));
-    console.log(`# Vuer client: end-effector moved ${fmt(d)} for ${fmt(MOVE)}`);
-    saveArtifact("vuer-client-xr-view.png", await page.screenshot());
+    await page.evaluate(() => (window.xrDevice.primaryInputMode = "hand"));
+    const hands = await server.waitStatus("its tracked hands at the server", (st) => operators(st)[0]?.hand_messages > 10, 30000);
+    assert.equal(operators(hands)[0].dropped, 0, "none of its hand messages dropped as malformed");
+    // It reports the head only when it moves: a nudge sets the forward (the first head pose
+    // once hands stream), then a 0.3 rad turn to the left turns the robot's head by as much.
+    await page.evaluate(() => window.xrDevice.position.set(0, window.xrDevice.position.y + 0.01, 0));
+    await server.waitStatus("the forward set", (st) => Math.abs(st.robot.head.yaw) < 0.02 && operators(st)[0].messages > operators(hands)[0].messages);
+    await page.evaluate(() => window.xrDevice.quaternion.set(0, Math.sin(0.15), 0, Math.cos(0.15)));
+    const turned = await server.waitStatus("the robot's head to turn 0.3 rad", (st) => Math.abs(st.robot.head.yaw - 0.3) < 0.01, 30000);
+    console.log(`# Vuer 0.0.32rc7: ${operators(turned)[0].hand_messages} hand messages, head yaw ${turned.robot.head.yaw.toFixed(3)} for 0.300`);
+    saveArtifact("vuer-0.0.32rc7-xr-view.png", await page.screenshot());
+    assert.deepEqual(page.errors.filter((e) => /THREE namespace/.test(e)), [], "the client rendered its scene");
   });
 });
 

@@ -17,8 +17,8 @@ const here = path.dirname(fileURLToPath(import.meta.url));
 export const clientDir = path.resolve(here, "../..");
 export const repoDir = path.resolve(clientDir, "..");
 export const artifactsDir = path.join(repoDir, "artifacts", "browser");
-/** The official Vuer client, extracted from the PyPI wheel by `scripts/setup.sh vuer`. */
-export const vuerClientDir = path.join(clientDir, ".cache", "vuer-0.1.6", "client_build");
+/** The official Vuer client of a `vuer` version, extracted from its PyPI wheel by `scripts/setup.sh vuer`. */
+export const vuerClientDir = (version) => path.join(clientDir, ".cache", `vuer-${version}`, "client_build");
 
 const require = createRequire(import.meta.url);
 
@@ -81,7 +81,7 @@ export class Server {
     const data = fs.mkdtempSync(path.join(os.tmpdir(), "asa-browser-"));
     const runtime = process.env.XDG_RUNTIME_DIR ?? path.join(os.tmpdir(), `asa-runtime-${process.getuid?.() ?? 0}`);
     fs.mkdirSync(runtime, { recursive: true, mode: 0o700 });
-    const args = ["serve", "--no-tls", "--bind", "127.0.0.1", "--port", String(port), "--token", token, "--camera-fps", String(cameraFps), "--data", data, "--log", "warn"];
+    const args = ["serve", "--no-tls", "--bind", "127.0.0.1", "--port", String(port), "--token", token, "--camera-fps", String(cameraFps), "--data", data, "--log", process.env.ASA_LOG ?? "warn"];
     const proc = spawn(asaBinary(), args, { stdio: ["ignore", "pipe", "pipe"], env: { ...process.env, XDG_RUNTIME_DIR: runtime } });
     running.add(proc);
     proc.once("exit", () => running.delete(proc));
@@ -174,6 +174,30 @@ export async function xrPage(browser, { viewport = { width: 640, height: 400 } }
     if (m.type() === "error") page.errors.push(m.text());
   });
   return page;
+}
+
+/**
+ * Stands in for the CDN the official clients fetch controller profiles from on entering VR
+ * (offline here): a profile list naming the emulated Quest 3's controllers, their layout with
+ * the trigger alone, and no 3D models (a 404, which the clients handle). The 0.0.32rc7 client
+ * takes its whole page down when the list itself cannot be fetched.
+ */
+export async function offlineControllerProfiles(page) {
+  const layout = (side) => ({
+    selectComponentId: "xr-standard-trigger",
+    components: { "xr-standard-trigger": { type: "trigger", gamepadIndices: { button: 0 }, rootNodeName: "xr_standard_trigger", visualResponses: {} } },
+    gamepadMapping: "xr-standard",
+    rootNodeName: `quest_${side}`,
+    assetPath: `${side}.glb`,
+  });
+  await page.route("https://cdn.jsdelivr.net/npm/@webxr-input-profiles/**", (route) => {
+    const url = route.request().url();
+    if (url.endsWith("/profilesList.json")) return route.fulfill({ json: { "meta-quest-touch-plus": { path: "meta-quest-touch-plus/profile.json" } } });
+    if (url.endsWith("/meta-quest-touch-plus/profile.json")) {
+      return route.fulfill({ json: { profileId: "meta-quest-touch-plus", fallbackProfileIds: [], layouts: { left: layout("left"), right: layout("right") } } });
+    }
+    return route.fulfill({ status: 404, body: "" });
+  });
 }
 
 /** A static file server for the official Vuer client: its asset paths are absolute, so it must be served from a root. */

@@ -7,7 +7,7 @@
 use std::net::SocketAddr;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU8, AtomicU64, Ordering};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use axum::extract::ws::{Message, WebSocket};
 use futures_util::stream::SplitSink;
@@ -19,6 +19,7 @@ use asa_robot::kinematics::Side;
 use super::AppState;
 use super::control::{Control, Input, InputEvent, Refused};
 use crate::teleop::mapping::TeleopEvent;
+use crate::vuer::generation::Generation;
 use crate::vuer::{decode, encode};
 
 /// A session's role.
@@ -79,6 +80,10 @@ pub struct Counters {
     /// Last decode time (ns) and last camera capture → socket write (µs).
     pub decode_ns: AtomicU64,
     pub camera_to_socket_us: AtomicU64,
+    /// HAND_MOVE messages with at least one tracked hand.
+    pub hands: AtomicU64,
+    /// The generation the scene was made for (what the client's INIT said).
+    pub scene: std::sync::Mutex<Option<Generation>>,
 }
 
 pub struct ClientEntry {
@@ -115,13 +120,28 @@ pub async fn send_reliably(control: &Control, mut input: Input) {
     }
 }
 
-/// Runs a session until the socket closes.
-pub async fn run(socket: WebSocket, state: Arc<AppState>, role: Arc<RoleCell>, id: u64, counters: Arc<Counters>) {
+/// How long the scene waits for a client that says nothing at all (an INIT, or any first
+/// message, decides at once).
+const INIT_WAIT: Duration = Duration::from_secs(1);
+
+/// Runs a session until the socket closes. `vuer_hint` is the client version named in the
+/// socket URL, if any (see `vuer::generation`).
+pub async fn run(
+    socket: WebSocket,
+    state: Arc<AppState>,
+    role: Arc<RoleCell>,
+    id: u64,
+    counters: Arc<Counters>,
+    vuer_hint: Option<String>,
+) {
     let t0 = Instant::now();
     // Reading and writing run apart: a client slow to take camera frames must never delay
     // the reading of its own poses (a blocked send would leave them in the socket buffer).
     let (sink, mut stream) = socket.split();
-    let mut writer = tokio::spawn(write_loop(sink, state.clone(), role.clone(), counters.clone(), t0));
+    // The scene waits for the client's INIT: what it says decides which elements it can render.
+    let (scene_tx, scene_rx) = watch::channel(None);
+    let mut writer =
+        tokio::spawn(write_loop(sink, state.clone(), role.clone(), counters.clone(), t0, scene_rx, vuer_hint.clone()));
     let control = state.control.clone();
     let mut last_drop_log = Instant::now() - std::time::Duration::from_secs(10);
     let mut was_operator = role.get() == Role::Operator;
@@ -149,6 +169,27 @@ pub async fn run(socket: WebSocket, state: Arc<AppState>, role: Arc<RoleCell>, i
         let t = Instant::now();
         let decoded = decode::decode(&bytes);
         counters.decode_ns.store(t.elapsed().as_nanos() as u64, Ordering::Relaxed);
+        // The scene follows what the client said first: an INIT, or anything else (see
+        // `vuer::generation`); a later INIT gets its scene again.
+        let generation = match &decoded {
+            Ok(decode::Decoded { event: decode::ClientEvent::Init { client, version }, .. }) => {
+                Some(Generation::from_init(client.as_deref(), version.as_deref(), vuer_hint.as_deref()))
+            }
+            _ if scene_tx.borrow().is_none() => Some(Generation::without_init(vuer_hint.as_deref())),
+            _ => None,
+        };
+        if let Some(generation) = generation {
+            tracing::info!(client = id, hint = vuer_hint.as_deref(), %generation, "the scene for this client");
+            scene_tx.send_replace(Some(generation));
+            if let Ok(mut g) = counters.scene.lock() {
+                *g = Some(generation);
+            }
+        }
+        if let Ok(decode::Decoded { event: decode::ClientEvent::Hands { left, right }, .. }) = &decoded
+            && (left.is_some() || right.is_some())
+        {
+            counters.hands.fetch_add(1, Ordering::Relaxed);
+        }
         match decoded {
             Ok(d) if operator => {
                 // Received = when the frame was read, before decoding.
@@ -186,17 +227,34 @@ pub async fn run(socket: WebSocket, state: Arc<AppState>, role: Arc<RoleCell>, i
     state.remove_client(id);
 }
 
-/// The sending half of a session: the scene first, then the newest camera frame (or the blank
-/// view while the operator is blind) and haptic pulses. Returns when a send fails.
+/// The sending half of a session: the scene first — once the client's first message has said
+/// which generation it is, or after `INIT_WAIT` of silence — then the newest camera frame (or the
+/// blank view while the operator is blind) and haptic pulses; a later INIT gets its scene
+/// again. Returns when a send fails.
 async fn write_loop(
     mut sink: SplitSink<WebSocket, Message>,
     state: Arc<AppState>,
     role: Arc<RoleCell>,
     counters: Arc<Counters>,
     t0: Instant,
+    mut scene: watch::Receiver<Option<Generation>>,
+    hint: Option<String>,
 ) {
     let ts = || t0.elapsed().as_secs_f64();
-    if sink.send(Message::Binary(encode::set_scene(ts()).into())).await.is_err() {
+    let generation = match tokio::time::timeout(INIT_WAIT, scene.wait_for(Option::is_some)).await {
+        Ok(Ok(g)) => (*g).unwrap_or_else(|| Generation::without_init(hint.as_deref())),
+        Ok(Err(_)) => return, // the reading half is gone
+        Err(_) => {
+            let g = Generation::without_init(hint.as_deref());
+            tracing::info!("nothing from the client within {INIT_WAIT:?}: the scene for {g}");
+            if let Ok(mut scene) = counters.scene.lock() {
+                scene.get_or_insert(g);
+            }
+            g
+        }
+    };
+    scene.mark_unchanged();
+    if sink.send(Message::Binary(encode::set_scene(ts(), generation).into())).await.is_err() {
         return;
     }
     let mut frames: watch::Receiver<Option<asa_robot::robot::CameraFrame>> = state.frames.clone();
@@ -206,6 +264,15 @@ async fn write_loop(
     loop {
         let operator = role.get() == Role::Operator;
         tokio::select! {
+            changed = scene.changed() => {
+                if changed.is_err() {
+                    return;
+                }
+                let generation = (*scene.borrow_and_update()).unwrap_or_else(|| Generation::without_init(hint.as_deref()));
+                if sink.send(Message::Binary(encode::set_scene(ts(), generation).into())).await.is_err() {
+                    return;
+                }
+            }
             event = events.recv(), if operator => {
                 let pulse = match event {
                     Ok(e) => haptic_for(e),

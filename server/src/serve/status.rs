@@ -66,6 +66,10 @@ pub struct ClientInfo {
     /// Messages dropped as malformed.
     pub dropped: u64,
     pub frames_sent: u64,
+    /// HAND_MOVE messages with at least one tracked hand.
+    pub hand_messages: u64,
+    /// The Vuer client generation the scene was made for (from its INIT), once sent.
+    pub scene_for: Option<String>,
 }
 
 #[derive(Debug, Clone, Default, Serialize)]

@@ -77,6 +77,10 @@ pub struct Teleop {
     params: TeleopParams,
     /// Operator yaw (robot frame) that counts as "forward".
     zero_yaw: Option<f64>,
+    /// A controller or hand pose has arrived: the client's immersive session runs. Until
+    /// then a head pose may be a desktop view's camera (0.0.x clients send their orbit
+    /// camera through the same CAMERA_MOVE), so the forward is set again once it does.
+    tracking: bool,
     last_input_s: Option<f64>,
     head: Option<(f64, f64)>,
     clutch: [Option<Clutch>; 2],
@@ -100,6 +104,7 @@ impl Teleop {
         Self {
             params,
             zero_yaw: None,
+            tracking: false,
             last_input_s: None,
             head: None,
             clutch: [None; 2],
@@ -136,15 +141,32 @@ impl Teleop {
             }
             ClientEvent::Controllers { left, right } => {
                 self.last_input_s = Some(now_s);
+                if [left, right].iter().any(|c| c.is_some_and(|c| c.pose.is_some())) {
+                    self.tracking_started();
+                }
                 for (side, c) in [(Side::Left, left), (Side::Right, right)] {
                     if let Some(c) = c {
                         self.on_controller(side, c, now_s, ee_now[idx(side)], &mut out);
                     }
                 }
             }
-            ClientEvent::Hands { .. } | ClientEvent::Init { .. } | ClientEvent::Ignored { .. } => {}
+            ClientEvent::Hands { left, right } => {
+                if left.is_some() || right.is_some() {
+                    self.tracking_started();
+                }
+            }
+            ClientEvent::Init { .. } | ClientEvent::Ignored { .. } => {}
         }
         out
+    }
+
+    /// The first controller or hand pose: the head poses before it may have been a desktop
+    /// view's camera, so the next head pose sets the forward.
+    fn tracking_started(&mut self) {
+        if !self.tracking {
+            self.tracking = true;
+            self.zero_yaw = None;
+        }
     }
 
     fn on_controller(
@@ -226,6 +248,7 @@ impl Teleop {
         self.stick = [0.0; 2];
         // The next operator (or the same one, back) sets forward with their first head pose.
         self.zero_yaw = None;
+        self.tracking = false;
         self.release_all(&mut out);
         out
     }
@@ -443,5 +466,29 @@ mod tests {
         let half = ControllerState { trigger: 0.5, ..Default::default() };
         t.on_event(&controllers(Some((xr_pose([0.0, 1.0, 0.0], Rotation3::identity()), half)), None), 0.02, ee());
         assert!((t.targets(0.02).grippers[1].expect("gripper") - 0.05).abs() < 1e-12);
+    }
+
+    /// The 0.0.60 client reports its desktop view's orbit camera through CAMERA_MOVE before it
+    /// enters VR; the forward is where the operator faces once the controllers stream, so a
+    /// controller pushed forward moves the hand forward, not along the orbit camera's yaw.
+    #[test]
+    fn a_head_pose_from_before_the_controllers_stream_does_not_set_forward() {
+        let mut t = Teleop::new(TeleopParams::default());
+        let id = Rotation3::identity();
+        let head = |yaw: f64| ClientEvent::Head {
+            matrix: xr_pose([0.0, 1.6, 0.0], Rotation3::from_axis_angle(&Vector3::y_axis(), yaw)),
+        };
+        t.on_event(&head(0.56), 0.0, ee()); // the orbit camera
+        let mut now = 0.01;
+        t.on_event(&controllers(Some((xr_pose([0.2, 1.0, -0.3], id), squeeze(0.0))), None), now, ee());
+        t.on_event(&head(0.0), now, ee()); // the headset, in VR
+        assert!(t.targets(now).head.is_some_and(|(y, _)| y.abs() < 1e-9), "forward set again in VR");
+        t.on_event(&controllers(Some((xr_pose([0.2, 1.0, -0.3], id), squeeze(1.0))), None), now, ee());
+        for _ in 0..90 {
+            now += 1.0 / 90.0;
+            t.on_event(&controllers(Some((xr_pose([0.2, 1.0, -0.4], id), squeeze(1.0))), None), now, ee());
+        }
+        let d = t.targets(now).arms[1].expect("clutched").translation.vector - Vector3::from(EE);
+        assert!((d - Vector3::new(0.1, 0.0, 0.0)).norm() < 1e-3, "10 cm forward moved the hand by {d:?}");
     }
 }

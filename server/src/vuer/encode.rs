@@ -6,6 +6,8 @@
 
 use rmpv::Value;
 
+use super::generation::Generation;
+
 /// Keys of the scene elements, so that later UPSERT/UPDATE/REMOVE address the same nodes.
 pub const KEY_CONTROLLERS: &str = "motionControllers";
 pub const KEY_HANDS: &str = "hands";
@@ -28,27 +30,29 @@ fn message(etype: &str, ts_s: f64, data: Value) -> Vec<u8> {
     out
 }
 
-/// The whole scene: controllers with both sides streaming, hands streaming, head tracking,
-/// and an empty background for the camera.
-pub fn set_scene(ts_s: f64) -> Vec<u8> {
+/// The whole scene for a client of `generation`: controllers with both sides streaming,
+/// hands streaming, head tracking, and an empty background for the camera — each element only
+/// where that generation renders it (an unknown tag takes the official client's page down).
+pub fn set_scene(ts_s: f64, generation: Generation) -> Vec<u8> {
+    let mut children = Vec::with_capacity(3);
+    if generation.has_controllers() {
+        children.push(map(vec![
+            ("tag", s("MotionControllers")),
+            ("key", s(KEY_CONTROLLERS)),
+            ("stream", Value::Boolean(true)),
+            ("left", Value::Boolean(true)),
+            ("right", Value::Boolean(true)),
+        ]));
+    }
+    children.push(map(vec![("tag", s("Hands")), ("key", s(KEY_HANDS)), ("stream", Value::Boolean(true))]));
+    if generation.has_head() {
+        children.push(map(vec![("tag", s("Head")), ("key", s(KEY_HEAD)), ("stream", Value::Boolean(true))]));
+    }
     let scene = map(vec![
         ("tag", s("Scene")),
         ("key", s("scene")),
         ("up", Value::Array(vec![Value::F32(0.0), Value::F32(1.0), Value::F32(0.0)])),
-        (
-            "children",
-            Value::Array(vec![
-                map(vec![
-                    ("tag", s("MotionControllers")),
-                    ("key", s(KEY_CONTROLLERS)),
-                    ("stream", Value::Boolean(true)),
-                    ("left", Value::Boolean(true)),
-                    ("right", Value::Boolean(true)),
-                ]),
-                map(vec![("tag", s("Hands")), ("key", s(KEY_HANDS)), ("stream", Value::Boolean(true))]),
-                map(vec![("tag", s("Head")), ("key", s(KEY_HEAD)), ("stream", Value::Boolean(true))]),
-            ]),
-        ),
+        ("children", Value::Array(children)),
         ("bgChildren", Value::Array(vec![])),
         ("rawChildren", Value::Array(vec![])),
         ("htmlChildren", Value::Array(vec![])),

@@ -4,6 +4,7 @@ use rmpv::Value;
 
 use super::decode::{ClientEvent, DecodeError, MAX_MESSAGE_BYTES, decode};
 use super::encode;
+use super::generation::Generation;
 
 fn pack(v: &Value) -> Vec<u8> {
     let mut out = Vec::new();
@@ -282,22 +283,36 @@ fn hostile_input_never_panics() {
     assert!(decode(&[0xdf, 0xff, 0xff, 0xff, 0xff]).is_err());
 }
 
-#[test]
-fn the_scene_turns_on_both_controllers_hands_and_head() {
-    let v = rmpv::decode::read_value(&mut encode::set_scene(1.0).as_slice()).expect("msgpack");
-    let text = format!("{v}");
-    assert!(text.contains("\"SET\"") && text.contains("\"MotionControllers\"") && text.contains("\"Head\""), "{text}");
-    let scene =
-        v.as_map().and_then(|m| m.iter().find(|(k, _)| k.as_str() == Some("data"))).map(|(_, d)| d).expect("data");
-    let children = scene
-        .as_map()
-        .and_then(|m| m.iter().find(|(k, _)| k.as_str() == Some("children")))
-        .and_then(|(_, c)| c.as_array())
-        .expect("children");
-    let controllers = children[0].as_map().expect("map");
-    for flag in ["left", "right", "stream"] {
-        assert!(controllers.iter().any(|(k, v)| k.as_str() == Some(flag) && v.as_bool() == Some(true)), "{flag}");
+/// The tags of the scene's children sent to `generation`; the controllers' map checked for
+/// both sides streaming where present.
+fn scene_tags(generation: Generation) -> Vec<String> {
+    let v = rmpv::decode::read_value(&mut encode::set_scene(1.0, generation).as_slice()).expect("msgpack");
+    assert!(format!("{v}").contains("\"SET\""), "{v}");
+    let field = |m: &Value, key: &str| {
+        m.as_map().and_then(|m| m.iter().find(|(k, _)| k.as_str() == Some(key))).map(|(_, d)| d.clone())
+    };
+    let scene = field(&v, "data").expect("data");
+    let children = field(&scene, "children").and_then(|c| c.as_array().cloned()).expect("children");
+    let mut tags = Vec::new();
+    for child in &children {
+        let tag = field(child, "tag").and_then(|t| t.as_str().map(str::to_owned)).expect("tag");
+        if tag == "MotionControllers" {
+            for flag in ["left", "right", "stream"] {
+                assert_eq!(field(child, flag).and_then(|v| v.as_bool()), Some(true), "{flag}");
+            }
+        }
+        tags.push(tag);
     }
+    tags
+}
+
+#[test]
+fn each_generation_gets_only_the_elements_it_renders() {
+    assert_eq!(scene_tags(Generation::Current), ["MotionControllers", "Hands", "Head"]);
+    // 0.0.60 throws on `Head` ("R3F: Head is not part of the THREE namespace!").
+    assert_eq!(scene_tags(Generation::Controllers), ["MotionControllers", "Hands"]);
+    // 0.0.32rc7 knows no MotionControllers either.
+    assert_eq!(scene_tags(Generation::HandsOnly), ["Hands"]);
 }
 
 #[test]
