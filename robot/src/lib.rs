@@ -3,6 +3,7 @@
 //! This crate sits at the bottom of the workspace: the simulator, the recorder and the server
 //! all speak in its types, so it carries no native dependency and builds in seconds.
 
+pub mod action_space;
 #[cfg(feature = "bench")]
 pub mod bench_ik;
 pub mod chain;
