@@ -1,6 +1,6 @@
-//! The episode's topics (DESIGN.md "Episodes (MCAP)") with their ROS 2 types, and the two
+//! The episode's topics (DESIGN.md "Episodes (MCAP)") with their ROS 2 types, and the
 //! message types the operator topics need that `asa_robot::msg` does not have yet
-//! (`geometry_msgs/PoseStamped`, `sensor_msgs/Joy`).
+//! (`geometry_msgs/PoseStamped`, `geometry_msgs/PoseArray`, `sensor_msgs/Joy`).
 //!
 //! A closed enum rather than free-form topic strings: the control loop logs by `Topic` (an
 //! index, no string hashing on the hot path), every episode has the same channels with the
@@ -13,6 +13,13 @@ use serde::{Deserialize, Serialize};
 pub static POSE_STAMPED: MsgDef = MsgDef {
     name: "geometry_msgs/msg/PoseStamped",
     text: "std_msgs/Header header\nPose pose\n",
+    deps: &[&msg::HEADER, &msg::POSE],
+};
+
+/// `geometry_msgs/PoseArray` — a tracked hand of the operator: the 25 WebXR joint poses.
+pub static POSE_ARRAY: MsgDef = MsgDef {
+    name: "geometry_msgs/msg/PoseArray",
+    text: "std_msgs/Header header\nPose[] poses\n",
     deps: &[&msg::HEADER, &msg::POSE],
 };
 
@@ -32,6 +39,28 @@ pub struct PoseStamped {
 
 impl RosMessage for PoseStamped {
     const DEF: &'static MsgDef = &POSE_STAMPED;
+}
+
+/// `geometry_msgs/PoseArray`. Defined here until `asa_robot::msg` has it.
+///
+/// On the hand topics: the 25 joints in WebXR order (wrist = 0, thumb tip = 4, index tip = 9,
+/// …, little tip = 24) in the `webxr` frame; a joint the headset did not track has the
+/// orientation (0, 0, 0, 0), which no real rotation has. A hand that is not tracked at all
+/// is not written.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct PoseArray {
+    pub header: msg::Header,
+    pub poses: Vec<msg::Pose>,
+}
+
+impl RosMessage for PoseArray {
+    const DEF: &'static MsgDef = &POSE_ARRAY;
+}
+
+/// Whether a hand topic's joint was tracked (see [`PoseArray`]).
+pub fn joint_tracked(p: &msg::Pose) -> bool {
+    let q = &p.orientation;
+    q.x != 0.0 || q.y != 0.0 || q.z != 0.0 || q.w != 0.0
 }
 
 /// `sensor_msgs/Joy`. Defined here until `asa_robot::msg` has it.
@@ -63,11 +92,13 @@ pub enum Topic {
     OperatorRightController,
     OperatorButtons,
     EpisodeEvents,
+    OperatorLeftHand,
+    OperatorRightHand,
 }
 
 impl Topic {
     /// Every topic, in channel-id order (channel id = index + 1).
-    pub const ALL: [Topic; 13] = [
+    pub const ALL: [Topic; 15] = [
         Topic::JointStates,
         Topic::Odom,
         Topic::HeadCamera,
@@ -81,6 +112,8 @@ impl Topic {
         Topic::OperatorRightController,
         Topic::OperatorButtons,
         Topic::EpisodeEvents,
+        Topic::OperatorLeftHand,
+        Topic::OperatorRightHand,
     ];
 
     /// The camera topics, whose message count is an episode's frame count.
@@ -102,6 +135,8 @@ impl Topic {
             Topic::OperatorRightController => "/operator/right_controller",
             Topic::OperatorButtons => "/operator/buttons",
             Topic::EpisodeEvents => "/episode/events",
+            Topic::OperatorLeftHand => "/operator/left_hand",
+            Topic::OperatorRightHand => "/operator/right_hand",
         }
     }
 
@@ -116,6 +151,7 @@ impl Topic {
             Topic::OperatorHead | Topic::OperatorLeftController | Topic::OperatorRightController => &POSE_STAMPED,
             Topic::OperatorButtons => &JOY,
             Topic::EpisodeEvents => &msg::STRING,
+            Topic::OperatorLeftHand | Topic::OperatorRightHand => &POSE_ARRAY,
         }
     }
 
@@ -159,6 +195,10 @@ mod tests {
     fn local_types_encode() {
         let p = PoseStamped { pose: msg::Pose::default(), ..Default::default() };
         assert_eq!(msg::decode::<PoseStamped>(&msg::encode(&p).unwrap()).unwrap(), p);
+        let mut h = PoseArray { poses: vec![msg::Pose::default(); 25], ..Default::default() };
+        h.poses[3].orientation = msg::Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 0.0 };
+        assert_eq!(msg::decode::<PoseArray>(&msg::encode(&h).unwrap()).unwrap(), h);
+        assert!(joint_tracked(&h.poses[0]) && !joint_tracked(&h.poses[3]), "all-zero orientation: not tracked");
         let j = Joy { axes: vec![0.5, -1.0], buttons: vec![1, 0, 1], ..Default::default() };
         assert_eq!(msg::decode::<Joy>(&msg::encode(&j).unwrap()).unwrap(), j);
         assert!(POSE_STAMPED.schema_text().contains("MSG: geometry_msgs/Quaternion"));

@@ -34,8 +34,11 @@ pub enum Command {
     Replay(PassArgs),
     /// Convert episodes to the 29-D egocentric action space and export a LeRobot dataset.
     Export(PassArgs),
-    /// Run seeded evaluation episodes with the scripted expert or a served policy; prints
-    /// success rate and search time per config.
+    /// Record synthetic demonstrations: the task's scripted expert drives the twin faster than
+    /// real time, recorded as blind-protocol episodes exactly like teleop ones.
+    Collect(cmd::collect::CollectArgs),
+    /// Run seeded evaluation episodes with the scripted expert; prints success rate and search
+    /// time per config.
     Eval(cmd::eval::EvalArgs),
     /// Benchmarks against the named peers (ik, record, sim), reported as ratios.
     Bench(cmd::bench::BenchArgs),
@@ -183,6 +186,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Episodes(c) => cmd::episodes::run(c),
         Command::Replay(_) => Ok(not_built("asa replay")),
         Command::Export(_) => Ok(not_built("asa export")),
+        Command::Collect(c) => cmd::collect::run(&c),
         Command::Eval(e) => cmd::eval::run(&e),
         Command::Bench(b) => cmd::bench::run(&b),
         Command::Tasks(t) => cmd::tasks::run(&t),

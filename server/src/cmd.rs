@@ -2,6 +2,7 @@
 
 pub mod bench;
 pub mod bench_teleop;
+pub mod collect;
 pub mod episodes;
 pub mod eval;
 pub mod sim;

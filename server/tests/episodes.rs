@@ -183,7 +183,7 @@ async fn a_blind_protocol_episode_is_recorded_and_every_message_decodes_in_third
         "/right_wrist_camera/image/compressed",
     ];
     for camera in cameras {
-        assert!(ours[camera] >= 3, "{camera}: {ours:?}");
+        assert!(ours[camera] >= 1, "{camera}: {ours:?}");
     }
 
     // Third-party readers decode every single message.

@@ -6,8 +6,8 @@
 
 use asa_robot::tasks::TaskCatalog;
 use asa_sim::expert::{self, ExpertKit};
+use asa_sim::lockstep::LockstepSim;
 use asa_sim::render::{CameraView, Gpu, Offscreen, SceneRenderer};
-use asa_sim::world::SimWorld;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -19,9 +19,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let eye: Vec<f64> = args[5.min(args.len())..].iter().map(|s| s.parse()).collect::<Result<_, _>>()?;
     let eye = if eye.len() == 3 { [eye[0], eye[1], eye[2]] } else { [1.6, -1.2, 1.7] };
     let catalog = TaskCatalog::builtin()?;
-    let mut world = SimWorld::new(catalog.task(task)?)?;
+    let mut robot = LockstepSim::new(catalog.task(task)?, Default::default())?;
     let kit = ExpertKit::load()?;
-    let r = expert::run_episode(&mut world, &kit, config, seed.parse()?, max_time)?;
+    let seed = seed.parse()?;
+    robot.reset(config, seed)?;
+    let r = expert::run_episode(&mut robot, &kit, config, seed, max_time, None)?;
+    let world = robot.world();
     println!("{r:?}");
     for name in world.object_names().map(str::to_owned).collect::<Vec<_>>() {
         println!("{name}: {:?}", world.object_pose(&name));

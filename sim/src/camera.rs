@@ -82,7 +82,12 @@ impl Camera {
 
     /// Renders and encodes the current view; the frame is stamped at render time.
     pub fn capture(&mut self, world: &SimWorld) -> Result<CameraFrame, CameraError> {
-        let capture_time_ns = now_ns();
+        self.capture_at(world, now_ns())
+    }
+
+    /// [`Camera::capture`] stamped with `capture_time_ns`: the twin's own clock when it runs
+    /// in lockstep with its caller, faster than real time.
+    pub fn capture_at(&mut self, world: &SimWorld, capture_time_ns: u64) -> Result<CameraFrame, CameraError> {
         self.render(world)?;
         let (w, h) = self.target.size();
         jpeg::encode_rgba(&self.rgba, w, h, self.quality, &mut self.jpeg)?;

@@ -6,7 +6,7 @@ use asa_robot::tasks::TaskCatalog;
 use serde::Serialize;
 
 use crate::expert::{self, EpisodeResult, ExpertError, ExpertKit};
-use crate::world::SimWorld;
+use crate::lockstep::LockstepSim;
 
 /// Defaults: 20 trials per config (the target), seeds from 0, 120 s per episode.
 #[derive(Debug, Clone)]
@@ -56,13 +56,14 @@ pub fn run_scripted(
         return Err(ExpertError::NoExpert(task.name.clone()));
     }
     let kit = ExpertKit::load()?;
-    let mut world = SimWorld::new(task)?;
+    let mut robot = LockstepSim::new(task, Default::default()).map_err(|e| ExpertError::Setup(e.to_string()))?;
     let total = opts.trials_per_config * task.configs.len();
     let mut episodes = Vec::with_capacity(total);
     for (ci, config) in task.configs.iter().enumerate() {
         for trial in 0..opts.trials_per_config {
             let seed = opts.first_seed + (ci * opts.trials_per_config + trial) as u64;
-            let r = expert::run_episode(&mut world, &kit, &config.name, seed, opts.max_time)?;
+            robot.reset(&config.name, seed).map_err(|e| ExpertError::Setup(e.to_string()))?;
+            let r = expert::run_episode(&mut robot, &kit, &config.name, seed, opts.max_time, None)?;
             progress(&r, episodes.len() + 1, total);
             episodes.push(r);
         }

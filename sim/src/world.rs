@@ -224,6 +224,12 @@ impl SimWorld {
         self.data.time()
     }
 
+    /// The twin's clock (Unix ns): the wall clock at the last reset plus the simulated time
+    /// since. What its observations are stamped with.
+    pub fn clock_ns(&self) -> u64 {
+        self.epoch_ns + (self.data.time() * 1e9) as u64
+    }
+
     /// The robot's state as the robot link reports it (no camera frames: see `Camera`).
     pub fn observation(&self) -> Observation {
         let (qpos, qvel) = (self.data.qpos(), self.data.qvel());
@@ -234,7 +240,7 @@ impl SimWorld {
             joint_velocities[i] = qvel[slot.dof];
         }
         Observation {
-            time_ns: self.epoch_ns + (self.data.time() * 1e9) as u64,
+            time_ns: self.clock_ns(),
             joint_positions,
             joint_velocities,
             chassis: self.chassis_state(),

@@ -82,11 +82,16 @@ pub struct FlowOptions {
     pub operator: String,
     /// `Robot::name()`, for the metadata.
     pub robot: String,
+    /// Name of the saved permuted-block sequence (`DATA/randomization/<name>.json`); the
+    /// task's name by default. Synthetic collection keeps its own, so it never unbalances the
+    /// teleop sequence of the same task.
+    pub sequence_name: String,
 }
 
 impl FlowOptions {
     pub fn new(data: PathBuf, task: Task, robot: String) -> Self {
         let seed = asa_recorder::layout::now_ns() ^ u64::from(std::process::id()).rotate_left(32);
+        let sequence_name = task.name.clone();
         Self {
             data,
             task,
@@ -96,6 +101,7 @@ impl FlowOptions {
             writer: Default::default(),
             operator: String::new(),
             robot,
+            sequence_name,
         }
     }
 }
@@ -217,7 +223,7 @@ pub struct EpisodeFlow {
 impl EpisodeFlow {
     pub fn new(mut opts: FlowOptions) -> Result<Self, FlowError> {
         let configs: Vec<(String, f64)> = opts.task.configs.iter().map(|c| (c.name.clone(), c.weight)).collect();
-        let sequence_path = sequence::path(&opts.data, &opts.task.name);
+        let sequence_path = sequence::path(&opts.data, &opts.sequence_name);
         let saved = match sequence::load(&sequence_path) {
             Ok(s) => s,
             Err(e) => {

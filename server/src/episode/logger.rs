@@ -1,5 +1,6 @@
 //! What the control loop writes into the running episode: the robot link's topics, `/tf`, and
-//! the operator's raw input, at the paper's 30 Hz, with every camera frame as it arrives.
+//! the operator's raw input (head, controllers, buttons, tracked hands), at the paper's 30 Hz,
+//! with every camera frame as it arrives.
 //!
 //! Log time is when the server received the data, publish time when it was captured (the
 //! robot's sample time, the camera's capture time, the operator message's arrival): a reader
@@ -7,14 +8,14 @@
 //! it costs the control loop microseconds.
 
 use asa_link::convert;
-use asa_recorder::topics::{Joy, PoseStamped};
+use asa_recorder::topics::{Joy, PoseArray, PoseStamped};
 use asa_recorder::{EpisodeWriter, Topic};
 use asa_robot::monte02;
 use asa_robot::msg::{self, Header, Time};
 use asa_robot::robot::{Action, Observation};
 use nalgebra::{Isometry3, Matrix3, Rotation3, UnitQuaternion};
 
-use crate::vuer::decode::{ClientEvent, ControllerState, Matrix16};
+use crate::vuer::decode::{ClientEvent, ControllerState, Hand, Matrix16};
 
 /// The recording rate of state topics (DESIGN.md: 30 Hz).
 pub const RECORD_HZ: f64 = 30.0;
@@ -33,6 +34,9 @@ struct OperatorInput {
     head: Option<(Matrix16, u64)>,
     controllers: [Option<(Matrix16, u64)>; 2],
     buttons: Option<([ControllerState; 2], u64)>,
+    /// The newest tracked hands [left, right]; a side goes back to `None` when the client
+    /// reports it untracked.
+    hands: [Option<(Box<[Matrix16; 25]>, u64)>; 2],
     /// Something arrived since the last write.
     fresh: bool,
 }
@@ -96,6 +100,11 @@ impl EpisodeLogger {
                 self.operator.buttons = Some((states, received_ns));
                 self.operator.fresh = true;
             }
+            ClientEvent::Hands { left, right } => {
+                let keep = |h: &Option<Hand>| h.as_ref().map(|h| (h.joints.clone(), received_ns));
+                self.operator.hands = [keep(left), keep(right)];
+                self.operator.fresh = true;
+            }
             _ => {}
         }
     }
@@ -141,6 +150,11 @@ impl EpisodeLogger {
             if let Some((states, at)) = op.buttons {
                 self.put(w, Topic::OperatorButtons, rx, at, &joy(&states, at));
             }
+            for (topic, h) in [Topic::OperatorLeftHand, Topic::OperatorRightHand].into_iter().zip(&op.hands) {
+                if let Some((joints, at)) = h {
+                    self.put(w, topic, rx, *at, &hand(joints, *at));
+                }
+            }
         }
     }
 
@@ -181,14 +195,32 @@ fn quaternion(q: &UnitQuaternion<f64>) -> msg::Quaternion {
     msg::Quaternion { x: q.i, y: q.j, z: q.k, w: q.w }
 }
 
-/// A raw WebXR pose (column-major 4×4, `local-floor`) as a PoseStamped in frame `webxr`.
-fn pose_stamped(m: &Matrix16, at_ns: u64) -> PoseStamped {
+/// A raw WebXR pose (column-major 4×4, `local-floor`) as a ROS pose.
+fn pose(m: &Matrix16) -> msg::Pose {
     let r = Matrix3::new(m[0], m[4], m[8], m[1], m[5], m[9], m[2], m[6], m[10]);
     let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix(&r));
-    PoseStamped {
-        header: Header { stamp: Time::from_nanos(at_ns), frame_id: "webxr".into() },
-        pose: msg::Pose { position: msg::Point { x: m[12], y: m[13], z: m[14] }, orientation: quaternion(&q) },
-    }
+    msg::Pose { position: msg::Point { x: m[12], y: m[13], z: m[14] }, orientation: quaternion(&q) }
+}
+
+/// A raw WebXR pose as a PoseStamped in frame `webxr`.
+fn pose_stamped(m: &Matrix16, at_ns: u64) -> PoseStamped {
+    PoseStamped { header: Header { stamp: Time::from_nanos(at_ns), frame_id: "webxr".into() }, pose: pose(m) }
+}
+
+/// A tracked hand's 25 joints as a PoseArray in frame `webxr`, WebXR joint order; a joint
+/// whose matrix is not a rigid transform is written untracked (orientation all zero).
+fn hand(joints: &[Matrix16; 25], at_ns: u64) -> PoseArray {
+    let poses = joints
+        .iter()
+        .map(|m| match asa_robot::frames::pose_from_column_major(m) {
+            Some(_) => pose(m),
+            None => msg::Pose {
+                position: msg::Point::default(),
+                orientation: msg::Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 0.0 },
+            },
+        })
+        .collect();
+    PoseArray { header: Header { stamp: Time::from_nanos(at_ns), frame_id: "webxr".into() }, poses }
 }
 
 /// Buttons and axes, left then right: axes [trigger, squeeze, stick x, stick y] per hand,
@@ -220,6 +252,12 @@ mod tests {
             ControllerState { trigger: 0.5, a: true, ..Default::default() },
             ControllerState { squeeze: 1.0, ..Default::default() },
         ];
+        let mut joints = Box::new([m; 25]);
+        joints[7] = [0.0; 16];
+        let h = hand(&joints, 9);
+        assert_eq!(h.poses.len(), 25);
+        assert_eq!(h.poses[0], p.pose);
+        assert!(asa_recorder::topics::joint_tracked(&h.poses[0]) && !asa_recorder::topics::joint_tracked(&h.poses[7]));
         let j = joy(&s, 7);
         assert_eq!(j.axes, vec![0.5, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0]);
         assert_eq!(j.buttons, vec![1, 0, 0, 0, 0, 0]);

@@ -110,8 +110,8 @@ const CARRY_YAW: f64 = -0.6;
 fn doors(io: &Io) -> String {
     format!(
         "doors {:.2?} {:.2?} chassis {:.3?}",
-        crate::predicates::joint_angle(io.world, "door_left_hinge"),
-        crate::predicates::joint_angle(io.world, "door_right_hinge"),
+        crate::predicates::joint_angle(io.world(), "door_left_hinge"),
+        crate::predicates::joint_angle(io.world(), "door_right_hinge"),
         io.chassis_pose()
     )
 }
@@ -152,9 +152,9 @@ fn take(io: &mut Io, bottle: [f64; 3]) -> Step {
     // Straight out until the bottle is clear of the shelf's front edge, then up and in to the
     // carrying pose, clear of the doors and of the side table's top.
     io.move_tcp(SIDE, shifted(io, [OUT_X, bottle[1], z + 0.02]), 0.1)?;
-    trace(|| format!("t={:.1} drawn out: {:?}", io.time(), io.world.object_pose("bottle")));
+    trace(|| format!("t={:.1} drawn out: {:?}", io.time(), io.world().object_pose("bottle")));
     io.move_tcp(SIDE, at(Vector3::from(CARRY), side_on(CARRY_YAW)), 0.1)?;
-    trace(|| format!("t={:.1} carrying: {:?}", io.time(), io.world.object_pose("bottle")));
+    trace(|| format!("t={:.1} carrying: {:?}", io.time(), io.world().object_pose("bottle")));
     Ok(())
 }
 
@@ -164,7 +164,9 @@ fn place(io: &mut Io) -> Step {
     let c = io.chassis_pose();
     let ahead = io.base_in_world() * nalgebra::Point3::from(Vector3::from(CARRY));
     io.drive_along(PlanarPose { y: c.y + TABLE[1] - ahead.y, ..c }, 20.0)?;
-    trace(|| format!("t={:.1} at the table: {:?} {:?}", io.time(), io.chassis_pose(), io.world.object_pose("bottle")));
+    trace(|| {
+        format!("t={:.1} at the table: {:?} {:?}", io.time(), io.chassis_pose(), io.world().object_pose("bottle"))
+    });
     let mut pb = io.world_to_base([TABLE[0], TABLE[1], 0.0]);
     // The hand holds the bottle GRASP_BELOW under its centre: set it down from 5 mm.
     pb.z = BOTTLE_ON_TABLE_Z - GRASP_BELOW + 0.005;
@@ -173,7 +175,7 @@ fn place(io: &mut Io) -> Step {
     io.grip(SIDE, 0.09, 0.6)?;
     let back = rot * Vector3::new(0.0, 0.0, -0.12);
     io.move_tcp(SIDE, at(io.tcp(SIDE).translation.vector + back, rot), 0.1)?;
-    trace(|| format!("placed: {:?}", io.world.object_pose("bottle")));
+    trace(|| format!("placed: {:?}", io.world().object_pose("bottle")));
     io.arm_home(SIDE)?;
     io.wait(1.0)
 }

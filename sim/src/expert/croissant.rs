@@ -20,7 +20,7 @@ pub fn run(io: &mut Io, first_side: f64) -> Step {
     let seen = io.centre_on("croissant")?.ok_or_else(|| Abort::Failed("croissant lost while centring".into()))?;
 
     // Known from the sighting: position (depth camera) and orientation of the seen object.
-    let (_, quat) = io.world.object_pose("croissant").ok_or_else(|| Abort::Failed("no croissant".into()))?;
+    let (_, quat) = io.world().object_pose("croissant").ok_or_else(|| Abort::Failed("no croissant".into()))?;
     let long_axis = long_axis_yaw(quat);
     pick_and_place(io, seen.position, long_axis, plate.position)
 }
@@ -91,7 +91,7 @@ fn nearest_equivalent(yaw: f64, reference: f64) -> f64 {
 
 fn trace(io: &Io, what: &str) {
     if std::env::var_os("ASA_EXPERT_TRACE").is_some() {
-        eprintln!("{what}: croissant {:?}", io.world.object_pose("croissant").map(|p| p.0));
+        eprintln!("{what}: croissant {:?}", io.world().object_pose("croissant").map(|p| p.0));
     }
 }
 
@@ -99,10 +99,9 @@ fn trace(io: &Io, what: &str) {
 mod tests {
     use super::*;
     use crate::camera::HeadCamera;
+    use crate::lockstep::LockstepSim;
     use crate::render::Gpu;
-    use crate::world::SimWorld;
     use asa_robot::kinematics::Monte02;
-    use asa_robot::limits::Limits;
     use asa_robot::tasks::TaskCatalog;
     use std::sync::Arc;
 
@@ -126,18 +125,19 @@ mod tests {
     #[test]
     fn the_rendered_frame_shows_the_croissant_where_the_config_put_it() {
         let catalog = TaskCatalog::builtin().expect("catalog");
-        let (kin, limits) = (Monte02::load().expect("model"), Limits::monte02().expect("limits"));
-        let mut world = SimWorld::new(catalog.task("croissant_search").expect("task")).expect("world");
+        let kin = Monte02::load().expect("model");
+        let task = catalog.task("croissant_search").expect("task");
+        let mut robot = LockstepSim::new(task, Default::default()).expect("twin");
         let gpu = Arc::new(Gpu::new().expect("gpu"));
-        let mut camera = HeadCamera::new(gpu, &world);
+        let mut camera = HeadCamera::new(gpu, robot.world());
         for (config, side) in [("left", 1.0), ("right", -1.0)] {
-            world.reset(config, 11).expect("reset");
-            camera.render(&world).expect("render");
+            robot.reset(config, 11).expect("reset");
+            camera.render(robot.world()).expect("render");
             let (n0, _) = croissant_pixels(camera.rgba(), HeadCamera::WIDTH);
             assert!(n0 < 20, "{config}: {n0} croissant pixels in the initial view");
 
             // Scan the wrong side first: the croissant must not be found there.
-            let mut io = Io::new(&mut world, &kin, &limits, 60.0);
+            let mut io = Io::new(&mut robot, &kin, 60.0);
             let (_, pitch) = io.head();
             assert!(io.scan_for("croissant", -side * 1.25, pitch, 0.9).expect("scan").is_none(), "{config}");
             assert!(io.scan_for("croissant", side * 1.25, pitch, 0.9).expect("scan").is_some(), "{config}");
@@ -145,7 +145,7 @@ mod tests {
             let yaw = io.head().0;
             assert!(yaw * side > 0.3, "{config}: head yaw {yaw} is not on the croissant's side");
 
-            camera.render(&world).expect("render");
+            camera.render(robot.world()).expect("render");
             let (n, col) = croissant_pixels(camera.rgba(), HeadCamera::WIDTH);
             assert!(n > 300, "{config}: only {n} croissant pixels after the scan");
             assert!(

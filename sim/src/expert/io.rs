@@ -2,16 +2,18 @@
 //! grippers, chassis), stepped at 30 Hz, and the head camera's visibility predicates.
 //!
 //! An expert is written as a sequential script against [`Io`]; every call advances the
-//! simulation through the same clipped `Action`s an operator's teleop produces, and keeps the
-//! task's progress (sub-tasks, success, search time) up to date at every step.
+//! lockstep twin ([`LockstepSim`]) through its `Robot::send_action` — the same clipping an
+//! operator's teleop command gets — and keeps the task's progress (sub-tasks, success,
+//! search time) up to date at every step. A [`StepObserver`] sees every step (what `asa
+//! collect` records).
 
 use asa_robot::control::chassis::{ChassisController, ChassisParams, ChassisStage, PlanarPose};
 use asa_robot::ik::{self, IkParams};
 use asa_robot::kinematics::{Monte02, Side};
-use asa_robot::limits::Limits;
-use asa_robot::robot::{Action, ChassisLimits, ChassisTwist, NUM_JOINTS};
+use asa_robot::robot::{Action, ChassisTwist, NUM_JOINTS, Robot};
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, SVector, Translation3, UnitQuaternion, Vector3};
 
+use crate::lockstep::LockstepSim;
 use crate::predicates::{self, Progress, Sighting};
 use crate::world::{HEAD_PITCH, HEAD_YAW, LEFT_GRIPPER, RIGHT_GRIPPER, SimWorld};
 
@@ -30,11 +32,18 @@ pub enum Abort {
 
 pub type Step<T = ()> = Result<T, Abort>;
 
+/// Sees every control step of a scripted episode: the command actually sent (after the
+/// robot's clamp) and the progress after the step. `asa collect` records episodes through it.
+pub trait StepObserver {
+    /// Called after each step; an error stops the episode (`Abort::Failed`).
+    fn after_step(&mut self, robot: &mut LockstepSim, sent: &Action, progress: &Progress) -> Result<(), String>;
+}
+
 /// The expert's view of an episode in progress.
 pub struct Io<'a> {
-    pub world: &'a mut SimWorld,
+    robot: &'a mut LockstepSim,
+    observer: Option<&'a mut dyn StepObserver>,
     kin: &'a Monte02,
-    limits: &'a Limits,
     targets: [f64; NUM_JOINTS],
     twist: ChassisTwist,
     max_time: f64,
@@ -57,13 +66,14 @@ fn arm_range(side: Side) -> std::ops::Range<usize> {
 }
 
 impl<'a> Io<'a> {
-    pub fn new(world: &'a mut SimWorld, kin: &'a Monte02, limits: &'a Limits, max_time: f64) -> Self {
-        let targets = world.observation().joint_positions;
-        let started = if world.task().name == "can_disposal" { None } else { Some(0.0) };
+    /// An episode on `robot` as it stands (its scene already set up).
+    pub fn new(robot: &'a mut LockstepSim, kin: &'a Monte02, max_time: f64) -> Self {
+        let targets = robot.world().observation().joint_positions;
+        let started = if robot.world().task().name == "can_disposal" { None } else { Some(0.0) };
         Self {
-            world,
+            robot,
+            observer: None,
             kin,
-            limits,
             targets,
             twist: ChassisTwist::default(),
             max_time,
@@ -75,20 +85,30 @@ impl<'a> Io<'a> {
         }
     }
 
-    pub fn time(&self) -> f64 {
-        self.world.time()
+    /// Every step is shown to `observer` from now on.
+    pub fn observe(&mut self, observer: &'a mut dyn StepObserver) {
+        self.observer = Some(observer);
     }
 
-    /// One 30 Hz control step with the current command.
+    /// The scene as it is (for the task's predicates and traces).
+    pub fn world(&self) -> &SimWorld {
+        self.robot.world()
+    }
+
+    pub fn time(&self) -> f64 {
+        self.world().time()
+    }
+
+    /// One 30 Hz control step with the current command, through the robot's clamp.
     pub fn step(&mut self) -> Step {
-        let sent = self.limits.clamp(&self.targets, None, DT).map_err(|e| Abort::Failed(e.to_string()))?;
-        let mut action =
-            Action { joint_targets: [0.0; NUM_JOINTS], chassis: ChassisLimits::default().clamp(self.twist) };
-        action.joint_targets.copy_from_slice(&sent.sent);
-        self.world.apply(&action);
-        self.world.step_for(DT);
+        let action = Action { joint_targets: self.targets, chassis: self.twist };
+        let sent = self.robot.send_action(&action).map_err(|e| Abort::Failed(e.to_string()))?;
+        self.robot.advance(DT).map_err(|e| Abort::Failed(e.to_string()))?;
 
         self.update_progress();
+        if let Some(o) = self.observer.as_mut() {
+            o.after_step(self.robot, &sent, &self.progress).map_err(Abort::Failed)?;
+        }
         if self.time() > self.max_time {
             return Err(Abort::Timeout);
         }
@@ -97,7 +117,7 @@ impl<'a> Io<'a> {
 
     fn update_progress(&mut self) {
         let before = self.progress.subtasks_done;
-        let p = predicates::progress(self.world, before);
+        let p = predicates::progress(self.robot.world_mut(), before);
         let t = self.time();
         for _ in before..p.subtasks_done {
             self.subtask_times.push(t);
@@ -105,7 +125,7 @@ impl<'a> Io<'a> {
                 eprintln!("t={t:.3}: sub-task {} done ({p:?})", self.subtask_times.len());
             }
         }
-        if self.search_started_at.is_none() && self.world.task().name == "can_disposal" && p.subtasks_done >= 1 {
+        if self.search_started_at.is_none() && self.world().task().name == "can_disposal" && p.subtasks_done >= 1 {
             self.search_started_at = Some(t);
         }
         if p.search_criterion && self.search_done_at.is_none() && self.search_started_at.is_some() {
@@ -124,12 +144,12 @@ impl<'a> Io<'a> {
     // ---- what the head camera sees ----
 
     pub fn sight(&mut self, object: &str) -> Option<Sighting> {
-        predicates::sight(self.world, object)
+        predicates::sight(self.robot.world_mut(), object)
     }
 
     /// Head yaw and pitch now (rad).
     pub fn head(&self) -> (f64, f64) {
-        let q = self.world.observation().joint_positions;
+        let q = self.world().observation().joint_positions;
         (q[HEAD_YAW], q[HEAD_PITCH])
     }
 
@@ -187,7 +207,7 @@ impl<'a> Io<'a> {
 
     /// The chassis pose in the odometry (world) frame.
     pub fn chassis_pose(&self) -> PlanarPose {
-        let c = self.world.chassis_state();
+        let c = self.world().chassis_state();
         PlanarPose { x: c.x, y: c.y, theta: c.theta }
     }
 
@@ -204,7 +224,7 @@ impl<'a> Io<'a> {
     // ---- arms ----
 
     fn arm_q(&self, side: Side, from_targets: bool) -> SVector<f64, 7> {
-        let src = if from_targets { self.targets } else { self.world.observation().joint_positions };
+        let src = if from_targets { self.targets } else { self.world().observation().joint_positions };
         SVector::from_row_slice(&src[arm_range(side)])
     }
 

@@ -10,11 +10,11 @@ pub mod io;
 mod ring;
 
 use asa_robot::kinematics::Monte02;
-use asa_robot::limits::Limits;
 use asa_robot::rng::SplitMix64;
 
-use crate::world::{SimWorld, WorldError};
-use io::{Abort, Io};
+use crate::lockstep::LockstepSim;
+use crate::world::WorldError;
+use io::{Abort, Io, StepObserver};
 
 /// An episode's time limit (s of sim time).
 pub const DEFAULT_MAX_TIME: f64 = 120.0;
@@ -47,18 +47,14 @@ pub enum ExpertError {
     Setup(String),
 }
 
-/// The robot model and limits every episode shares (loaded once).
+/// The robot model every episode shares (loaded once).
 pub struct ExpertKit {
     pub kin: Monte02,
-    pub limits: Limits,
 }
 
 impl ExpertKit {
     pub fn load() -> Result<Self, ExpertError> {
-        Ok(Self {
-            kin: Monte02::load().map_err(|e| ExpertError::Setup(e.to_string()))?,
-            limits: Limits::monte02().map_err(|e| ExpertError::Setup(e.to_string()))?,
-        })
+        Ok(Self { kin: Monte02::load().map_err(|e| ExpertError::Setup(e.to_string()))? })
     }
 }
 
@@ -74,21 +70,26 @@ pub fn has_expert(task: &str) -> bool {
     }
 }
 
-/// Runs one seeded episode of the world's task with its scripted expert.
+/// Runs one seeded episode of the twin's task with its scripted expert, from the scene as it
+/// stands: set it up first (`Robot::set_up_scene`, or [`LockstepSim::reset`]). `observer`,
+/// when given, sees every step.
 pub fn run_episode(
-    world: &mut SimWorld,
+    robot: &mut LockstepSim,
     kit: &ExpertKit,
     config: &str,
     seed: u64,
     max_time: f64,
+    observer: Option<&mut dyn StepObserver>,
 ) -> Result<EpisodeResult, ExpertError> {
-    let task = world.task().name.clone();
+    let task = robot.world().task().name.clone();
     if !has_expert(&task) {
         return Err(ExpertError::NoExpert(task));
     }
-    world.reset(config, seed)?;
     let mut rng = SplitMix64::new(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0xE4E7);
-    let mut io = Io::new(world, &kit.kin, &kit.limits, max_time);
+    let mut io = Io::new(robot, &kit.kin, max_time);
+    if let Some(o) = observer {
+        io.observe(o);
+    }
     let script = match task.as_str() {
         "croissant_search" => {
             let first = if rng.unit() < 0.5 { 1.0 } else { -1.0 };
@@ -136,10 +137,13 @@ pub(crate) fn seeded_episode_per_config(task: &str, seed: u64) -> Vec<EpisodeRes
     let catalog = asa_robot::tasks::TaskCatalog::builtin().expect("catalog");
     let task = catalog.task(task).expect("task");
     let kit = ExpertKit::load().expect("kit");
-    let mut world = SimWorld::new(task).expect("world");
+    let mut robot = LockstepSim::new(task, Default::default()).expect("twin");
     task.configs
         .iter()
-        .map(|c| run_episode(&mut world, &kit, &c.name, seed, DEFAULT_MAX_TIME).expect("episode"))
+        .map(|c| {
+            robot.reset(&c.name, seed).expect("reset");
+            run_episode(&mut robot, &kit, &c.name, seed, DEFAULT_MAX_TIME, None).expect("episode")
+        })
         .collect()
 }
 

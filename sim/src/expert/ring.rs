@@ -29,14 +29,14 @@ const POST_TOP: f64 = 0.09;
 
 pub fn run(io: &mut Io, _rng: &mut SplitMix64) -> Step {
     io.sight("ring").ok_or_else(|| Abort::Failed("the ring is not in the initial view".into()))?;
-    let (ring, ring_q) = io.world.object_pose("ring").ok_or_else(|| Abort::Failed("no ring".into()))?;
+    let (ring, ring_q) = io.world().object_pose("ring").ok_or_else(|| Abort::Failed("no ring".into()))?;
 
     // Find the peg: in view, or further along the table to the right.
     let (_, pitch0) = io.head();
     if io.sight("peg").is_none() {
         io.scan_for("peg", -1.3, pitch0, 0.9)?.ok_or_else(|| Abort::Failed("the peg is nowhere in sight".into()))?;
     }
-    let (peg, _) = io.world.object_pose("peg").ok_or_else(|| Abort::Failed("no peg".into()))?;
+    let (peg, _) = io.world().object_pose("peg").ok_or_else(|| Abort::Failed("no peg".into()))?;
     let c = io.chassis_pose();
     let far = ((peg[0] - c.x).powi(2) + (peg[1] - c.y).powi(2)).sqrt() >= NEAR - 0.05;
 
@@ -55,7 +55,7 @@ pub fn run(io: &mut Io, _rng: &mut SplitMix64) -> Step {
         let b = io.world_to_base(peg);
         io.look(b.y.atan2(b.x), pitch0)?;
         io.sight("peg").ok_or_else(|| Abort::Failed("lost sight of the peg after driving".into()))?;
-        io.world.object_pose("peg").ok_or_else(|| Abort::Failed("no peg".into()))?.0
+        io.world().object_pose("peg").ok_or_else(|| Abort::Failed("no peg".into()))?.0
     } else {
         peg
     };
@@ -91,7 +91,7 @@ fn pick_ring(io: &mut Io, ring: [f64; 3], q: [f64; 4]) -> Step {
 /// `target` shifted horizontally by the current gap between the commanded and the real TCP
 /// (world); heights stay as commanded (the sag keeps the fingertips low on the tab).
 fn compensated(io: &mut Io, target: [f64; 3]) -> [f64; 3] {
-    let Some(real) = crate::predicates::site_position(io.world, "right_tcp") else { return target };
+    let Some(real) = crate::predicates::site_position(io.world(), "right_tcp") else { return target };
     let bias = tcp_world(io) - Vector3::from(real);
     [target[0] + bias.x, target[1] + bias.y, target[2]]
 }
@@ -103,7 +103,7 @@ fn tcp_world(io: &Io) -> Vector3<f64> {
 
 fn place_ring(io: &mut Io, peg: [f64; 3]) -> Step {
     // Where the ring sits in the hand (from the grasp as it is, sag included).
-    let (ring, _) = io.world.object_pose("ring").ok_or_else(|| Abort::Failed("no ring".into()))?;
+    let (ring, _) = io.world().object_pose("ring").ok_or_else(|| Abort::Failed("no ring".into()))?;
     let offset = Vector3::from(ring) - tcp_world(io);
     let tcp_for = |ring_z: f64| {
         let v = Vector3::new(peg[0], peg[1], ring_z) - offset;
@@ -114,7 +114,7 @@ fn place_ring(io: &mut Io, peg: [f64; 3]) -> Step {
     io.reach(SIDE, at(p, down()), 1.0)?;
     line(io, above, 0.0, 0.1)?;
     // Re-measure the ring in the hand over the post and correct once.
-    let (ring, _) = io.world.object_pose("ring").ok_or_else(|| Abort::Failed("no ring".into()))?;
+    let (ring, _) = io.world().object_pose("ring").ok_or_else(|| Abort::Failed("no ring".into()))?;
     let offset = Vector3::from(ring) - tcp_world(io);
     let tcp_for = |ring_z: f64| {
         let v = Vector3::new(peg[0], peg[1], ring_z) - offset;
@@ -131,7 +131,7 @@ fn place_ring(io: &mut Io, peg: [f64; 3]) -> Step {
 
 fn trace(io: &Io, what: &str) {
     if std::env::var_os("ASA_EXPERT_TRACE").is_some() {
-        eprintln!("ring_peg {what}: ring {:?} chassis {:?}", io.world.object_pose("ring"), io.chassis_pose());
+        eprintln!("ring_peg {what}: ring {:?} chassis {:?}", io.world().object_pose("ring"), io.chassis_pose());
     }
 }
 
