@@ -119,7 +119,11 @@ impl EpisodeLogger {
                 self.put(w, topic, t.received_ns, f.capture_time_ns, &convert::camera_image(f, link));
             }
         }
-        if t.received_ns < self.next_ns {
+        // A quarter period early still counts: a caller ticking at the recording rate itself
+        // (the scripted experts' 30 Hz steps land 32 and 34 ms apart on the twin's 2 ms
+        // physics grid) must not lose every other write to jitter; the due times still
+        // advance by whole periods, so the rate stays 30 Hz.
+        if t.received_ns + self.period_ns / 4 < self.next_ns {
             return;
         }
         // Due one period after the last one was due (no drift); a late loop starts afresh.
@@ -238,6 +242,39 @@ fn joy(s: &[ControllerState; 2], at_ns: u64) -> Joy {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// State at the recording rate from ticks at that rate with jitter (the experts' steps),
+    /// and from a faster loop (teleop's 90 Hz): one write per period either way.
+    #[test]
+    fn state_is_written_at_30_hz_whatever_the_tick_jitter() {
+        let obs = Observation {
+            time_ns: 0,
+            joint_positions: [0.0; asa_robot::robot::NUM_JOINTS],
+            joint_velocities: [0.0; asa_robot::robot::NUM_JOINTS],
+            chassis: Default::default(),
+            head_camera: None,
+            wrist_cameras: [None, None],
+        };
+        for ticks_ms in [vec![34, 32], vec![11, 11, 12]] {
+            let dir = tempfile::tempdir().expect("tmp");
+            let meta = asa_recorder::EpisodeMetadata::new("croissant_search", "left");
+            let w = EpisodeWriter::create(dir.path(), &meta, &Default::default()).expect("writer");
+            let mut logger = EpisodeLogger::new(RECORD_HZ);
+            let sent = Action::hold(&obs.joint_positions);
+            let (ee, head) = ([Isometry3::identity(); 2], Isometry3::identity());
+            let (mut t, mut i) = (1_000_000_000u64, 0);
+            while t < 11_000_000_000 {
+                let o = Observation { time_ns: t, ..obs.clone() };
+                logger.log(&w, &Tick { obs: &o, received_ns: t, sent: &sent, end_effectors: &ee, head: &head });
+                t += ticks_ms[i % ticks_ms.len()] * 1_000_000;
+                i += 1;
+            }
+            let done = w.finish(meta).expect("finish");
+            let info = asa_recorder::inspect::inspect(&done.path.expect("file")).expect("inspect");
+            let js = info.topics.iter().find(|t| t.topic == "/joint_states").expect("topic").count;
+            assert!((299..=301).contains(&js), "ticks {ticks_ms:?} ms: {js} writes in 10 s");
+        }
+    }
 
     #[test]
     fn raw_poses_and_buttons_convert() {

@@ -1,0 +1,71 @@
+//! `asa collect` as a user runs it: a scripted croissant episode recorded into a data folder,
+//! read back with `asa episodes inspect` — the teleop topics at their rates in the twin's
+//! time, the blind protocol's events, the expert's sub-task marks and the predicate's outcome.
+
+use std::process::Command;
+
+fn asa(args: &[&str]) -> std::process::Output {
+    let runtime = std::env::temp_dir().join(format!("asa-runtime-{}", std::process::id()));
+    let _ = std::fs::create_dir_all(&runtime);
+    Command::new(env!("CARGO_BIN_EXE_asa")).args(args).env("XDG_RUNTIME_DIR", runtime).output().expect("run asa")
+}
+
+#[test]
+fn a_collected_episode_is_recorded_like_a_teleop_one() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let data = dir.path().to_str().expect("utf-8 path");
+    // A low camera rate keeps the software renderer's cost down in a debug build.
+    let out = asa(&[
+        "collect",
+        "--task",
+        "croissant_search",
+        "--episodes",
+        "1",
+        "--data",
+        data,
+        "--seed",
+        "7",
+        "--camera-fps",
+        "5",
+        "--json",
+    ]);
+    assert!(out.status.success(), "collect failed: {}", String::from_utf8_lossy(&out.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json report");
+    let ep = &report["episodes"][0];
+    assert_eq!(ep["outcome"], "success", "{report}");
+    assert!(report["real_time_factor"].as_f64().is_some_and(|f| f > 0.0), "{report}");
+    let file = ep["file"].as_str().expect("a file");
+    assert!(file.ends_with(".mcap") && std::path::Path::new(file).exists(), "{file}");
+
+    let out = asa(&["episodes", "inspect", "--json", file]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let info: serde_json::Value = serde_json::from_slice(&out.stdout).expect("inspect json");
+    let meta = &info["metadata"];
+    assert_eq!(meta["task"], "croissant_search");
+    assert_eq!(meta["outcome"], "success");
+    assert_eq!(meta["operator"], "scripted expert");
+    assert_eq!(meta["extra"]["set_up_by"], "sim");
+    // Croissant search has two sub-tasks; the expert's completions are its marks.
+    let marks = meta["timestamps"]["marks_ns"].as_array().expect("marks");
+    assert_eq!(marks.len(), 2, "{meta}");
+    let (start, end) =
+        (meta["timestamps"]["start_ns"].as_u64().expect("start"), meta["timestamps"]["end_ns"].as_u64().expect("end"));
+    assert!(marks.iter().all(|m| m.as_u64().is_some_and(|m| m > start && m <= end)), "{meta}");
+    let duration = info["duration_s"].as_f64().expect("duration");
+    assert!((duration - ep["sim_s"].as_f64().expect("sim_s")).abs() < 0.2, "the file spans the episode's sim time");
+    let rate = |topic: &str| {
+        info["topics"]
+            .as_array()
+            .expect("topics")
+            .iter()
+            .find(|t| t["topic"] == topic)
+            .map_or(0.0, |t| t["count"].as_f64().unwrap_or(0.0) / duration)
+    };
+    for topic in ["/joint_states", "/odom", "/tf", "/joint_command", "/cmd_vel"] {
+        let hz = rate(topic);
+        assert!((28.0..=31.0).contains(&hz), "{topic} at {hz:.1} Hz of the twin's time");
+    }
+    let fps = rate("/head_camera/image/compressed");
+    assert!((4.5..=5.5).contains(&fps), "head camera at {fps:.2} fps for 5");
+    assert_eq!(info["dropped"], 0);
+}
