@@ -11,7 +11,7 @@ fn help_describes_every_subcommand() {
     let out = asa(&["--help"]);
     assert!(out.status.success());
     let help = String::from_utf8_lossy(&out.stdout);
-    for sub in ["serve", "sim", "episodes", "replay", "export", "eval", "bench", "tasks"] {
+    for sub in ["serve", "sim", "episodes", "replay", "export", "collect", "eval", "bench", "tasks"] {
         let line =
             help.lines().find(|l| l.trim_start().starts_with(sub)).unwrap_or_else(|| panic!("{sub} missing:\n{help}"));
         assert!(line.trim_start().len() > sub.len() + 10, "{sub} has no description: {line:?}");

@@ -6,9 +6,10 @@
 // moved 10 cm forward (WebXR −z) moves the end-effector +10 cm along the robot's x, and 5 cm up
 // (+y) moves it +5 cm along z, in the base frame.
 import assert from "node:assert/strict";
+import { execFileSync } from "node:child_process";
 import fs from "node:fs";
 import { after, before, describe, test } from "node:test";
-import { Server, fmt, launchBrowser, near, offlineControllerProfiles, saveArtifact, staticServer, sub, vuerClientDir, waitFor, xrPage } from "./harness.mjs";
+import { Server, asaBinary, fmt, launchBrowser, near, offlineControllerProfiles, saveArtifact, staticServer, sub, vuerClientDir, waitFor, xrPage } from "./harness.mjs";
 
 /** How close the end-effector must come to the commanded displacement (m). */
 const TOL = 0.015;
@@ -161,13 +162,36 @@ describe("ASA's operator page on an emulated Quest 3", () => {
     assert.deepEqual(page.errors.filter((e) => !/favicon|status of 404/.test(e)), [], "no page errors");
   });
 
-  test("tracked hands stream as HAND_MOVE and the server accepts them", async () => {
+  test("tracked hands stream as HAND_MOVE, are recorded, and become the operator's 29-D frames", async () => {
+    const post = async (action, body) => {
+      const res = await fetch(server.url(`/api/episode/${action}`), { method: "POST", headers: { "content-type": "application/json" }, body: JSON.stringify(body ?? {}) });
+      assert.equal(res.status, 200, `${action}: ${await res.text()}`);
+    };
+    // An episode around the hands: drawn, set up by the twin, confirmed, recording.
+    await post("next");
+    await server.waitStatus("the scene set up", (st) => st.episode.state === "prompt" && st.episode.set_up_done);
+    await post("ready");
+    await post("start");
+    await server.waitStatus("recording", (st) => st.episode.state === "running" && st.episode.recording);
     const before = operators(await server.status())[0];
     await page.evaluate(() => (window.xrDevice.primaryInputMode = "hand"));
     await waitFor("hand frames from the page", () => page.evaluate(() => window.__asa.sent.hands > 10));
-    const st = await server.waitStatus("the hand frames at the server", (s) => operators(s)[0]?.messages > before.messages + 20);
+    const st = await server.waitStatus("the tracked hands at the server", (s) => operators(s)[0]?.hand_messages > before.hand_messages + 20, 30000);
     assert.equal(operators(st)[0].dropped, before.dropped, "the server dropped none of the 25-joint hand messages");
+    await post("end", { outcome: "success", next: false });
+    const done = await server.waitStatus("the episode file finished", (s) => s.episode.last?.finished && s.episode.last?.file);
     await page.evaluate(() => (window.xrDevice.primaryInputMode = "controller"));
+    const file = done.episode.last.file;
+    const run = (args) => JSON.parse(execFileSync(asaBinary(), args, { encoding: "utf8" }));
+    const info = run(["episodes", "inspect", "--json", file]);
+    const count = (topic) => info.topics.find((t) => t.topic === topic)?.count ?? 0;
+    assert.ok(count("/operator/left_hand") > 5 && count("/operator/right_hand") > 5, JSON.stringify(info.topics));
+    const frames = run(["episodes", "operator", "--json", file]);
+    assert.ok(frames.kept > 5, `operator frames: ${frames.kept} kept, ${frames.dropped} dropped`);
+    const a = frames.frames.find((f) => f.action).action;
+    assert.equal(a.length, 29);
+    assert.ok(a.every(Number.isFinite) && a[27] >= 0 && a[27] <= 1 && a[28] >= 0 && a[28] <= 1, JSON.stringify(a));
+    console.log(`# hands: ${count("/operator/left_hand")} + ${count("/operator/right_hand")} recorded, ${frames.kept} operator frames in 29-D (${frames.dropped} dropped)`);
   });
 
   test("the view blanks while the episode keeps the operator blind", async () => {

@@ -89,9 +89,13 @@ pub fn log_ticks(w: &EpisodeWriter, t0: u64, ticks: u64) -> u64 {
         for t_op in [Topic::OperatorHead, Topic::OperatorLeftController, Topic::OperatorRightController] {
             assert!(w.log_msg(t_op, t, t, &pose).unwrap());
         }
+        let hand = asa_recorder::topics::PoseArray { header: header.clone(), poses: vec![msg::Pose::default(); 25] };
+        for t_hand in [Topic::OperatorLeftHand, Topic::OperatorRightHand] {
+            assert!(w.log_msg(t_hand, t, t, &hand).unwrap());
+        }
         let joy = asa_recorder::topics::Joy { header, axes: vec![0.0, 0.5], buttons: vec![0, 1] };
         assert!(w.log_msg(Topic::OperatorButtons, t, t, &joy).unwrap());
-        n += 12;
+        n += 14;
         if i == 2 {
             assert!(w.log_event(&EpisodeEvent::ViewGranted, t));
             w.phase_boundary();

@@ -1,4 +1,4 @@
-//! `asa episodes list | inspect | label | delete | recover`.
+//! `asa episodes list | inspect | label | delete | recover | operator`.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -36,6 +36,13 @@ pub enum EpisodesCommand {
         #[arg(long, value_name = "DIR")]
         data: Option<PathBuf>,
     },
+    /// The operator's own egocentric frames (headset and tracked hands) in the 29-D action
+    /// space, as human data: B = the first head pose, grips from the hands' apertures.
+    Operator {
+        file: PathBuf,
+        #[arg(long)]
+        json: bool,
+    },
     /// Rebuild the summary and indexes of episodes left `.mcap.partial` by a crash.
     Recover {
         /// One partial file; default: every partial file under the data directory.
@@ -57,6 +64,33 @@ pub fn run(c: EpisodesCommand) -> anyhow::Result<ExitCode> {
             let target = target.or(data).unwrap_or_else(crate::cli::default_data_dir);
             let list = asa_recorder::list(&target).with_context(|| format!("listing {}", target.display()))?;
             super::print(&list, json)?;
+        }
+        EpisodesCommand::Operator { file, json } => {
+            let frames = asa_recorder::human::operator_frames(&file, Default::default())
+                .with_context(|| format!("reading {}", file.display()))?;
+            if json {
+                println!("{}", serde_json::to_string(&frames)?);
+            } else {
+                println!(
+                    "{}: {} operator frames, {} kept, {} dropped",
+                    file.display(),
+                    frames.frames.len(),
+                    frames.kept,
+                    frames.dropped
+                );
+                let mut why: std::collections::BTreeMap<&str, usize> = Default::default();
+                for f in &frames.frames {
+                    if let Some(d) = &f.dropped {
+                        *why.entry(d.as_str()).or_default() += 1;
+                    }
+                }
+                for (reason, n) in why {
+                    println!("  dropped {n}: {reason}");
+                }
+                if let Some(r) = &frames.stop_reason {
+                    println!("  the file ends early: {r}");
+                }
+            }
         }
         EpisodesCommand::Inspect { file, json } => {
             let info = asa_recorder::inspect(&file).with_context(|| format!("inspecting {}", file.display()))?;
