@@ -55,6 +55,9 @@ fn isometry(p: &Pose) -> Option<Isometry3<f64>> {
         .then(|| Isometry3::from_parts(Translation3::new(t.x, t.y, t.z), UnitQuaternion::from_quaternion(q)))
 }
 
+/// A recorded hand at its capture time: its wrist pose and joints, `None` when unusable.
+type HandSample = (u64, Option<(Isometry3<f64>, HandJoints)>);
+
 /// A recorded hand: its wrist pose and joints (25 WebXR joints → the 21 of the action space).
 fn hand(a: &PoseArray) -> Option<(Isometry3<f64>, HandJoints)> {
     if a.poses.len() != WEBXR_JOINTS {
@@ -72,7 +75,7 @@ pub fn operator_frames(path: &Path, aperture: ApertureParams) -> Result<HumanFra
     let mut channels: BTreeMap<u16, Topic> = BTreeMap::new();
     // (capture time, value) per stream, in file order.
     let mut heads: Vec<(u64, Isometry3<f64>)> = Vec::new();
-    let mut hands: [Vec<(u64, Option<(Isometry3<f64>, HandJoints)>)>; 2] = [Vec::new(), Vec::new()];
+    let mut hands: [Vec<HandSample>; 2] = [Vec::new(), Vec::new()];
     let end = scan(path, |record| {
         match record {
             Record::Channel(c) => {
@@ -106,7 +109,7 @@ pub fn operator_frames(path: &Path, aperture: ApertureParams) -> Result<HumanFra
         return Ok(HumanFrames { frames: Vec::new(), kept: 0, dropped: 0, stop_reason: end.stop_reason });
     };
     let episode = HumanEpisode::starting_at(&first.1, SourceFrames::webxr(), aperture);
-    let newest = |s: &[(u64, Option<(Isometry3<f64>, HandJoints)>)], t: u64| {
+    let newest = |s: &[HandSample], t: u64| {
         let i = s.partition_point(|h| h.0 <= t);
         i.checked_sub(1).filter(|&i| t - s[i].0 <= MAX_HAND_AGE_NS).and_then(|i| s[i].1)
     };
