@@ -15,6 +15,7 @@ pub mod bench;
 mod chunk;
 mod encode;
 mod error;
+pub mod frames;
 pub mod human;
 pub mod index;
 pub mod inspect;

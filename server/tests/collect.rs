@@ -68,4 +68,28 @@ fn a_collected_episode_is_recorded_like_a_teleop_one() {
     let fps = rate("/head_camera/image/compressed");
     assert!((4.5..=5.5).contains(&fps), "head camera at {fps:.2} fps for 5");
     assert_eq!(info["dropped"], 0);
+
+    // The same file as training frames: on the 30 Hz grid, the first state at B's origin,
+    // each action the next state, labels on the last 90 frames of each sub-task.
+    let catalog = asa_robot::tasks::TaskCatalog::builtin().expect("catalog");
+    let subtasks = &catalog.task("croissant_search").expect("task").subtasks;
+    let ep = asa_recorder::frames::training_frames(std::path::Path::new(file), subtasks, &Default::default())
+        .expect("training frames");
+    let f = &ep.frames;
+    assert!((f.len() as f64 / 30.0 - duration).abs() < 0.2, "{} frames for {duration:.2} s", f.len());
+    for (i, fr) in f.iter().enumerate() {
+        assert_eq!(fr.frame_index, i);
+        assert!((fr.timestamp - i as f64 / 30.0).abs() < 1e-12);
+        assert!((fr.time_ns - f[0].time_ns) as i64 - (i as f64 * 1e9 / 30.0).round() as i64 == 0, "grid time {i}");
+        let cam = fr.head_camera.expect("a camera frame at every grid time");
+        assert!(cam.capture_ns <= fr.time_ns && fr.time_ns - cam.capture_ns <= 200_000_000, "frame {i}: {cam:?}");
+        assert_eq!(fr.action, f[(i + 1).min(f.len() - 1)].state);
+        assert_eq!(fr.instruction, subtasks[fr.subtask_index]);
+    }
+    assert!(f[0].state[0..3].iter().all(|x| x.abs() < 1e-6), "the viewpoint starts at B's origin");
+    let marks: Vec<u64> = marks.iter().filter_map(|m| m.as_u64()).collect();
+    let before_first = f.iter().filter(|fr| fr.time_ns < marks[0]).count();
+    let labelled_first = f.iter().filter(|fr| fr.time_ns < marks[0] && fr.cognitive_label == 1.0).count();
+    assert_eq!(labelled_first, before_first.min(90), "the first sub-task's last 90 frames");
+    assert!(f.iter().any(|fr| fr.subtask_index == 1 && fr.cognitive_label == 0.0), "the second starts unlabelled");
 }

@@ -1,0 +1,337 @@
+//! Training frames: an episode resampled onto a fixed grid (default 30 Hz) by the streams' own
+//! capture times, in the paper's 29-D action space, with cognitive labels and the sub-task
+//! instruction per frame — what a dataset export writes, one row per frame.
+//!
+//! - The grid starts where the robot's state streams (`/joint_states`, `/odom`, `/tf`) all
+//!   have a sample and ends where one of them stops; no timestamp is made up: grid time k is
+//!   t0 + k/fps, and each stream is interpolated between its samples around it (positions
+//!   linearly, rotations by SLERP, angles the short way round).
+//! - The camera at a grid time is the newest frame captured at or before it.
+//! - `observation.state` is the sample's point in the action space; `action` is the next
+//!   frame's state (where the robot went), the last frame's its own.
+//! - Sub-task boundaries are the recorded marks and the end event: with N sub-tasks an episode
+//!   has N − 1 marks (the last sub-task ends with the episode) or N (the last mark ends it).
+//!   The final [`FrameOptions::label_frames`] frames of each sub-task get cognitive label 1.
+//!   Marks that do not fit (count, order, outside the episode) make the episode an error,
+//!   never a guess.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use asa_robot::action_space::{ACTION_DIM, RobotEpisode, RobotSample};
+use asa_robot::control::chassis::PlanarPose;
+use asa_robot::monte02::JOINT_NAMES;
+use asa_robot::msg::{self, JointState, Odometry, TfMessage};
+use asa_robot::robot::NUM_JOINTS;
+use mcap::records::Record;
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
+use serde::Serialize;
+
+use crate::metadata::{EpisodeMetadata, METADATA_NAME};
+use crate::scan::{Flow, scan};
+use crate::topics::Topic;
+
+/// How frames are made. Defaults: 30 Hz and the paper's 90-frame completion window.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameOptions {
+    pub fps: f64,
+    /// Frames at the end of each sub-task labelled 1 (90 for robot data at 30 Hz, 30 for
+    /// 10 Hz human data).
+    pub label_frames: usize,
+}
+
+impl Default for FrameOptions {
+    fn default() -> Self {
+        Self { fps: 30.0, label_frames: 90 }
+    }
+}
+
+/// Why an episode gives no frames.
+#[derive(Debug, thiserror::Error)]
+pub enum FramesError {
+    #[error(transparent)]
+    Recorder(#[from] crate::RecorderError),
+    #[error("{0}: not an ASA episode (no episode metadata)")]
+    NotAnEpisode(PathBuf),
+    #[error("{path}: no {topic} samples to build frames from")]
+    NoSamples { path: PathBuf, topic: &'static str },
+    #[error("{path}: the sub-task marks do not fit the task: {why}")]
+    MarksDoNotFit { path: PathBuf, why: String },
+    #[error("frame rate must be positive, not {0}")]
+    BadRate(f64),
+}
+
+/// A camera frame a training frame shows: where it is in the episode file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct CameraRef {
+    /// Index of the frame among the topic's messages, in file order.
+    pub index: usize,
+    /// Its capture time (Unix ns).
+    pub capture_ns: u64,
+}
+
+/// One row of a training set.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TrainingFrame {
+    pub frame_index: usize,
+    /// Seconds since the episode's first frame: exactly frame_index / fps.
+    pub timestamp: f64,
+    /// The grid time (Unix ns).
+    pub time_ns: u64,
+    pub state: [f64; ACTION_DIM],
+    pub action: [f64; ACTION_DIM],
+    /// Joint positions in `JOINT_NAMES` order (grippers as widths, m).
+    pub joints: [f64; NUM_JOINTS],
+    pub cognitive_label: f32,
+    pub subtask_index: usize,
+    /// The current sub-task instruction: the frame's task for a trainer.
+    pub instruction: String,
+    pub head_camera: Option<CameraRef>,
+}
+
+/// An episode's frames, and what they came from.
+#[derive(Debug, Clone, Serialize)]
+pub struct EpisodeFrames {
+    pub source: PathBuf,
+    pub metadata: EpisodeMetadata,
+    pub fps: f64,
+    pub frames: Vec<TrainingFrame>,
+    /// Why the file's scan stopped early (a damaged or partial file exports what it holds).
+    pub stop_reason: Option<String>,
+}
+
+#[derive(Clone, Copy)]
+struct Sample<T> {
+    t: u64,
+    v: T,
+}
+
+/// The value of a stream at `t` from its samples sorted by time: interpolated between the two
+/// around it, held at the ends.
+fn at<T: Copy>(s: &[Sample<T>], t: u64, lerp: impl Fn(&T, &T, f64) -> T) -> Option<T> {
+    let i = s.partition_point(|x| x.t <= t);
+    match (i.checked_sub(1).map(|j| &s[j]), s.get(i)) {
+        (Some(a), Some(b)) if b.t > a.t => Some(lerp(&a.v, &b.v, (t - a.t) as f64 / (b.t - a.t) as f64)),
+        (Some(a), _) => Some(a.v),
+        (None, Some(b)) => Some(b.v),
+        (None, None) => None,
+    }
+}
+
+fn lerp_angle(a: f64, b: f64, s: f64) -> f64 {
+    a + asa_robot::se3::wrap_angle(b - a) * s
+}
+
+fn lerp_pose(a: &Isometry3<f64>, b: &Isometry3<f64>, s: f64) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::from(a.translation.vector.lerp(&b.translation.vector, s)),
+        a.rotation.slerp(&b.rotation, s),
+    )
+}
+
+fn iso(t: &msg::Transform) -> Isometry3<f64> {
+    let q = &t.rotation;
+    Isometry3::from_parts(
+        Translation3::new(t.translation.x, t.translation.y, t.translation.z),
+        UnitQuaternion::from_quaternion(Quaternion::new(q.w, q.x, q.y, q.z)),
+    )
+}
+
+/// The boundaries (Unix ns) ending each of `n` sub-tasks, from the marks and the end.
+fn boundaries(marks: &[u64], start: u64, end: u64, n: usize) -> Result<Vec<u64>, String> {
+    if n == 0 {
+        return Err("the task has no sub-tasks".into());
+    }
+    if let Some(w) = marks.windows(2).find(|w| w[1] <= w[0]) {
+        return Err(format!("marks out of order ({} then {})", w[0], w[1]));
+    }
+    if let Some(m) = marks.iter().find(|&&m| m < start || m > end) {
+        return Err(format!("a mark at {m} lies outside the episode ({start}..{end})"));
+    }
+    match marks.len() {
+        k if k + 1 == n => Ok(marks.iter().copied().chain([end]).collect()),
+        k if k == n => Ok(marks.to_vec()),
+        k => Err(format!("{k} marks for {n} sub-tasks (expected {} or {n})", n - 1)),
+    }
+}
+
+/// The training frames of the episode at `path`, whose task has the sub-task instructions
+/// `subtasks` (from the catalog).
+pub fn training_frames(path: &Path, subtasks: &[String], opts: &FrameOptions) -> Result<EpisodeFrames, FramesError> {
+    if !(opts.fps.is_finite() && opts.fps > 0.0) {
+        return Err(FramesError::BadRate(opts.fps));
+    }
+    let mut channels: BTreeMap<u16, Topic> = BTreeMap::new();
+    let mut joints: Vec<Sample<[f64; NUM_JOINTS]>> = Vec::new();
+    let mut odom: Vec<Sample<PlanarPose>> = Vec::new();
+    let mut tcps: Vec<Sample<[Isometry3<f64>; 2]>> = Vec::new();
+    let mut camera: Vec<u64> = Vec::new();
+    let mut meta: Option<EpisodeMetadata> = None;
+    let index: BTreeMap<&str, usize> = JOINT_NAMES.iter().enumerate().map(|(i, n)| (*n, i)).collect();
+    let end = scan(path, |record| {
+        match record {
+            Record::Channel(c) => {
+                if let Some(t) = Topic::from_name(&c.topic) {
+                    channels.insert(c.id, t);
+                }
+            }
+            Record::Metadata(m) if m.name == METADATA_NAME => {
+                if let Ok(parsed) = EpisodeMetadata::from_record(&m) {
+                    meta = Some(parsed);
+                }
+            }
+            Record::Message { header, data } => {
+                let t = header.publish_time;
+                match channels.get(&header.channel_id) {
+                    Some(Topic::JointStates) => {
+                        if let Ok(js) = msg::decode::<JointState>(&data) {
+                            let mut q = [0.0; NUM_JOINTS];
+                            for (name, p) in js.name.iter().zip(&js.position) {
+                                if let Some(&i) = index.get(name.as_str()) {
+                                    q[i] = *p;
+                                }
+                            }
+                            joints.push(Sample { t, v: q });
+                        }
+                    }
+                    Some(Topic::Odom) => {
+                        if let Ok(o) = msg::decode::<Odometry>(&data) {
+                            let p = &o.pose.pose;
+                            let q = &p.orientation;
+                            let yaw = (2.0 * (q.w * q.z + q.x * q.y)).atan2(1.0 - 2.0 * (q.y * q.y + q.z * q.z));
+                            odom.push(Sample { t, v: PlanarPose { x: p.position.x, y: p.position.y, theta: yaw } });
+                        }
+                    }
+                    Some(Topic::Tf) => {
+                        if let Ok(tf) = msg::decode::<TfMessage>(&data) {
+                            let find = |child: &str| tf.transforms.iter().find(|x| x.child_frame_id == child);
+                            if let (Some(l), Some(r)) = (find("link_l_tcp"), find("link_r_tcp")) {
+                                tcps.push(Sample { t, v: [iso(&l.transform), iso(&r.transform)] });
+                            }
+                        }
+                    }
+                    Some(Topic::HeadCamera) => camera.push(t),
+                    _ => {}
+                }
+            }
+            _ => {}
+        }
+        Ok(Flow::Continue)
+    })?;
+    let meta = meta.ok_or_else(|| FramesError::NotAnEpisode(path.to_path_buf()))?;
+    let no = |topic| FramesError::NoSamples { path: path.to_path_buf(), topic };
+    for (s, topic) in [(joints.len(), "/joint_states"), (odom.len(), "/odom"), (tcps.len(), "/tf")] {
+        if s == 0 {
+            return Err(no(topic));
+        }
+    }
+    joints.sort_by_key(|s| s.t);
+    odom.sort_by_key(|s| s.t);
+    tcps.sort_by_key(|s| s.t);
+    // Camera frames keep their file index; the search below needs them by time.
+    let mut cam: Vec<(u64, usize)> = camera.iter().enumerate().map(|(i, &t)| (t, i)).collect();
+    cam.sort();
+
+    let t0 = joints[0].t.max(odom[0].t).max(tcps[0].t);
+    let t_last = joints[joints.len() - 1].t.min(odom[odom.len() - 1].t).min(tcps[tcps.len() - 1].t);
+    let period_ns = 1e9 / opts.fps;
+    let count = if t_last >= t0 { ((t_last - t0) as f64 / period_ns).floor() as usize + 1 } else { 0 };
+    let start = meta.timestamps.start_ns.unwrap_or(t0);
+    let episode_end = meta.timestamps.end_ns.unwrap_or(t_last).max(start);
+    let bounds = boundaries(&meta.timestamps.marks_ns, start, episode_end, subtasks.len())
+        .map_err(|why| FramesError::MarksDoNotFit { path: path.to_path_buf(), why })?;
+
+    let sample = |t: u64| -> Option<(RobotSample, [f64; NUM_JOINTS])> {
+        let q = at(&joints, t, |a, b, s| std::array::from_fn(|i| a[i] + (b[i] - a[i]) * s))?;
+        let c = at(&odom, t, |a, b, s| PlanarPose {
+            x: a.x + (b.x - a.x) * s,
+            y: a.y + (b.y - a.y) * s,
+            theta: lerp_angle(a.theta, b.theta, s),
+        })?;
+        let tcp = at(&tcps, t, |a, b, s| [lerp_pose(&a[0], &b[0], s), lerp_pose(&a[1], &b[1], s)])?;
+        let idx = |n: &str| index.get(n).copied().unwrap_or(0);
+        Some((
+            RobotSample {
+                chassis: c,
+                head_yaw: q[idx("joint_h1_head_yaw")],
+                head_pitch: q[idx("joint_h2_head_pitch")],
+                tcp_in_chassis: tcp,
+                gripper_widths: [q[idx("joint_l_gripper")], q[idx("joint_r_gripper")]],
+            },
+            q,
+        ))
+    };
+    let times: Vec<u64> = (0..count).map(|k| t0 + (k as f64 * period_ns).round() as u64).collect();
+    let samples: Vec<(RobotSample, [f64; NUM_JOINTS])> = times.iter().filter_map(|&t| sample(t)).collect();
+    let Some(first) = samples.first() else { return Err(no("/joint_states")) };
+    let episode = RobotEpisode::from_first(&first.0);
+    let states: Vec<[f64; ACTION_DIM]> = samples.iter().map(|(s, _)| episode.action(s).0).collect();
+
+    // Each frame's sub-task, and its index from that sub-task's end.
+    let subtask_of = |t: u64| bounds.iter().position(|&b| t < b).unwrap_or(bounds.len() - 1);
+    let subtask: Vec<usize> = times.iter().map(|&t| subtask_of(t)).collect();
+    let mut label = vec![0.0f32; times.len()];
+    for k in 0..bounds.len() {
+        let members: Vec<usize> = (0..times.len()).filter(|&i| subtask[i] == k && times[i] < bounds[k]).collect();
+        for &i in members.iter().rev().take(opts.label_frames) {
+            label[i] = 1.0;
+        }
+    }
+    // After the last boundary the task is complete.
+    for (i, &t) in times.iter().enumerate() {
+        if t >= bounds[bounds.len() - 1] {
+            label[i] = 1.0;
+        }
+    }
+    let frames = (0..states.len())
+        .map(|i| {
+            let t = times[i];
+            let j = cam.partition_point(|c| c.0 <= t);
+            TrainingFrame {
+                frame_index: i,
+                timestamp: i as f64 / opts.fps,
+                time_ns: t,
+                state: states[i],
+                action: states[(i + 1).min(states.len() - 1)],
+                joints: samples[i].1,
+                cognitive_label: label[i],
+                subtask_index: subtask[i],
+                instruction: subtasks.get(subtask[i]).cloned().unwrap_or_default(),
+                head_camera: j.checked_sub(1).map(|j| CameraRef { index: cam[j].1, capture_ns: cam[j].0 }),
+            }
+        })
+        .collect();
+    Ok(EpisodeFrames {
+        source: path.to_path_buf(),
+        metadata: meta,
+        fps: opts.fps,
+        frames,
+        stop_reason: end.stop_reason,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn boundaries_follow_the_marks_and_the_end() {
+        assert_eq!(boundaries(&[50], 0, 100, 2), Ok(vec![50, 100]), "N − 1 marks: the end closes the last");
+        assert_eq!(boundaries(&[40, 90], 0, 100, 2), Ok(vec![40, 90]), "N marks");
+        assert!(boundaries(&[], 0, 100, 2).unwrap_err().contains("0 marks for 2 sub-tasks"));
+        assert!(boundaries(&[60, 50], 0, 100, 3).unwrap_err().contains("out of order"));
+        assert!(boundaries(&[150], 0, 100, 2).unwrap_err().contains("outside"));
+        assert_eq!(boundaries(&[], 0, 100, 1), Ok(vec![100]));
+    }
+
+    #[test]
+    fn streams_interpolate_between_their_samples() {
+        let s = [Sample { t: 10, v: 1.0 }, Sample { t: 20, v: 3.0 }];
+        let l = |a: &f64, b: &f64, u: f64| a + (b - a) * u;
+        assert_eq!(at(&s, 15, l), Some(2.0));
+        assert_eq!(at(&s, 5, l), Some(1.0), "held before the first");
+        assert_eq!(at(&s, 25, l), Some(3.0), "held after the last");
+        assert_eq!(at(&s, 20, l), Some(3.0));
+        assert!((lerp_angle(3.0, -3.0, 0.5) - std::f64::consts::PI).abs() < 0.15, "the short way round");
+    }
+}
