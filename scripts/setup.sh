@@ -3,7 +3,8 @@
 #
 # Every step checks first and returns at once when its part is present, so
 # `make run` / `make test` stay fast after the first time. Parts:
-#   apt       system libraries (Mesa lavapipe for wgpu) and curl for the server tests
+#   apt       system libraries (Mesa lavapipe for wgpu), curl for the server tests, ffmpeg for
+#             `asa export`, Chromium for the browser tests
 #   mujoco    libmujoco.so from the PyPI `mujoco` wheel, at the version mujoco-rs binds
 #   npm       client_web's packages, from its committed lockfile
 #   venv      a Python virtual environment for interop tests (requirements-interop.txt)
@@ -22,6 +23,7 @@ APT_PACKAGES=(
   libegl1 libegl-mesa0 libgl1-mesa-dri    # wgpu's GL fallback
   curl                                    # TLS checks of `asa serve` in the tests
   chromium                                # the browser tests (driven by playwright-core)
+  ffmpeg                                  # `asa export`'s video encoder (H.264 through libx264)
 )
 
 step_apt() {

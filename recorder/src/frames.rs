@@ -6,7 +6,8 @@
 //!   have a sample and ends where one of them stops; no timestamp is made up: grid time k is
 //!   t0 + k/fps, and each stream is interpolated between its samples around it (positions
 //!   linearly, rotations by SLERP, angles the short way round).
-//! - The camera at a grid time is the newest frame captured at or before it.
+//! - The camera at a grid time is the newest frame captured at or before it; the grid starts
+//!   no earlier than the first camera frame.
 //! - `observation.state` is the sample's point in the action space; `action` is the next
 //!   frame's state (where the robot went), the last frame's its own.
 //! - Sub-task boundaries are the recorded marks and the end event: with N sub-tasks an episode
@@ -232,7 +233,9 @@ pub fn training_frames(path: &Path, subtasks: &[String], opts: &FrameOptions) ->
     let mut cam: Vec<(u64, usize)> = camera.iter().enumerate().map(|(i, &t)| (t, i)).collect();
     cam.sort();
 
-    let t0 = joints[0].t.max(odom[0].t).max(tcps[0].t);
+    // Where the episode has a head camera, the grid starts with its first frame: every frame
+    // then shows one.
+    let t0 = joints[0].t.max(odom[0].t).max(tcps[0].t).max(cam.first().map_or(0, |c| c.0));
     let t_last = joints[joints.len() - 1].t.min(odom[odom.len() - 1].t).min(tcps[tcps.len() - 1].t);
     let period_ns = 1e9 / opts.fps;
     let count = if t_last >= t0 { ((t_last - t0) as f64 / period_ns).floor() as usize + 1 } else { 0 };

@@ -32,8 +32,9 @@ pub enum Command {
     Episodes(cmd::episodes::EpisodesCommand),
     /// Replay a recorded episode into the sim, a robot, or the browser.
     Replay(PassArgs),
-    /// Convert episodes to the 29-D egocentric action space and export a LeRobot dataset.
-    Export(PassArgs),
+    /// Export episodes as a LeRobot v3.0 dataset in the paper's 29-D egocentric action space
+    /// (parquet frames, H.264 head-camera video, LeRobot's metadata); reruns append.
+    Export(cmd::export::ExportArgs),
     /// Record synthetic demonstrations: the task's scripted expert drives the twin faster than
     /// real time, recorded as blind-protocol episodes exactly like teleop ones.
     Collect(cmd::collect::CollectArgs),
@@ -185,7 +186,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Sim(args) => cmd::sim::run(&args),
         Command::Episodes(c) => cmd::episodes::run(c),
         Command::Replay(_) => Ok(not_built("asa replay")),
-        Command::Export(_) => Ok(not_built("asa export")),
+        Command::Export(e) => cmd::export::run(&e),
         Command::Collect(c) => cmd::collect::run(&c),
         Command::Eval(e) => cmd::eval::run(&e),
         Command::Bench(b) => cmd::bench::run(&b),

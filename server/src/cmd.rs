@@ -5,6 +5,7 @@ pub mod bench_teleop;
 pub mod collect;
 pub mod episodes;
 pub mod eval;
+pub mod export;
 pub mod sim;
 pub mod tasks;
 

@@ -1,0 +1,92 @@
+//! `asa collect` → `asa export --format lerobot`, checked with third-party readers only
+//! (`tests/python/check_lerobot.py`: pyarrow, PyAV, the 29-D state recomputed in numpy from
+//! the source MCAPs); a rerun adds nothing; a folder that holds something else and a file that
+//! is no episode are clear errors that write nothing.
+
+use std::process::Command;
+
+fn asa(args: &[&str]) -> std::process::Output {
+    let runtime = std::env::temp_dir().join(format!("asa-runtime-{}", std::process::id()));
+    let _ = std::fs::create_dir_all(&runtime);
+    Command::new(env!("CARGO_BIN_EXE_asa")).args(args).env("XDG_RUNTIME_DIR", runtime).output().expect("run asa")
+}
+
+fn ok(out: &std::process::Output, what: &str) -> serde_json::Value {
+    assert!(out.status.success(), "{what} failed: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout)
+        .unwrap_or_else(|e| panic!("{what}: {e}: {}", String::from_utf8_lossy(&out.stdout)))
+}
+
+#[test]
+fn collected_episodes_of_two_tasks_export_to_a_dataset_third_party_readers_accept() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let data = dir.path().join("data");
+    let data_s = data.to_str().expect("utf-8");
+    for (task, config) in [("croissant_search", "left"), ("cylinder_hunt", "right")] {
+        ok(
+            &asa(&[
+                "collect",
+                "--task",
+                task,
+                "--configs",
+                config,
+                "--episodes",
+                "1",
+                "--data",
+                data_s,
+                "--seed",
+                "3",
+                "--camera-fps",
+                "5",
+                "--json",
+            ]),
+            task,
+        );
+    }
+    let out = dir.path().join("dataset");
+    let out_s = out.to_str().expect("utf-8");
+    // Failures too, so both collected episodes are in whatever the experts achieved.
+    let first =
+        ok(&asa(&["export", "--data", data_s, "--out", out_s, "--outcomes", "success,failure", "--json"]), "export");
+    assert_eq!(first["episodes_added"], 2, "{first}");
+    let check = asa_tests::interop_python()
+        .arg(asa_tests::repo_root().join("tests/python/check_lerobot.py"))
+        .arg(&out)
+        .output()
+        .expect("run python");
+    assert!(
+        check.status.success(),
+        "the dataset fails the third-party check: {}",
+        String::from_utf8_lossy(&check.stderr)
+    );
+    let summary: serde_json::Value = serde_json::from_slice(&check.stdout).expect("json");
+    assert_eq!(summary["episodes"], 2);
+    assert_eq!(summary["frames"], first["frames_added"]);
+    assert_eq!(summary["video_frames"], first["frames_added"]);
+    eprintln!("dataset: {summary}");
+
+    // A rerun appends nothing it already has.
+    let again =
+        ok(&asa(&["export", "--data", data_s, "--out", out_s, "--outcomes", "success,failure", "--json"]), "rerun");
+    assert_eq!((again["episodes_added"].as_u64(), again["already_exported"].as_u64()), (Some(0), Some(2)), "{again}");
+    assert_eq!(again["frames_total"], first["frames_added"]);
+
+    // Another dataset's folder, and a file that is no episode: errors, nothing written.
+    let foreign = dir.path().join("foreign");
+    std::fs::create_dir_all(foreign.join("meta")).expect("mkdir");
+    std::fs::write(foreign.join("meta/info.json"), "{}").expect("write");
+    let refused = asa(&["export", "--data", data_s, "--out", foreign.to_str().expect("utf-8")]);
+    assert!(!refused.status.success());
+    assert!(
+        String::from_utf8_lossy(&refused.stderr).contains("not an ASA export"),
+        "{}",
+        String::from_utf8_lossy(&refused.stderr)
+    );
+    assert_eq!(std::fs::read_dir(foreign.join("meta")).expect("ls").count(), 1, "nothing written into it");
+    let junk = dir.path().join("junk.mcap");
+    std::fs::write(&junk, b"not an mcap file at all").expect("write");
+    let fresh = dir.path().join("fresh");
+    let refused = asa(&["export", "--out", fresh.to_str().expect("utf-8"), junk.to_str().expect("utf-8")]);
+    assert!(!refused.status.success());
+    assert!(!fresh.exists(), "nothing written for a bad input");
+}

@@ -1,0 +1,261 @@
+"""Checks an `asa export --format lerobot` dataset with third-party readers only.
+
+pyarrow reads the parquet files, PyAV the video, `mcap-ros2-support` the source episodes. The
+29-D state is recomputed here from each source MCAP, independently of ASA's Rust code, from
+the paper's equations: the grid t_k = t_0 + k/fps, each stream interpolated at t_k (positions
+linearly, rotations by SLERP, yaw the short way round), the episode base frame
+T_B^O = T_C^O(0)·[I | (0, 0, z_fixed)], the composite viewpoint Rz(ψ_C + ψ_H)·Ry(θ_H) at
+(x_C, y_C, z_fixed), the TCPs T_B^O⁻¹·T_C^O·T_i^C·T_{TCP→L}, 6D = R's first two columns, grips
+= width / w_max. Cognitive labels are recomputed from the recorded marks.
+
+Prints a JSON summary; exits non-zero with the first mismatch.
+Usage: check_lerobot.py DATASET_DIR
+"""
+
+import json
+import sys
+from pathlib import Path
+
+import av
+import numpy as np
+import pyarrow.parquet as pq
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+Z_FIXED = 0.40 + 1.05 + 0.10  # waist + neck + head pitch offset of Monte02
+W_MAX = 0.1
+R_TCP_TO_L = np.array([[0.0, 0.0, -1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]])
+TOL = 1e-6
+CATALOG = {t["name"]: t["subtasks"]
+           for t in json.loads((Path(__file__).resolve().parents[2] / "assets/tasks/catalog.json").read_text())["tasks"]}
+
+
+def fail(msg):
+    sys.exit(f"check_lerobot: {msg}")
+
+
+def rz(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def ry(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def quat_to_matrix(q):  # (x, y, z, w)
+    x, y, z, w = q / np.linalg.norm(q)
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def slerp(q0, q1, s):
+    q0, q1 = q0 / np.linalg.norm(q0), q1 / np.linalg.norm(q1)
+    d = float(np.dot(q0, q1))
+    if d < 0:
+        q1, d = -q1, -d
+    if d > 0.9995:
+        q = q0 + s * (q1 - q0)
+        return q / np.linalg.norm(q)
+    th = np.arccos(d)
+    return (np.sin((1 - s) * th) * q0 + np.sin(s * th) * q1) / np.sin(th)
+
+
+def wrap(a):
+    return (a + np.pi) % (2 * np.pi) - np.pi
+
+
+def bracket(times, t):
+    i = np.searchsorted(times, t, side="right")
+    if i == 0:
+        return 0, 0, 0.0
+    if i >= len(times):
+        return len(times) - 1, len(times) - 1, 0.0
+    a, b = i - 1, i
+    return a, b, (t - times[a]) / (times[b] - times[a]) if times[b] > times[a] else 0.0
+
+
+def read_streams(path):
+    joints, odom, tcps = [], [], []
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for _s, channel, message, m in reader.iter_decoded_messages(log_time_order=False):
+            t = message.publish_time
+            if channel.topic == "/joint_states":
+                joints.append((t, dict(zip(m.name, m.position))))
+            elif channel.topic == "/odom":
+                p, q = m.pose.pose.position, m.pose.pose.orientation
+                yaw = np.arctan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+                odom.append((t, np.array([p.x, p.y]), yaw))
+            elif channel.topic == "/tf":
+                tf = {x.child_frame_id: x.transform for x in m.transforms}
+                if "link_l_tcp" in tf and "link_r_tcp" in tf:
+                    def pose(x):
+                        return (np.array([x.translation.x, x.translation.y, x.translation.z]),
+                                np.array([x.rotation.x, x.rotation.y, x.rotation.z, x.rotation.w]))
+                    tcps.append((t, pose(tf["link_l_tcp"]), pose(tf["link_r_tcp"])))
+    for s in (joints, odom, tcps):
+        s.sort(key=lambda x: x[0])
+    return joints, odom, tcps
+
+
+def sample(streams, t):
+    joints, odom, tcps = streams
+    jt = np.array([x[0] for x in joints], dtype=np.float64)
+    a, b, s = bracket(jt, t)
+    q = {k: joints[a][1][k] + (joints[b][1][k] - joints[a][1][k]) * s for k in joints[a][1]}
+    ot = np.array([x[0] for x in odom], dtype=np.float64)
+    a, b, s = bracket(ot, t)
+    xy = odom[a][1] + (odom[b][1] - odom[a][1]) * s
+    yaw = odom[a][2] + wrap(odom[b][2] - odom[a][2]) * s
+    tt = np.array([x[0] for x in tcps], dtype=np.float64)
+    a, b, s = bracket(tt, t)
+    hands = []
+    for side in (1, 2):
+        (pa, qa), (pb, qb) = tcps[a][side], tcps[b][side]
+        hands.append((pa + (pb - pa) * s, quat_to_matrix(slerp(qa, qb, s))))
+    return q, xy, yaw, hands
+
+
+def planar(xy, yaw, z=0.0):
+    t = np.eye(4)
+    t[:3, :3] = rz(yaw)
+    t[:3, 3] = [xy[0], xy[1], z]
+    return t
+
+
+def block(t):
+    return list(t[:3, 3]) + list(t[:3, 0]) + list(t[:3, 1])
+
+
+def state_of(base_inv, s):
+    q, xy, yaw, hands = s
+    view = np.eye(4)
+    view[:3, :3] = rz(yaw + q["joint_h1_head_yaw"]) @ ry(q["joint_h2_head_pitch"])
+    view[:3, 3] = [xy[0], xy[1], Z_FIXED]
+    out = block(base_inv @ view)
+    chassis = planar(xy, yaw)
+    for p, r in hands:
+        tcp = np.eye(4)
+        tcp[:3, :3] = r @ R_TCP_TO_L
+        tcp[:3, 3] = p
+        out += block(base_inv @ chassis @ tcp)
+    out += [min(max(q["joint_l_gripper"] / W_MAX, 0.0), 1.0), min(max(q["joint_r_gripper"] / W_MAX, 0.0), 1.0)]
+    return np.array(out)
+
+
+def marks_of(path):
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        meta = None
+        for m in reader.iter_metadata():
+            if m.name == "asa_episode":
+                meta = json.loads(m.metadata["json"])
+    return meta
+
+
+def main(root):
+    root = Path(root)
+    info = json.loads((root / "meta/info.json").read_text())
+    if info["codebase_version"] != "v3.0":
+        fail(f"codebase_version {info['codebase_version']}")
+    fps = info["fps"]
+    feats = info["features"]
+    for k, dtype, shape in [("observation.images.head", "video", None), ("observation.state", "float32", [29]),
+                            ("action", "float32", [29]), ("cognitive_label", "float32", [1]),
+                            ("timestamp", "float32", [1]), ("frame_index", "int64", [1]), ("episode_index", "int64", [1]),
+                            ("index", "int64", [1]), ("task_index", "int64", [1])]:
+        if feats.get(k, {}).get("dtype") != dtype or (shape and feats[k]["shape"] != shape):
+            fail(f"feature {k}: {feats.get(k)}")
+    if len(feats["action"]["names"]) != 29 or feats["observation.images.head"]["names"] != ["height", "width", "channel"]:
+        fail("feature names")
+    data = pq.read_table(sorted(root.glob("data/*/*.parquet")))
+    episodes = pq.read_table(sorted(root.glob("meta/episodes/*/*.parquet"))).to_pylist()
+    tasks = pq.read_table(root / "meta/tasks.parquet")
+    if b"pandas" not in (tasks.schema.metadata or {}):
+        fail("tasks.parquet lacks the pandas index metadata")
+    task_names = tasks.column("task").to_pylist()
+    if tasks.column("task_index").to_pylist() != list(range(len(task_names))):
+        fail("task_index is not the row order")
+    schema = data.schema
+    if str(schema.field("observation.state").type) != "fixed_size_list<item: float>[29]":
+        fail(f"observation.state is {schema.field('observation.state').type}")
+    if str(schema.field("cognitive_label").type) != "float":
+        fail(f"cognitive_label is {schema.field('cognitive_label').type}")
+    if data.num_rows != info["total_frames"] or len(episodes) != info["total_episodes"] or len(task_names) != info["total_tasks"]:
+        fail("totals do not match the files")
+    rows = data.to_pydict()
+    if rows["index"] != list(range(data.num_rows)):
+        fail("index is not the global row number")
+    sources = json.loads((root / "meta/asa_sources.json").read_text())["episodes"]
+    worst = 0.0
+    video_frames = 0
+    for ep in episodes:
+        e = ep["episode_index"]
+        lo, hi = ep["dataset_from_index"], ep["dataset_to_index"]
+        if hi - lo != ep["length"]:
+            fail(f"episode {e}: length")
+        fi = rows["frame_index"][lo:hi]
+        if fi != list(range(ep["length"])) or set(rows["episode_index"][lo:hi]) != {e}:
+            fail(f"episode {e}: frame or episode indexes")
+        ts = np.array(rows["timestamp"][lo:hi], dtype=np.float32)
+        if not np.array_equal(ts, (np.arange(ep["length"]) / fps).astype(np.float32)):
+            fail(f"episode {e}: timestamps off the {fps} Hz grid")
+        src = sources[e]
+        streams = read_streams(src["source"])
+        t0 = src["first_time_ns"]
+        grid = [t0 + round(k * 1e9 / fps) for k in range(ep["length"])]
+        s0 = sample(streams, grid[0])
+        base = planar(s0[1], s0[2], Z_FIXED)
+        base_inv = np.linalg.inv(base)
+        states = np.array([state_of(base_inv, sample(streams, t)) for t in grid])
+        stored = np.array(rows["observation.state"][lo:hi], dtype=np.float64)
+        actions = np.array(rows["action"][lo:hi], dtype=np.float64)
+        err = np.abs(stored - states).max()
+        worst = max(worst, float(err))
+        if err > TOL:
+            k = int(np.abs(stored - states).max(axis=1).argmax())
+            fail(f"episode {e}: state differs by {err:.3g} at frame {k}: {stored[k]} vs {states[k]}")
+        nxt = np.vstack([states[1:], states[-1:]])
+        if np.abs(actions - nxt).max() > TOL:
+            fail(f"episode {e}: action is not the next frame's state")
+        meta = marks_of(src["source"])
+        marks, end = meta["timestamps"]["marks_ns"], meta["timestamps"]["end_ns"]
+        subtasks = CATALOG[meta["task"]]
+        bounds = marks + [end] if len(marks) == len(subtasks) - 1 else marks
+        which = [next((k for k, b in enumerate(bounds) if t < b), len(bounds) - 1) for t in grid]
+        labels = np.zeros(len(grid), dtype=np.float32)
+        for k, b in enumerate(bounds):
+            members = [i for i, t in enumerate(grid) if which[i] == k and t < b]
+            labels[members[-90:]] = 1.0
+        labels[[i for i, t in enumerate(grid) if t >= bounds[-1]]] = 1.0
+        if not np.array_equal(labels, np.array(rows["cognitive_label"][lo:hi], dtype=np.float32)):
+            fail(f"episode {e}: cognitive labels differ from the marks")
+        instructions = [task_names[i] for i in rows["task_index"][lo:hi]]
+        if instructions != [subtasks[k] for k in which]:
+            fail(f"episode {e}: a frame's task is not its sub-task's instruction")
+        v = ep["videos/observation.images.head/from_timestamp"]
+        if abs(v - video_frames / fps) > 1e-9:
+            fail(f"episode {e}: video from_timestamp {v}")
+        video_frames += ep["length"]
+    # The video: every frame there, 224×224, on the grid.
+    with av.open(str(sorted(root.glob("videos/observation.images.head/*/*.mp4"))[0])) as c:
+        stream = c.streams.video[0]
+        pts = [f.pts for f in c.decode(stream)]
+        tb = stream.time_base
+        w, h = stream.codec_context.width, stream.codec_context.height
+    if len(pts) != video_frames:
+        fail(f"video has {len(pts)} frames, the data {video_frames}")
+    off = max(abs(float(p * tb) - i / fps) for i, p in enumerate(pts))
+    if off > 1e-4:
+        fail(f"video frame times off the grid by {off}")
+    print(json.dumps({"episodes": len(episodes), "frames": data.num_rows, "video_frames": len(pts), "size": [w, h],
+                      "tasks": task_names, "max_state_error": worst, "max_video_time_error": off}))
+
+
+if __name__ == "__main__":
+    main(sys.argv[1])
