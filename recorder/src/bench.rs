@@ -143,7 +143,8 @@ fn compression_name(c: Option<mcap::Compression>) -> &'static str {
     }
 }
 
-fn workspace_root() -> PathBuf {
+/// The source tree the benchmarks find their Python peers in (the build's checkout).
+pub fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 

@@ -1,6 +1,7 @@
 //! One module per subcommand that does real work.
 
 pub mod bench;
+pub mod bench_export;
 pub mod bench_teleop;
 pub mod collect;
 pub mod episodes;

@@ -65,6 +65,17 @@ fn collected_episodes_of_two_tasks_export_to_a_dataset_third_party_readers_accep
     assert_eq!(summary["video_frames"], first["frames_added"]);
     eprintln!("dataset: {summary}");
 
+    // The benchmark runs both sides on these episodes (figures are its business, not a test's).
+    let bench = ok(&asa(&["bench", "export", "--data", data_s, "--json"]), "bench export");
+    assert!(
+        bench["ours_frames_s"].as_f64().is_some_and(|f| f > 0.0) && bench["python_frames_s"].as_f64().is_some(),
+        "{bench}"
+    );
+    assert!(
+        bench["ours"]["encode"].is_string() && bench["python"]["encode"].is_string(),
+        "each side's settings: {bench}"
+    );
+
     // A rerun appends nothing it already has.
     let again =
         ok(&asa(&["export", "--data", data_s, "--out", out_s, "--outcomes", "success,failure", "--json"]), "rerun");

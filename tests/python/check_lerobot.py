@@ -58,10 +58,10 @@ def slerp(q0, q1, s):
     d = float(np.dot(q0, q1))
     if d < 0:
         q1, d = -q1, -d
-    if d > 0.9995:
-        q = q0 + s * (q1 - q0)
-        return q / np.linalg.norm(q)
-    th = np.arccos(d)
+    # The angle from the chord and the sum (exact near 0, where arccos of a dot near 1 is not).
+    th = 2.0 * np.arctan2(np.linalg.norm(q1 - q0), np.linalg.norm(q1 + q0))
+    if th < 1e-12:
+        return q0
     return (np.sin((1 - s) * th) * q0 + np.sin(s * th) * q1) / np.sin(th)
 
 
@@ -219,7 +219,8 @@ def main(root):
         worst = max(worst, float(err))
         if err > TOL:
             k = int(np.abs(stored - states).max(axis=1).argmax())
-            fail(f"episode {e}: state differs by {err:.3g} at frame {k}: {stored[k]} vs {states[k]}")
+            j = int(np.abs(stored[k] - states[k]).argmax())
+            fail(f"episode {e}: state entry {j} differs by {err:.3g} at frame {k}: {stored[k][j]!r} vs {states[k][j]!r}")
         nxt = np.vstack([states[1:], states[-1:]])
         if np.abs(actions - nxt).max() > TOL:
             fail(f"episode {e}: action is not the next frame's state")

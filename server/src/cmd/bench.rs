@@ -1,4 +1,4 @@
-//! `asa bench ik | record | sim | teleop`: each compares against its named peer in the same run.
+//! `asa bench ik | record | sim | teleop | export`: each compares against its named peer in the same run.
 
 use std::process::ExitCode;
 
@@ -35,6 +35,9 @@ pub enum Which {
     /// Teleop: send → robot command against the Python `vuer` 0.1.6 server's send → handler,
     /// and the Vuer decode alone, on the same messages.
     Teleop(super::bench_teleop::BenchTeleopArgs),
+    /// Dataset export: `asa export --format lerobot` against an equivalent Python conversion
+    /// (mcap, numpy, PyAV, pyarrow) of the same episodes.
+    Export(super::bench_export::BenchExportArgs),
     /// Simulation: physics real-time factor per scene, and render + read-back + JPEG frames
     /// per second at 640×480.
     Sim {
@@ -65,6 +68,10 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<ExitCode> {
             };
             let report = asa_recorder::bench::run(&opts)?;
             super::print(&report, *json)?;
+        }
+        Which::Export(a) => {
+            let report = super::bench_export::run(a)?;
+            super::print(&report, a.json)?;
         }
         Which::Teleop(a) => {
             let report = super::bench_teleop::run(a)?;
