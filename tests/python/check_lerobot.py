@@ -70,13 +70,16 @@ def wrap(a):
 
 
 def bracket(times, t):
-    i = np.searchsorted(times, t, side="right")
+    """The samples around t and the fraction between them. Times are integer nanoseconds: as
+    float64, Unix times near 1.8e18 ns are only good to 256 ns."""
+    i = int(np.searchsorted(times, t, side="right"))
     if i == 0:
         return 0, 0, 0.0
     if i >= len(times):
         return len(times) - 1, len(times) - 1, 0.0
     a, b = i - 1, i
-    return a, b, (t - times[a]) / (times[b] - times[a]) if times[b] > times[a] else 0.0
+    ta, tb = int(times[a]), int(times[b])
+    return a, b, (int(t) - ta) / (tb - ta) if tb > ta else 0.0
 
 
 def read_streams(path):
@@ -105,14 +108,14 @@ def read_streams(path):
 
 def sample(streams, t):
     joints, odom, tcps = streams
-    jt = np.array([x[0] for x in joints], dtype=np.float64)
+    jt = np.array([x[0] for x in joints], dtype=np.int64)
     a, b, s = bracket(jt, t)
     q = {k: joints[a][1][k] + (joints[b][1][k] - joints[a][1][k]) * s for k in joints[a][1]}
-    ot = np.array([x[0] for x in odom], dtype=np.float64)
+    ot = np.array([x[0] for x in odom], dtype=np.int64)
     a, b, s = bracket(ot, t)
     xy = odom[a][1] + (odom[b][1] - odom[a][1]) * s
     yaw = odom[a][2] + wrap(odom[b][2] - odom[a][2]) * s
-    tt = np.array([x[0] for x in tcps], dtype=np.float64)
+    tt = np.array([x[0] for x in tcps], dtype=np.int64)
     a, b, s = bracket(tt, t)
     hands = []
     for side in (1, 2):
