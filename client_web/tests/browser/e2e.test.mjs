@@ -252,6 +252,36 @@ describe("ASA's operator page on an emulated Quest 3", () => {
 });
 
 /**
+ * Serves the official client of `version` from its own root against a fresh `asa serve`
+ * without a camera, in a small window (the official client is heavy — React, a texture upload
+ * per camera frame — and on two cores its XR loop must still beat the server's 250 ms deadman),
+ * waits for it to take the operator seat and get its scene, checks the scene was made for
+ * `scene`, and clicks its `enter` button. `hint` is what its socket URL adds; `prepare` runs on
+ * the page before it loads.
+ */
+async function openOfficialClient(t, { version, enter, scene, hint = "", prepare = async () => {} }) {
+  const dir = vuerClientDir(version);
+  assert.ok(fs.existsSync(`${dir}/index.html`), `no Vuer client at ${dir}: run scripts/setup.sh vuer`);
+  const server = await Server.start({ cameraFps: 0 });
+  t.after(() => server.stop());
+  const { server: files, port } = await staticServer(dir);
+  t.after(() => files.close());
+  const page = await xrPage(browser, { viewport: { width: 320, height: 240 } });
+  t.after(() => page.context().close());
+  await prepare(page);
+  const ws = encodeURIComponent(`ws://127.0.0.1:${server.port}/?token=${server.token}${hint}`);
+  await page.goto(`http://127.0.0.1:${port}/?ws=${ws}`);
+  // Without ?role= the first client takes the free operator seat; the scene follows its first message.
+  const st = await server.waitStatus("the Vuer client to connect as the operator and get its scene", (st) => operators(st)[0]?.scene_for, 30000);
+  assert.equal(operators(st)[0].scene_for, scene, "the scene made for the generation the client told");
+  // Its own overlay covers the button in a small window: click it as a script would.
+  const button = page.getByText(enter).first();
+  await button.waitFor({ timeout: 20000 });
+  await button.evaluate((b) => b.click());
+  return { server, page };
+}
+
+/**
  * The official client of each Vuer generation, served from its own root as its wheel ships it
  * (extracted by `scripts/setup.sh vuer`). `enter` is its button for immersive-vr; `hint` what
  * its socket URL adds where its bare INIT cannot say which generation it is.
@@ -264,26 +294,7 @@ const officialClients = [
 for (const client of officialClients) {
   describe(`the official Vuer client (${client.version}) against asa serve`, () => {
     test("it enters VR and its controller data drives the robot", async (t) => {
-      const dir = vuerClientDir(client.version);
-      assert.ok(fs.existsSync(`${dir}/index.html`), `no Vuer client at ${dir}: run scripts/setup.sh vuer`);
-      // Its own server without a camera, and a small window: the official client is heavy
-      // (React, and a texture upload per camera frame), and on two cores its XR loop must still
-      // beat the server's 250 ms deadman or every gap re-engages the clutch.
-      const server = await Server.start({ cameraFps: 0 });
-      t.after(() => server.stop());
-      const { server: files, port } = await staticServer(dir);
-      t.after(() => files.close());
-      const page = await xrPage(browser, { viewport: { width: 320, height: 240 } });
-      t.after(() => page.context().close());
-      const ws = encodeURIComponent(`ws://127.0.0.1:${server.port}/?token=${server.token}${client.hint ?? ""}`);
-      await page.goto(`http://127.0.0.1:${port}/?ws=${ws}`);
-      // Without ?role= the first client takes the free operator seat; the scene follows its INIT.
-      const st = await server.waitStatus("the Vuer client to connect as the operator and get its scene", (st) => operators(st)[0]?.scene_for, 30000);
-      assert.equal(operators(st)[0].scene_for, client.scene, "the scene made for the generation its INIT told");
-      // Its own overlay covers the button in a small window: click it as a script would.
-      const enter = page.getByText(client.enter).first();
-      await enter.waitFor({ timeout: 20000 });
-      await enter.evaluate((b) => b.click());
+      const { server, page } = await openOfficialClient(t, client);
       await server.waitStatus("its poses at the server", (st) => st.rates.operator_input_hz > 0 && operators(st)[0].messages > 10, 30000);
       const d = await withOneRetry(server, `Vuer ${client.version}`, releaseXr(page), () => clutchAndMove(server, page));
       console.log(`# Vuer ${client.version}: end-effector moved ${fmt(d)} for ${fmt(MOVE)}`);
@@ -297,22 +308,13 @@ describe("the official Vuer client (0.0.32rc7, OpenTeleVision's) against asa ser
   // This generation has no MotionControllers: it streams hands (and the head by CAMERA_MOVE),
   // and its INIT never leaves the page, so it names itself in the socket URL.
   test("it enters VR; its hands arrive and its head turns the robot's head", async (t) => {
-    const dir = vuerClientDir("0.0.32rc7");
-    assert.ok(fs.existsSync(`${dir}/index.html`), `no Vuer client at ${dir}: run scripts/setup.sh vuer`);
-    const server = await Server.start({ cameraFps: 0 });
-    t.after(() => server.stop());
-    const { server: files, port } = await staticServer(dir);
-    t.after(() => files.close());
-    const page = await xrPage(browser, { viewport: { width: 320, height: 240 } });
-    t.after(() => page.context().close());
-    await offlineControllerProfiles(page);
-    const ws = encodeURIComponent(`ws://127.0.0.1:${server.port}/?token=${server.token}&vuer=0.0.32rc7`);
-    await page.goto(`http://127.0.0.1:${port}/?ws=${ws}`);
-    const st = await server.waitStatus("the client to connect as the operator and get its scene", (st) => operators(st)[0]?.scene_for, 30000);
-    assert.equal(operators(st)[0].scene_for, "0.0.32 (hands only)");
-    const enter = page.getByText("Enter VR").first();
-    await enter.waitFor({ timeout: 20000 });
-    await enter.evaluate((b) => b.click());
+    const { server, page } = await openOfficialClient(t, {
+      version: "0.0.32rc7",
+      enter: "Enter VR",
+      scene: "0.0.32 (hands only)",
+      hint: "&vuer=0.0.32rc7",
+      prepare: offlineControllerProfiles,
+    });
     await page.evaluate(() => (window.xrDevice.primaryInputMode = "hand"));
     const hands = await server.waitStatus("its tracked hands at the server", (st) => operators(st)[0]?.hand_messages > 10, 30000);
     assert.equal(operators(hands)[0].dropped, 0, "none of its hand messages dropped as malformed");

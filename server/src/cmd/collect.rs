@@ -212,14 +212,13 @@ pub fn run(args: &CollectArgs) -> anyhow::Result<ExitCode> {
             subtask_marks: marks,
             abort: r.abort,
         };
+        episodes.push(e);
         bar.inc(1);
         bar.set_message(format!(
             "{} ok, {:.1}× real time",
-            episodes.iter().filter(|e: &&CollectedEpisode| e.outcome == Outcome::Success).count()
-                + usize::from(outcome == Outcome::Success),
+            episodes.iter().filter(|e| e.outcome == Outcome::Success).count(),
             sim_total / t_run.elapsed().as_secs_f64()
         ));
-        episodes.push(e);
     }
     bar.finish();
     let report = CollectReport {
