@@ -30,8 +30,11 @@ use stats::FeatureStats;
 use tables::{EpisodeMeta, EpisodeRows, VectorColumn};
 use video::{VideoSettings, VideoWriter};
 
-/// The video feature's key.
+/// The head camera's video feature key: every exported episode has it.
 pub const HEAD_VIDEO: &str = "observation.images.head";
+/// Each camera's video feature key, in [`Topic::CAMERAS`] order (head, left wrist, right
+/// wrist). The wrists are in a dataset when every episode of its first export recorded them.
+pub const VIDEO_KEYS: [&str; 3] = [HEAD_VIDEO, "observation.images.left_wrist", "observation.images.right_wrist"];
 /// Version of `meta/asa_sources.json`.
 const SOURCES_FORMAT: u32 = 1;
 
@@ -84,6 +87,8 @@ pub struct ExportReport {
     pub frames_total: usize,
     /// Files already in the dataset (a rerun).
     pub already_exported: usize,
+    /// The dataset's video features (the head camera, and the wrists where recorded).
+    pub videos: Vec<&'static str>,
     /// Files left out, and why (outcome filtered, marks that do not fit the task).
     pub skipped: Vec<(PathBuf, String)>,
     /// Files that end early (damaged or partial): exported as far as they hold.
@@ -104,6 +109,9 @@ struct SourceEpisode {
     frames: usize,
     /// Each frame's head-camera message (its index among the topic's messages in the file).
     camera_messages: Vec<Option<usize>>,
+    /// The same for the wrist cameras the dataset has, by video key.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    wrist_camera_messages: BTreeMap<String, Vec<Option<usize>>>,
     stats: BTreeMap<String, FeatureStats>,
 }
 
@@ -113,14 +121,24 @@ struct Sources {
     fps: u32,
     image_size: u32,
     tasks: Vec<String>,
+    /// The cameras the dataset has, as indices into [`VIDEO_KEYS`] (datasets written before
+    /// wrist videos existed have the head camera only).
+    #[serde(default = "head_only")]
+    cameras: Vec<usize>,
     next_file_index: usize,
     episodes: Vec<SourceEpisode>,
 }
 
+fn head_only() -> Vec<usize> {
+    vec![0]
+}
+
 /// The features in info.json order: (name, is image).
-fn stat_features() -> Vec<(&'static str, bool)> {
-    vec![
-        (HEAD_VIDEO, true),
+fn stat_features(cameras: &[usize]) -> Vec<(&'static str, bool)> {
+    cameras
+        .iter()
+        .map(|&c| (VIDEO_KEYS[c], true))
+        .chain([
         ("observation.state", false),
         ("action", false),
         ("observation.joints", false),
@@ -130,7 +148,8 @@ fn stat_features() -> Vec<(&'static str, bool)> {
         ("episode_index", false),
         ("index", false),
         ("task_index", false),
-    ]
+        ])
+        .collect()
 }
 
 fn read_json<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T, ExportError> {
@@ -159,6 +178,7 @@ fn open_dataset(opts: &ExportOptions) -> Result<Sources, ExportError> {
         fps: opts.fps,
         image_size: opts.image_size,
         tasks: vec![],
+        cameras: head_only(),
         next_file_index: 0,
         episodes: vec![],
     };
@@ -218,6 +238,7 @@ pub fn export(
         episodes_total: 0,
         frames_total: 0,
         already_exported: 0,
+        videos: vec![],
         skipped: vec![],
         partial: vec![],
         seconds: 0.0,
@@ -255,10 +276,33 @@ pub fn export(
         }
     }
 
+    // The cameras: every frame of an exported episode shows each of the dataset's cameras,
+    // whose set the dataset's first export fixes (the head, and the wrists where all of its
+    // episodes recorded them).
+    let shows = |ep: &EpisodeFrames, c: usize| ep.frames.iter().all(|f| f.cameras[c].is_some());
+    let (with_head, without): (Vec<_>, Vec<_>) = todo.into_iter().partition(|ep| shows(ep, 0));
+    for ep in without {
+        report.skipped.push((ep.source, "no head camera image for every frame".into()));
+    }
+    if sources.episodes.is_empty() && !with_head.is_empty() {
+        sources.cameras = (0..VIDEO_KEYS.len()).filter(|&c| with_head.iter().all(|ep| shows(ep, c))).collect();
+    }
+    let mut todo = Vec::new();
+    for ep in with_head {
+        match sources.cameras.iter().find(|&&c| !shows(&ep, c)) {
+            Some(&c) => report.skipped.push((
+                ep.source,
+                format!("no {} image for every frame, which the dataset's episodes have", VIDEO_KEYS[c]),
+            )),
+            None => todo.push(ep),
+        }
+    }
+
     if !todo.is_empty() {
         write_episodes(&mut sources, todo, opts, &mut report, &mut progress)?;
     }
     write_metadata(&sources, opts)?;
+    report.videos = sources.cameras.iter().map(|&c| VIDEO_KEYS[c]).collect();
     report.episodes_total = sources.episodes.len();
     report.frames_total = sources.episodes.iter().map(|e| e.frames).sum();
     report.seconds = t_start.elapsed().as_secs_f64();
@@ -266,59 +310,74 @@ pub fn export(
     Ok(report)
 }
 
-/// The head-camera JPEGs of `path` the frames need, in frame order, handed to `each` with
-/// the message's index (consecutive frames showing the same image get the same index).
+/// The camera JPEGs of `path` the frames need, read in one pass over the file: for each
+/// `(topic, wanted)`, the message index each frame shows, in frame order. `each` gets the
+/// camera's position in `wanted`, the message's index and its JPEG (consecutive frames
+/// showing the same image get the same index).
 fn camera_frames(
     path: &Path,
-    wanted: &[Option<usize>],
-    mut each: impl FnMut(usize, &[u8]) -> Result<(), ExportError>,
+    wanted: &[(Topic, Vec<Option<usize>>)],
+    mut each: impl FnMut(usize, usize, &[u8]) -> Result<(), ExportError>,
 ) -> Result<(), ExportError> {
-    let mut channel = None;
-    let mut seen = 0usize;
-    let mut next = 0usize;
+    use asa_recorder::scan::Flow;
+    let mut channels: Vec<Option<u16>> = vec![None; wanted.len()];
+    let mut seen = vec![0usize; wanted.len()];
+    let mut next = vec![0usize; wanted.len()];
     let mut err = None;
     asa_recorder::scan::scan(path, |record| {
         use mcap::records::Record;
         match record {
-            Record::Channel(c) if c.topic == Topic::HeadCamera.name() => channel = Some(c.id),
-            Record::Message { header, data } if Some(header.channel_id) == channel => {
-                let i = seen;
-                seen += 1;
-                while next < wanted.len() && wanted[next].is_some_and(|w| w < i) {
-                    next += 1;
+            Record::Channel(c) => {
+                if let Some(k) = wanted.iter().position(|(t, _)| t.name() == c.topic) {
+                    channels[k] = Some(c.id);
                 }
-                if next < wanted.len() && wanted[next] == Some(i) {
-                    match msg::decode::<CompressedImage>(&data) {
-                        Ok(img) => {
-                            while next < wanted.len() && wanted[next] == Some(i) {
-                                if let Err(e) = each(i, &img.data) {
-                                    err = Some(e);
-                                    return Ok(asa_recorder::scan::Flow::Stop);
+            }
+            Record::Message { header, data } => {
+                if let Some(k) = channels.iter().position(|c| *c == Some(header.channel_id)) {
+                    let w = &wanted[k].1;
+                    let i = seen[k];
+                    seen[k] += 1;
+                    while next[k] < w.len() && w[next[k]].is_some_and(|x| x < i) {
+                        next[k] += 1;
+                    }
+                    if next[k] < w.len() && w[next[k]] == Some(i) {
+                        match msg::decode::<CompressedImage>(&data) {
+                            Ok(img) => {
+                                while next[k] < w.len() && w[next[k]] == Some(i) {
+                                    if let Err(e) = each(k, i, &img.data) {
+                                        err = Some(e);
+                                        return Ok(Flow::Stop);
+                                    }
+                                    next[k] += 1;
                                 }
-                                next += 1;
                             }
-                        }
-                        Err(e) => {
-                            err = Some(ExportError::Input(format!("{}: camera frame {i}: {e}", path.display())));
-                            return Ok(asa_recorder::scan::Flow::Stop);
+                            Err(e) => {
+                                let topic = wanted[k].0.name();
+                                err = Some(ExportError::Input(format!("{}: {topic} frame {i}: {e}", path.display())));
+                                return Ok(Flow::Stop);
+                            }
                         }
                     }
                 }
             }
             _ => {}
         }
-        Ok(if next >= wanted.len() { asa_recorder::scan::Flow::Stop } else { asa_recorder::scan::Flow::Continue })
+        let done = wanted.iter().zip(&next).all(|((_, w), n)| *n >= w.len());
+        Ok(if done { Flow::Stop } else { Flow::Continue })
     })
     .map_err(|e| ExportError::Input(format!("{}: {e}", path.display())))?;
     if let Some(e) = err {
         return Err(e);
     }
-    if next < wanted.len() {
-        return Err(ExportError::Input(format!(
-            "{}: {} frames have no camera image",
-            path.display(),
-            wanted.len() - next
-        )));
+    for ((topic, w), n) in wanted.iter().zip(&next) {
+        if *n < w.len() {
+            return Err(ExportError::Input(format!(
+                "{}: {} frames have no {} image",
+                path.display(),
+                w.len() - n,
+                topic.name()
+            )));
+        }
     }
     Ok(())
 }
@@ -335,41 +394,48 @@ fn write_episodes(
     let chunk = |i: usize| (i / 1000, i % 1000);
     let (c, fi) = chunk(file_index);
     let name = format!("chunk-{c:03}/file-{fi:03}");
-    let video_path = out.join(format!("videos/{HEAD_VIDEO}/{name}.mp4"));
     let data_path = out.join(format!("data/{name}.parquet"));
     let meta_path = out.join(format!("meta/episodes/{name}.parquet"));
-    for p in [&video_path, &data_path, &meta_path] {
+    for p in [&data_path, &meta_path] {
         if let Some(d) = p.parent() {
             std::fs::create_dir_all(d).map_err(|e| ExportError::io(d, e))?;
         }
     }
     let settings = VideoSettings { size: opts.image_size, fps: opts.fps, gop: 2, crf: 23 };
-    let mut video = VideoWriter::create(&video_path, &settings)?;
+    // One mp4 per camera, each encoded by its own ffmpeg while the file is read.
+    let cameras = sources.cameras.clone();
+    let mut videos = Vec::new();
+    for &c in &cameras {
+        videos.push(VideoWriter::create(&out.join(format!("videos/{}/{name}.mp4", VIDEO_KEYS[c])), &settings)?);
+    }
     let mut rows = Vec::new();
     let mut metas = Vec::new();
     let mut index: usize = sources.episodes.iter().map(|e| e.frames).sum();
     let total = todo.len();
-    let mut rgb = Vec::new();
+    let mut rgb = vec![Vec::new(); cameras.len()];
     for (k, ep) in todo.into_iter().enumerate() {
         progress(Progress { done: k, total, file: &ep.source });
         let episode_index = sources.episodes.len();
-        let wanted: Vec<Option<usize>> = ep.frames.iter().map(|f| f.head_camera.map(|c| c.index)).collect();
-        let from_frame = video.frames();
-        let mut hist = [[0u64; 256]; 3];
-        let mut decoded = None;
-        camera_frames(&ep.source, &wanted, |message, jpeg| {
+        let wanted: Vec<(Topic, Vec<Option<usize>>)> = cameras
+            .iter()
+            .map(|&c| (Topic::CAMERAS[c], ep.frames.iter().map(|f| f.cameras[c].map(|r| r.index)).collect()))
+            .collect();
+        let from_frame = videos[0].frames();
+        let mut hist = vec![[[0u64; 256]; 3]; cameras.len()];
+        let mut decoded = vec![None; cameras.len()];
+        camera_frames(&ep.source, &wanted, |cam, message, jpeg| {
             // A camera slower than the grid shows one image on several frames: decoded once.
-            if decoded != Some(message) {
-                video::decode_resized(jpeg, opts.image_size, &mut rgb)
+            if decoded[cam] != Some(message) {
+                video::decode_resized(jpeg, opts.image_size, &mut rgb[cam])
                     .map_err(|e| ExportError::Input(format!("{}: {e}", ep.source.display())))?;
-                decoded = Some(message);
+                decoded[cam] = Some(message);
             }
-            for p in rgb.chunks_exact(3) {
+            for p in rgb[cam].chunks_exact(3) {
                 for c in 0..3 {
-                    hist[c][p[c] as usize] += 1;
+                    hist[cam][c][p[c] as usize] += 1;
                 }
             }
-            video.push(&rgb)
+            videos[cam].push(&rgb[cam])
         })?;
         let n = ep.frames.len();
         let mut task_index = Vec::with_capacity(n);
@@ -398,7 +464,9 @@ fn write_episodes(
         let scalar = |v: Vec<f64>| FeatureStats::of_rows(&v.into_iter().map(|x| vec![x]).collect::<Vec<_>>());
         let fps = f64::from(opts.fps);
         let mut st: BTreeMap<String, FeatureStats> = BTreeMap::new();
-        st.insert(HEAD_VIDEO.into(), FeatureStats::of_image(&hist, n as u64));
+        for (k, &c) in cameras.iter().enumerate() {
+            st.insert(VIDEO_KEYS[c].into(), FeatureStats::of_image(&hist[k], n as u64));
+        }
         st.insert("observation.state".into(), FeatureStats::of_rows(&rows64(&state)));
         st.insert("action".into(), FeatureStats::of_rows(&rows64(&action)));
         st.insert("observation.joints".into(), FeatureStats::of_rows(&rows64(&joints)));
@@ -414,11 +482,13 @@ fn write_episodes(
             length: n as i64,
             data_file: (c as i64, fi as i64),
             from_index: index as i64,
-            videos: vec![(
-                HEAD_VIDEO,
-                (c as i64, fi as i64, from_frame as f64 / fps, (from_frame + n as u64) as f64 / fps),
-            )],
-            stats: stat_features().into_iter().map(|(name, image)| (name, st[name].clone(), image)).collect(),
+            videos: cameras
+                .iter()
+                .map(|&cam| {
+                    (VIDEO_KEYS[cam], (c as i64, fi as i64, from_frame as f64 / fps, (from_frame + n as u64) as f64 / fps))
+                })
+                .collect(),
+            stats: stat_features(&cameras).into_iter().map(|(name, image)| (name, st[name].clone(), image)).collect(),
             meta_file: (c as i64, fi as i64),
         });
         rows.push(EpisodeRows {
@@ -441,14 +511,22 @@ fn write_episodes(
             outcome: ep.metadata.outcome,
             first_time_ns: ep.frames[0].time_ns,
             frames: n,
-            camera_messages: wanted,
+            camera_messages: wanted[0].1.clone(),
+            wrist_camera_messages: cameras
+                .iter()
+                .zip(&wanted)
+                .skip(1)
+                .map(|(&c, (_, w))| (VIDEO_KEYS[c].to_owned(), w.clone()))
+                .collect(),
             stats: st,
         });
         index += n;
         report.episodes_added += 1;
         report.frames_added += n;
     }
-    video.finish()?;
+    for v in videos {
+        v.finish()?;
+    }
     tables::write_data(&data_path, &rows)?;
     tables::write_episodes(&meta_path, &metas)?;
     sources.next_file_index = file_index + 1;
@@ -457,9 +535,11 @@ fn write_episodes(
 
 /// A JSON object that keeps its keys in the order given (LeRobot's `info.json` lists the
 /// features in dataset order; serde_json's own map sorts them).
+#[derive(Clone)]
 struct Ordered(Vec<(&'static str, J)>);
 
 /// A value inside an [`Ordered`] object.
+#[derive(Clone)]
 enum J {
     V(serde_json::Value),
     O(Ordered),
@@ -496,8 +576,9 @@ fn write_metadata(sources: &Sources, opts: &ExportOptions) -> Result<(), ExportE
             "video.preset": "ultrafast", "video.fast_decode": 0, "video.video_backend": "pyav",
             "video.extra_options": {}, "is_depth_map": false})),
     ));
-    let features = Ordered(vec![
-        (HEAD_VIDEO, J::O(Ordered(video))),
+    let mut features: Vec<(&'static str, J)> =
+        sources.cameras.iter().map(|&c| (VIDEO_KEYS[c], J::O(Ordered(video.clone())))).collect();
+    features.extend([
         ("observation.state", J::O(Ordered(feature("float32", json!([29]), json!(ACTION_NAMES))))),
         ("action", J::O(Ordered(feature("float32", json!([29]), json!(ACTION_NAMES))))),
         ("observation.joints", J::O(Ordered(feature("float32", json!([JOINT_NAMES.len()]), json!(JOINT_NAMES))))),
@@ -508,6 +589,7 @@ fn write_metadata(sources: &Sources, opts: &ExportOptions) -> Result<(), ExportE
         ("index", scalar("int64")),
         ("task_index", scalar("int64")),
     ]);
+    let features = Ordered(features);
     let episodes = sources.episodes.len();
     let info = Ordered(vec![
         ("codebase_version", J::V(json!("v3.0"))),
@@ -528,7 +610,7 @@ fn write_metadata(sources: &Sources, opts: &ExportOptions) -> Result<(), ExportE
         tables::write_tasks(&meta.join("tasks.parquet"), &sources.tasks)?;
     }
     let mut stats = Vec::new();
-    for (name, image) in stat_features() {
+    for (name, image) in stat_features(&sources.cameras) {
         let parts: Vec<&FeatureStats> = sources.episodes.iter().filter_map(|e| e.stats.get(name)).collect();
         if let Some(a) = FeatureStats::aggregate(&parts) {
             stats.push((name, J::V(a.to_json(image))));

@@ -87,7 +87,17 @@ pub struct TrainingFrame {
     pub subtask_index: usize,
     /// The current sub-task instruction: the frame's task for a trainer.
     pub instruction: String,
-    pub head_camera: Option<CameraRef>,
+    /// The newest frame of each camera captured at or before the grid time, in
+    /// [`Topic::CAMERAS`] order (head, left wrist, right wrist); `None` where that camera
+    /// was not recorded.
+    pub cameras: [Option<CameraRef>; 3],
+}
+
+impl TrainingFrame {
+    /// The head camera's frame: what the policy sees.
+    pub fn head_camera(&self) -> Option<CameraRef> {
+        self.cameras[0]
+    }
 }
 
 /// An episode's frames, and what they came from.
@@ -166,7 +176,7 @@ pub fn training_frames(path: &Path, subtasks: &[String], opts: &FrameOptions) ->
     let mut joints: Vec<Sample<[f64; NUM_JOINTS]>> = Vec::new();
     let mut odom: Vec<Sample<PlanarPose>> = Vec::new();
     let mut tcps: Vec<Sample<[Isometry3<f64>; 2]>> = Vec::new();
-    let mut camera: Vec<u64> = Vec::new();
+    let mut camera: [Vec<u64>; 3] = Default::default();
     let mut meta: Option<EpisodeMetadata> = None;
     let index: BTreeMap<&str, usize> = JOINT_NAMES.iter().enumerate().map(|(i, n)| (*n, i)).collect();
     let end = scan(path, |record| {
@@ -211,7 +221,11 @@ pub fn training_frames(path: &Path, subtasks: &[String], opts: &FrameOptions) ->
                             }
                         }
                     }
-                    Some(Topic::HeadCamera) => camera.push(t),
+                    Some(topic) => {
+                        if let Some(k) = Topic::CAMERAS.iter().position(|c| c == topic) {
+                            camera[k].push(t);
+                        }
+                    }
                     _ => {}
                 }
             }
@@ -230,12 +244,19 @@ pub fn training_frames(path: &Path, subtasks: &[String], opts: &FrameOptions) ->
     odom.sort_by_key(|s| s.t);
     tcps.sort_by_key(|s| s.t);
     // Camera frames keep their file index; the search below needs them by time.
-    let mut cam: Vec<(u64, usize)> = camera.iter().enumerate().map(|(i, &t)| (t, i)).collect();
-    cam.sort();
+    let cams: Vec<Vec<(u64, usize)>> = camera
+        .iter()
+        .map(|c| {
+            let mut v: Vec<(u64, usize)> = c.iter().enumerate().map(|(i, &t)| (t, i)).collect();
+            v.sort();
+            v
+        })
+        .collect();
 
-    // Where the episode has a head camera, the grid starts with its first frame: every frame
-    // then shows one.
-    let t0 = joints[0].t.max(odom[0].t).max(tcps[0].t).max(cam.first().map_or(0, |c| c.0));
+    // The grid starts with the first frame of the last camera to start: every frame then
+    // shows an image of each camera the episode has.
+    let first_image = cams.iter().filter_map(|c| c.first().map(|f| f.0)).max().unwrap_or(0);
+    let t0 = joints[0].t.max(odom[0].t).max(tcps[0].t).max(first_image);
     let t_last = joints[joints.len() - 1].t.min(odom[odom.len() - 1].t).min(tcps[tcps.len() - 1].t);
     let period_ns = 1e9 / opts.fps;
     let count = if t_last >= t0 { ((t_last - t0) as f64 / period_ns).floor() as usize + 1 } else { 0 };
@@ -289,7 +310,10 @@ pub fn training_frames(path: &Path, subtasks: &[String], opts: &FrameOptions) ->
     let frames = (0..states.len())
         .map(|i| {
             let t = times[i];
-            let j = cam.partition_point(|c| c.0 <= t);
+            let newest = |cam: &Vec<(u64, usize)>| {
+                let j = cam.partition_point(|c| c.0 <= t);
+                j.checked_sub(1).map(|j| CameraRef { index: cam[j].1, capture_ns: cam[j].0 })
+            };
             TrainingFrame {
                 frame_index: i,
                 timestamp: i as f64 / opts.fps,
@@ -300,7 +324,7 @@ pub fn training_frames(path: &Path, subtasks: &[String], opts: &FrameOptions) ->
                 cognitive_label: label[i],
                 subtask_index: subtask[i],
                 instruction: subtasks.get(subtask[i]).cloned().unwrap_or_default(),
-                head_camera: j.checked_sub(1).map(|j| CameraRef { index: cam[j].1, capture_ns: cam[j].0 }),
+                cameras: [newest(&cams[0]), newest(&cams[1]), newest(&cams[2])],
             }
         })
         .collect();

@@ -81,7 +81,7 @@ fn a_collected_episode_is_recorded_like_a_teleop_one() {
         assert_eq!(fr.frame_index, i);
         assert!((fr.timestamp - i as f64 / 30.0).abs() < 1e-12);
         assert!((fr.time_ns - f[0].time_ns) as i64 - (i as f64 * 1e9 / 30.0).round() as i64 == 0, "grid time {i}");
-        let cam = fr.head_camera.expect("a camera frame at every grid time");
+        let cam = fr.head_camera().expect("a camera frame at every grid time");
         assert!(cam.capture_ns <= fr.time_ns && fr.time_ns - cam.capture_ns <= 200_000_000, "frame {i}: {cam:?}");
         assert_eq!(fr.action, f[(i + 1).min(f.len() - 1)].state);
         assert_eq!(fr.instruction, subtasks[fr.subtask_index]);

@@ -38,6 +38,8 @@ fn collected_episodes_of_two_tasks_export_to_a_dataset_third_party_readers_accep
                 "3",
                 "--camera-fps",
                 "5",
+                "--wrist-camera-fps",
+                "5",
                 "--json",
             ]),
             task,
@@ -63,6 +65,9 @@ fn collected_episodes_of_two_tasks_export_to_a_dataset_third_party_readers_accep
     assert_eq!(summary["episodes"], 2);
     assert_eq!(summary["frames"], first["frames_added"]);
     assert_eq!(summary["video_frames"], first["frames_added"]);
+    for key in ["observation.images.left_wrist", "observation.images.right_wrist"] {
+        assert_eq!(summary["videos"][key], first["frames_added"], "every episode recorded the wrists: {summary}");
+    }
     eprintln!("dataset: {summary}");
 
     // The benchmark runs both sides on these episodes (figures are its business, not a test's).
@@ -81,6 +86,33 @@ fn collected_episodes_of_two_tasks_export_to_a_dataset_third_party_readers_accep
         ok(&asa(&["export", "--data", data_s, "--out", out_s, "--outcomes", "success,failure", "--json"]), "rerun");
     assert_eq!((again["episodes_added"].as_u64(), again["already_exported"].as_u64()), (Some(0), Some(2)), "{again}");
     assert_eq!(again["frames_total"], first["frames_added"]);
+
+    // An episode without the wrist cameras the dataset has is left out, and says why.
+    let bare = dir.path().join("bare");
+    let bare_s = bare.to_str().expect("utf-8");
+    ok(
+        &asa(&[
+            "collect",
+            "--task",
+            "croissant_search",
+            "--configs",
+            "left",
+            "--episodes",
+            "1",
+            "--data",
+            bare_s,
+            "--seed",
+            "4",
+            "--camera-fps",
+            "5",
+            "--json",
+        ]),
+        "collect without wrists",
+    );
+    let left_out =
+        ok(&asa(&["export", "--data", bare_s, "--out", out_s, "--outcomes", "success,failure", "--json"]), "export");
+    assert_eq!(left_out["episodes_added"], 0, "{left_out}");
+    assert!(left_out["skipped"][0][1].as_str().is_some_and(|w| w.contains("left_wrist")), "{left_out}");
 
     // Another dataset's folder, and a file that is no episode: errors, nothing written.
     let foreign = dir.path().join("foreign");

@@ -10,6 +10,7 @@ excluded, in the peer's favour).
 Usage: bench_export.py OUT_DIR EPISODE.mcap...
 """
 
+import io
 import json
 import sys
 import time
@@ -30,14 +31,29 @@ FPS = 30
 SIZE = 224
 
 
-def camera(path):
-    out = []
+CAMERAS = ["/head_camera/image/compressed", "/left_wrist_camera/image/compressed", "/right_wrist_camera/image/compressed"]
+
+
+def cameras(path):
+    """Each camera's (capture time, JPEG) in time order, for the cameras the file has."""
+    out = {}
     with open(path, "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
-        for _s, channel, message, m in reader.iter_decoded_messages(topics=["/head_camera/image/compressed"], log_time_order=False):
-            out.append((message.publish_time, bytes(m.data)))
-    out.sort(key=lambda x: x[0])
+        for _s, channel, message, m in reader.iter_decoded_messages(topics=CAMERAS, log_time_order=False):
+            out.setdefault(channel.topic, []).append((message.publish_time, bytes(m.data)))
+    for v in out.values():
+        v.sort(key=lambda x: x[0])
     return out
+
+
+def open_video(path):
+    container = av.open(str(path), "w")
+    stream = container.add_stream("libx264", rate=FPS)
+    stream.width = stream.height = SIZE
+    stream.pix_fmt = "yuv420p"
+    stream.options = {"preset": "ultrafast", "g": "2", "crf": "23"}
+    stream.codec_context.thread_count = 1
+    return container, stream
 
 
 def stats(a):
@@ -50,20 +66,15 @@ def main(out, files):
     out = Path(out)
     (out / "data").mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    container = av.open(str(out / "video.mp4"), "w")
-    stream = container.add_stream("libx264", rate=FPS)
-    stream.width = stream.height = SIZE
-    stream.pix_fmt = "yuv420p"
-    stream.options = {"preset": "ultrafast", "g": "2", "crf": "23"}
-    stream.codec_context.thread_count = 1
+    videos = {}
     columns = {k: [] for k in ("observation.state", "action", "cognitive_label", "timestamp", "frame_index", "episode_index", "index", "task_index")}
     tasks, frames, ep_stats = [], 0, []
     for e, path in enumerate(files):
         meta = marks_of(path)
         subtasks = CATALOG[meta["task"]]
         streams = read_streams(path)
-        cam = camera(path)
-        first = max(streams[0][0][0], streams[1][0][0], streams[2][0][0], cam[0][0])
+        cams = cameras(path)
+        first = max([streams[0][0][0], streams[1][0][0], streams[2][0][0]] + [c[0][0] for c in cams.values()])
         last = min(streams[0][-1][0], streams[1][-1][0], streams[2][-1][0])
         n = int((last - first) * FPS // 1e9) + 1
         grid = [first + round(k * 1e9 / FPS) for k in range(n)]
@@ -78,18 +89,22 @@ def main(out, files):
             members = [i for i, t in enumerate(grid) if which[i] == k and t < b]
             labels[members[-90:]] = 1.0
         labels[[i for i, t in enumerate(grid) if t >= bounds[-1]]] = 1.0
-        times = np.array([c[0] for c in cam])
-        last_index, image = None, None
-        for t in grid:
-            j = int(np.searchsorted(times, t, side="right")) - 1
-            if j != last_index:
-                with av.open(__import__("io").BytesIO(cam[j][1]), format="mjpeg") as c:
-                    decoded = next(c.decode(video=0))
-                image = decoded.reformat(width=SIZE, height=SIZE, format="rgb24", interpolation="AREA")
-                last_index = j
-            out_frame = av.VideoFrame.from_ndarray(image.to_ndarray(), format="rgb24")
-            for packet in stream.encode(out_frame):
-                container.mux(packet)
+        for topic, cam in cams.items():
+            if topic not in videos:
+                videos[topic] = open_video(out / f"{topic.strip('/').split('/')[0]}.mp4")
+            container, stream = videos[topic]
+            times = np.array([c[0] for c in cam])
+            last_index, image = None, None
+            for t in grid:
+                j = int(np.searchsorted(times, t, side="right")) - 1
+                if j != last_index:
+                    with av.open(io.BytesIO(cam[j][1]), format="mjpeg") as c:
+                        decoded = next(c.decode(video=0))
+                    image = decoded.reformat(width=SIZE, height=SIZE, format="rgb24", interpolation="AREA")
+                    last_index = j
+                out_frame = av.VideoFrame.from_ndarray(image.to_ndarray(), format="rgb24")
+                for packet in stream.encode(out_frame):
+                    container.mux(packet)
         for k, w in enumerate(which):
             if subtasks[w] not in tasks:
                 tasks.append(subtasks[w])
@@ -103,9 +118,10 @@ def main(out, files):
         columns["task_index"] += [tasks.index(subtasks[w]) for w in which]
         ep_stats.append({"observation.state": stats(states), "cognitive_label": stats(labels)})
         frames += n
-    for packet in stream.encode():
-        container.mux(packet)
-    container.close()
+    for container, stream in videos.values():
+        for packet in stream.encode():
+            container.mux(packet)
+        container.close()
     schema = pa.schema([("observation.state", pa.list_(pa.float32(), 29)), ("action", pa.list_(pa.float32(), 29)),
                         ("cognitive_label", pa.float32()), ("timestamp", pa.float32()), ("frame_index", pa.int64()),
                         ("episode_index", pa.int64()), ("index", pa.int64()), ("task_index", pa.int64())])
@@ -113,7 +129,7 @@ def main(out, files):
     pq.write_table(pa.table({"task_index": list(range(len(tasks))), "task": tasks}), out / "tasks.parquet")
     (out / "stats.json").write_text(json.dumps(ep_stats))
     seconds = time.perf_counter() - t0
-    print(json.dumps({"frames": frames, "seconds": seconds, "frames_s": frames / seconds}))
+    print(json.dumps({"frames": frames, "seconds": seconds, "frames_s": frames / seconds, "videos": len(videos)}))
 
 
 if __name__ == "__main__":

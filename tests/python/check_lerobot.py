@@ -12,6 +12,7 @@ Prints a JSON summary; exits non-zero with the first mismatch.
 Usage: check_lerobot.py DATASET_DIR
 """
 
+import io
 import json
 import sys
 from pathlib import Path
@@ -161,6 +162,45 @@ def marks_of(path):
     return meta
 
 
+HEAD = "observation.images.head"
+WRISTS = {"observation.images.left_wrist": "/left_wrist_camera/image/compressed",
+          "observation.images.right_wrist": "/right_wrist_camera/image/compressed"}
+TOPICS = {HEAD: "/head_camera/image/compressed", **WRISTS}
+
+
+def picks_of(ep):
+    return sorted({0, ep["length"] // 2, ep["length"] - 1})
+
+
+def check_images(key, images, episodes, sources):
+    """A few frames of each episode against the JPEG the sources say it shows, decoded and
+    resized here (x264 at crf 23 is lossy: a mean difference of a few levels; another camera's
+    image differs by tens)."""
+    for ep in episodes:
+        src = sources[ep["episode_index"]]
+        shown = src["camera_messages"] if key == HEAD else src.get("wrist_camera_messages", {}).get(key)
+        if shown is None or len(shown) != ep["length"]:
+            fail(f"episode {ep['episode_index']}: asa_sources has no {key} messages for every frame")
+        picks = picks_of(ep)
+        wanted = {shown[k] for k in picks}
+        jpegs = {}
+        with open(src["source"], "rb") as f:
+            reader = make_reader(f, decoder_factories=[DecoderFactory()])
+            index = 0
+            for _s, _c, _m, m in reader.iter_decoded_messages(topics=[TOPICS[key]], log_time_order=False):
+                if index in wanted:
+                    jpegs[index] = bytes(m.data)
+                index += 1
+        for k in picks:
+            with av.open(io.BytesIO(jpegs[shown[k]]), format="mjpeg") as c:
+                got = images[ep["dataset_from_index"] + k]
+                ref = next(c.decode(video=0)).reformat(width=got.shape[1], height=got.shape[0],
+                                                       format="rgb24", interpolation="AREA").to_ndarray()
+            diff = np.abs(ref.astype(np.int16) - got.astype(np.int16)).mean()
+            if diff > 6.0:
+                fail(f"{key}: frame {k} of episode {ep['episode_index']} differs from its JPEG by {diff:.1f} levels")
+
+
 def main(root):
     root = Path(root)
     info = json.loads((root / "meta/info.json").read_text())
@@ -174,7 +214,10 @@ def main(root):
                             ("index", "int64", [1]), ("task_index", "int64", [1])]:
         if feats.get(k, {}).get("dtype") != dtype or (shape and feats[k]["shape"] != shape):
             fail(f"feature {k}: {feats.get(k)}")
-    if len(feats["action"]["names"]) != 29 or feats["observation.images.head"]["names"] != ["height", "width", "channel"]:
+    video_keys = [k for k, f in feats.items() if f.get("dtype") == "video"]
+    if video_keys[0] != HEAD or any(k not in (HEAD, *WRISTS) for k in video_keys):
+        fail(f"video features {video_keys}")
+    if len(feats["action"]["names"]) != 29 or any(feats[k]["names"] != ["height", "width", "channel"] for k in video_keys):
         fail("feature names")
     data = pq.read_table(sorted(root.glob("data/*/*.parquet")))
     episodes = pq.read_table(sorted(root.glob("meta/episodes/*/*.parquet"))).to_pylist()
@@ -197,6 +240,7 @@ def main(root):
     sources = json.loads((root / "meta/asa_sources.json").read_text())["episodes"]
     worst = 0.0
     video_frames = 0
+    in_file = {}
     for ep in episodes:
         e = ep["episode_index"]
         lo, hi = ep["dataset_from_index"], ep["dataset_to_index"]
@@ -242,23 +286,38 @@ def main(root):
         instructions = [task_names[i] for i in rows["task_index"][lo:hi]]
         if instructions != [subtasks[k] for k in which]:
             fail(f"episode {e}: a frame's task is not its sub-task's instruction")
-        v = ep["videos/observation.images.head/from_timestamp"]
-        if abs(v - video_frames / fps) > 1e-9:
-            fail(f"episode {e}: video from_timestamp {v}")
+        for key in video_keys:
+            at = (ep[f"videos/{key}/chunk_index"], ep[f"videos/{key}/file_index"])
+            v = ep[f"videos/{key}/from_timestamp"]
+            if abs(v - in_file.get((key, at), 0) / fps) > 1e-9:
+                fail(f"episode {e}: {key} from_timestamp {v}")
+            in_file[(key, at)] = in_file.get((key, at), 0) + ep["length"]
         video_frames += ep["length"]
-    # The video: every frame there, 224×224, on the grid.
-    with av.open(str(sorted(root.glob("videos/observation.images.head/*/*.mp4"))[0])) as c:
-        stream = c.streams.video[0]
-        pts = [f.pts for f in c.decode(stream)]
-        tb = stream.time_base
-        w, h = stream.codec_context.width, stream.codec_context.height
-    if len(pts) != video_frames:
-        fail(f"video has {len(pts)} frames, the data {video_frames}")
-    off = max(abs(float(p * tb) - i / fps) for i, p in enumerate(pts))
-    if off > 1e-4:
-        fail(f"video frame times off the grid by {off}")
-    print(json.dumps({"episodes": len(episodes), "frames": data.num_rows, "video_frames": len(pts), "size": [w, h],
-                      "tasks": task_names, "max_state_error": worst, "max_video_time_error": off}))
+    # Each video: every frame there, 224×224, on the grid, showing its own camera's images.
+    counts, off = {}, 0.0
+    needed = {ep["dataset_from_index"] + k for ep in episodes for k in picks_of(ep)}
+    for key in video_keys:
+        images, count = {}, 0
+        for path in sorted(root.glob(f"videos/{key}/*/*.mp4")):
+            with av.open(str(path)) as c:
+                stream = c.streams.video[0]
+                tb = stream.time_base
+                w, h = stream.codec_context.width, stream.codec_context.height
+                first = count
+                for f in c.decode(stream):
+                    off = max(off, abs(float(f.pts * tb) - (count - first) / fps))
+                    if count in needed:
+                        images[count] = f.to_ndarray(format="rgb24")
+                    count += 1
+        if count != video_frames:
+            fail(f"{key}: the videos have {count} frames, the data {video_frames}")
+        if off > 1e-4:
+            fail(f"{key}: video frame times off the grid by {off}")
+        check_images(key, images, episodes, sources)
+        counts[key] = count
+    print(json.dumps({"episodes": len(episodes), "frames": data.num_rows, "video_frames": counts[HEAD],
+                      "videos": counts, "size": [w, h], "tasks": task_names, "max_state_error": worst,
+                      "max_video_time_error": off}))
 
 
 if __name__ == "__main__":

@@ -87,10 +87,16 @@ pub fn run(args: &BenchExportArgs) -> anyhow::Result<BenchExportReport> {
             r["frames"],
             ours.frames_added
         );
+        anyhow::ensure!(
+            r["videos"].as_u64() == Some(ours.videos.len() as u64),
+            "the peer encoded {} videos, ours {} (every episode must have the same cameras)",
+            r["videos"],
+            ours.videos.len()
+        );
         (
             r["frames_s"].as_f64(),
             serde_json::json!({
-                "python": py, "script": script, "frames": r["frames"], "seconds": r["seconds"],
+                "python": py, "script": script, "frames": r["frames"], "seconds": r["seconds"], "videos": r["videos"],
                 "timing": "the conversion only: interpreter start and imports excluded",
                 "decode": "PyAV mjpeg decoder + swscale AREA resize to 224×224, once per camera image",
                 "encode": "PyAV libx264 preset ultrafast, g 2, crf 23, thread_count 1, in-process",
@@ -106,6 +112,7 @@ pub fn run(args: &BenchExportArgs) -> anyhow::Result<BenchExportReport> {
         python_frames_s,
         ours: serde_json::json!({
             "seconds": ours_s,
+            "videos": ours.videos,
             "timing": "the whole export in-process, from the episode files to the finished dataset",
             "decode": "jpeg-decoder at half scale (DCT) + area resize to 224×224, once per camera image, one thread",
             "encode": "the ffmpeg command: libx264 preset ultrafast, g 2, crf 23, -threads 1, its own process",

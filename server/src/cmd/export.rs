@@ -77,6 +77,7 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<ExitCode> {
             report.frames_total,
             report.frames_per_s
         );
+        println!("  videos: {}", report.videos.join(", "));
         for (f, why) in &report.skipped {
             println!("  skipped {}: {why}", f.display());
         }
