@@ -9,6 +9,7 @@
 //! episode, its source file, the grid's start time and each frame's camera message, so every
 //! frame traces back to its MCAP, and is how a rerun knows what is there.
 
+mod decode;
 pub mod stats;
 pub mod tables;
 pub mod video;
@@ -139,15 +140,15 @@ fn stat_features(cameras: &[usize]) -> Vec<(&'static str, bool)> {
         .iter()
         .map(|&c| (VIDEO_KEYS[c], true))
         .chain([
-        ("observation.state", false),
-        ("action", false),
-        ("observation.joints", false),
-        ("cognitive_label", false),
-        ("timestamp", false),
-        ("frame_index", false),
-        ("episode_index", false),
-        ("index", false),
-        ("task_index", false),
+            ("observation.state", false),
+            ("action", false),
+            ("observation.joints", false),
+            ("cognitive_label", false),
+            ("timestamp", false),
+            ("frame_index", false),
+            ("episode_index", false),
+            ("index", false),
+            ("task_index", false),
         ])
         .collect()
 }
@@ -216,6 +217,11 @@ pub struct Progress<'a> {
     pub done: usize,
     pub total: usize,
     pub file: &'a Path,
+}
+
+/// How many threads decode camera JPEGs: one per core, up to 8.
+pub fn decoder_threads() -> usize {
+    std::thread::available_parallelism().map_or(2, |n| n.get()).min(8)
 }
 
 /// Exports `files` (ASA episodes) into the dataset at `opts.out`.
@@ -413,6 +419,7 @@ fn write_episodes(
     let mut index: usize = sources.episodes.iter().map(|e| e.frames).sum();
     let total = todo.len();
     let mut rgb = vec![Vec::new(); cameras.len()];
+    let decoders = decoder_threads();
     for (k, ep) in todo.into_iter().enumerate() {
         progress(Progress { done: k, total, file: &ep.source });
         let episode_index = sources.episodes.len();
@@ -423,19 +430,51 @@ fn write_episodes(
         let from_frame = videos[0].frames();
         let mut hist = vec![[[0u64; 256]; 3]; cameras.len()];
         let mut decoded = vec![None; cameras.len()];
-        camera_frames(&ep.source, &wanted, |cam, message, jpeg| {
-            // A camera slower than the grid shows one image on several frames: decoded once.
-            if decoded[cam] != Some(message) {
-                video::decode_resized(jpeg, opts.image_size, &mut rgb[cam])
-                    .map_err(|e| ExportError::Input(format!("{}: {e}", ep.source.display())))?;
-                decoded[cam] = Some(message);
-            }
-            for p in rgb[cam].chunks_exact(3) {
+        let bad = |e: String| ExportError::Input(format!("{}: {e}", ep.source.display()));
+        // Decoded images go to their camera's encoder in frame order, with a frame's image
+        // counted in that camera's statistics.
+        let mut deliver = |d: decode::Decoded, last: &mut [Vec<u8>]| -> Result<(), ExportError> {
+            let mut one = [[0u64; 256]; 3];
+            for p in d.rgb.chunks_exact(3) {
                 for c in 0..3 {
-                    hist[cam][c][p[c] as usize] += 1;
+                    one[c][p[c] as usize] += 1;
                 }
             }
-            videos[cam].push(&rgb[cam])
+            for c in 0..3 {
+                for v in 0..256 {
+                    hist[d.camera][c][v] += one[c][v] * d.repeats as u64;
+                }
+            }
+            for _ in 0..d.repeats {
+                videos[d.camera].push(&d.rgb)?;
+            }
+            last[d.camera] = d.rgb;
+            Ok(())
+        };
+        std::thread::scope(|scope| -> Result<(), ExportError> {
+            let mut pool = decode::DecodePool::new(scope, decoders, opts.image_size);
+            camera_frames(&ep.source, &wanted, |cam, message, jpeg| {
+                // A camera slower than the grid shows one image on several frames: decoded once.
+                if decoded[cam] == Some(message) {
+                    if !pool.repeat_last(cam) {
+                        let d = decode::Decoded { camera: cam, rgb: std::mem::take(&mut rgb[cam]), repeats: 1 };
+                        deliver(d, &mut rgb)?;
+                    }
+                    return Ok(());
+                }
+                decoded[cam] = Some(message);
+                pool.submit(cam, jpeg.to_vec()).map_err(bad)?;
+                while pool.in_flight() > 2 * decoders {
+                    if let Some(d) = pool.take().map_err(bad)? {
+                        deliver(d, &mut rgb)?;
+                    }
+                }
+                Ok(())
+            })?;
+            while let Some(d) = pool.take().map_err(bad)? {
+                deliver(d, &mut rgb)?;
+            }
+            Ok(())
         })?;
         let n = ep.frames.len();
         let mut task_index = Vec::with_capacity(n);
@@ -485,7 +524,10 @@ fn write_episodes(
             videos: cameras
                 .iter()
                 .map(|&cam| {
-                    (VIDEO_KEYS[cam], (c as i64, fi as i64, from_frame as f64 / fps, (from_frame + n as u64) as f64 / fps))
+                    (
+                        VIDEO_KEYS[cam],
+                        (c as i64, fi as i64, from_frame as f64 / fps, (from_frame + n as u64) as f64 / fps),
+                    )
                 })
                 .collect(),
             stats: stat_features(&cameras).into_iter().map(|(name, image)| (name, st[name].clone(), image)).collect(),

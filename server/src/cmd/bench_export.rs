@@ -98,7 +98,7 @@ pub fn run(args: &BenchExportArgs) -> anyhow::Result<BenchExportReport> {
             serde_json::json!({
                 "python": py, "script": script, "frames": r["frames"], "seconds": r["seconds"], "videos": r["videos"],
                 "timing": "the conversion only: interpreter start and imports excluded",
-                "decode": "PyAV mjpeg decoder + swscale AREA resize to 224×224, once per camera image",
+                "decode": "PyAV mjpeg decoder + swscale AREA resize to 224×224, once per camera image, in the one Python thread",
                 "encode": "PyAV libx264 preset ultrafast, g 2, crf 23, thread_count 1, in-process",
                 "writes": "data parquet (pyarrow, snappy), tasks parquet, per-episode state/label stats",
             }),
@@ -114,11 +114,11 @@ pub fn run(args: &BenchExportArgs) -> anyhow::Result<BenchExportReport> {
             "seconds": ours_s,
             "videos": ours.videos,
             "timing": "the whole export in-process, from the episode files to the finished dataset",
-            "decode": "jpeg-decoder at half scale (DCT) + area resize to 224×224, once per camera image, one thread",
+            "decode": format!("jpeg-decoder at half scale (DCT) + area resize to 224×224, once per camera image, on {} threads beside the file scan", asa_export::decoder_threads()),
             "encode": "the ffmpeg command: libx264 preset ultrafast, g 2, crf 23, -threads 1, its own process",
             "writes": "data, tasks and episode-metadata parquet (arrow-rs, snappy), info.json, stats.json with image stats, the sources sidecar",
         }),
         python,
-        not_covered: "the MCAP scan and decode of both sides are included; ours also computes image statistics and the episode-metadata stats the peer skips; neither side's figure covers a cold page cache",
+        not_covered: "the MCAP scan and decode of both sides are included; ours also computes image statistics and the episode-metadata stats the peer skips; neither side's figure covers a cold page cache; ours decodes JPEGs on every core and the peer on one, as a plain Python loop does (multiprocessing is not tried)",
     })
 }
