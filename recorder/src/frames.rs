@@ -47,6 +47,13 @@ impl Default for FrameOptions {
     }
 }
 
+impl FrameOptions {
+    /// The paper's human data: 10 Hz, the last 30 frames of a sub-task labelled.
+    pub fn human() -> Self {
+        Self { fps: 10.0, label_frames: 30 }
+    }
+}
+
 /// Why an episode gives no frames.
 #[derive(Debug, thiserror::Error)]
 pub enum FramesError {
@@ -166,6 +173,44 @@ fn boundaries(marks: &[u64], start: u64, end: u64, n: usize) -> Result<Vec<u64>,
     }
 }
 
+/// The boundaries ending each of `n` sub-tasks of the episode at `path`: its recorded marks
+/// and its end event (`t0`..`t_last`, the data's span, where the metadata lacks a time).
+pub(crate) fn episode_bounds(
+    path: &Path,
+    meta: &EpisodeMetadata,
+    t0: u64,
+    t_last: u64,
+    n: usize,
+) -> Result<Vec<u64>, FramesError> {
+    let start = meta.timestamps.start_ns.unwrap_or(t0);
+    let episode_end = meta.timestamps.end_ns.unwrap_or(t_last).max(start);
+    boundaries(&meta.timestamps.marks_ns, start, episode_end, n)
+        .map_err(|why| FramesError::MarksDoNotFit { path: path.to_path_buf(), why })
+}
+
+/// Each grid time's sub-task (the first boundary after it) and cognitive label: 1 on the
+/// last `label_frames` times of each sub-task, and on every time after the last boundary
+/// (the task is complete).
+pub(crate) fn subtasks_and_labels(times: &[u64], bounds: &[u64], label_frames: usize) -> (Vec<usize>, Vec<f32>) {
+    let subtask_of = |t: u64| bounds.iter().position(|&b| t < b).unwrap_or(bounds.len().saturating_sub(1));
+    let subtask: Vec<usize> = times.iter().map(|&t| subtask_of(t)).collect();
+    let mut label = vec![0.0f32; times.len()];
+    for (k, &b) in bounds.iter().enumerate() {
+        let members: Vec<usize> = (0..times.len()).filter(|&i| subtask[i] == k && times[i] < b).collect();
+        for &i in members.iter().rev().take(label_frames) {
+            label[i] = 1.0;
+        }
+    }
+    if let Some(&last) = bounds.last() {
+        for (i, &t) in times.iter().enumerate() {
+            if t >= last {
+                label[i] = 1.0;
+            }
+        }
+    }
+    (subtask, label)
+}
+
 /// The training frames of the episode at `path`, whose task has the sub-task instructions
 /// `subtasks` (from the catalog).
 pub fn training_frames(path: &Path, subtasks: &[String], opts: &FrameOptions) -> Result<EpisodeFrames, FramesError> {
@@ -260,10 +305,7 @@ pub fn training_frames(path: &Path, subtasks: &[String], opts: &FrameOptions) ->
     let t_last = joints[joints.len() - 1].t.min(odom[odom.len() - 1].t).min(tcps[tcps.len() - 1].t);
     let period_ns = 1e9 / opts.fps;
     let count = if t_last >= t0 { ((t_last - t0) as f64 / period_ns).floor() as usize + 1 } else { 0 };
-    let start = meta.timestamps.start_ns.unwrap_or(t0);
-    let episode_end = meta.timestamps.end_ns.unwrap_or(t_last).max(start);
-    let bounds = boundaries(&meta.timestamps.marks_ns, start, episode_end, subtasks.len())
-        .map_err(|why| FramesError::MarksDoNotFit { path: path.to_path_buf(), why })?;
+    let bounds = episode_bounds(path, &meta, t0, t_last, subtasks.len())?;
 
     let sample = |t: u64| -> Option<(RobotSample, [f64; NUM_JOINTS])> {
         let q = at(&joints, t, |a, b, s| std::array::from_fn(|i| a[i] + (b[i] - a[i]) * s))?;
@@ -291,22 +333,7 @@ pub fn training_frames(path: &Path, subtasks: &[String], opts: &FrameOptions) ->
     let episode = RobotEpisode::from_first(&first.0);
     let states: Vec<[f64; ACTION_DIM]> = samples.iter().map(|(s, _)| episode.action(s).0).collect();
 
-    // Each frame's sub-task, and its index from that sub-task's end.
-    let subtask_of = |t: u64| bounds.iter().position(|&b| t < b).unwrap_or(bounds.len() - 1);
-    let subtask: Vec<usize> = times.iter().map(|&t| subtask_of(t)).collect();
-    let mut label = vec![0.0f32; times.len()];
-    for k in 0..bounds.len() {
-        let members: Vec<usize> = (0..times.len()).filter(|&i| subtask[i] == k && times[i] < bounds[k]).collect();
-        for &i in members.iter().rev().take(opts.label_frames) {
-            label[i] = 1.0;
-        }
-    }
-    // After the last boundary the task is complete.
-    for (i, &t) in times.iter().enumerate() {
-        if t >= bounds[bounds.len() - 1] {
-            label[i] = 1.0;
-        }
-    }
+    let (subtask, label) = subtasks_and_labels(&times, &bounds, opts.label_frames);
     let frames = (0..states.len())
         .map(|i| {
             let t = times[i];

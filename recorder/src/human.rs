@@ -20,6 +20,8 @@ use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 use serde::Serialize;
 
 use crate::error::Result;
+use crate::frames::{FrameOptions, FramesError, episode_bounds, subtasks_and_labels};
+use crate::metadata::{EpisodeMetadata, METADATA_NAME};
 use crate::scan::{Flow, scan};
 use crate::topics::{PoseArray, PoseStamped, Topic, joint_tracked};
 
@@ -70,17 +72,29 @@ fn hand(a: &PoseArray) -> Option<(Isometry3<f64>, HandJoints)> {
     Some((wrist, HandJoints::from_webxr(&positions, &valid)))
 }
 
-/// The operator's frames of the episode at `path` (damaged files: as far as they read).
-pub fn operator_frames(path: &Path, aperture: ApertureParams) -> Result<HumanFrames> {
+/// What an episode recorded of the operator, each stream sorted by capture time.
+struct OperatorStreams {
+    heads: Vec<(u64, Isometry3<f64>)>,
+    hands: [Vec<HandSample>; 2],
+    metadata: Option<EpisodeMetadata>,
+    stop_reason: Option<String>,
+}
+
+fn read_operator(path: &Path) -> Result<OperatorStreams> {
     let mut channels: BTreeMap<u16, Topic> = BTreeMap::new();
-    // (capture time, value) per stream, in file order.
     let mut heads: Vec<(u64, Isometry3<f64>)> = Vec::new();
     let mut hands: [Vec<HandSample>; 2] = [Vec::new(), Vec::new()];
+    let mut metadata = None;
     let end = scan(path, |record| {
         match record {
             Record::Channel(c) => {
                 if let Some(t) = Topic::from_name(&c.topic) {
                     channels.insert(c.id, t);
+                }
+            }
+            Record::Metadata(m) if m.name == METADATA_NAME => {
+                if let Ok(parsed) = EpisodeMetadata::from_record(&m) {
+                    metadata = Some(parsed);
                 }
             }
             Record::Message { header, data } => match channels.get(&header.channel_id) {
@@ -105,33 +119,169 @@ pub fn operator_frames(path: &Path, aperture: ApertureParams) -> Result<HumanFra
         s.sort_by_key(|h| h.0);
     }
     heads.sort_by_key(|h| h.0);
-    let Some(first) = heads.first() else {
-        return Ok(HumanFrames { frames: Vec::new(), kept: 0, dropped: 0, stop_reason: end.stop_reason });
+    Ok(OperatorStreams { heads, hands, metadata, stop_reason: end.stop_reason })
+}
+
+impl OperatorStreams {
+    /// The operator's frame at each recorded head pose: the head with the newest hand of each
+    /// side captured at or before it, or why there is none.
+    fn frames(&self) -> Vec<(u64, std::result::Result<HumanFrame, String>)> {
+        let newest = |s: &[HandSample], t: u64| {
+            let i = s.partition_point(|h| h.0 <= t);
+            i.checked_sub(1).filter(|&i| t - s[i].0 <= MAX_HAND_AGE_NS).and_then(|i| s[i].1)
+        };
+        self.heads
+            .iter()
+            .map(|&(t, head)| {
+                let frame = match [newest(&self.hands[0], t), newest(&self.hands[1], t)] {
+                    [Some(l), Some(r)] => Ok(HumanFrame { head, wrists: [l.0, r.0], hands: [l.1, r.1] }),
+                    [None, _] => Err("the left hand is not tracked".to_owned()),
+                    [_, None] => Err("the right hand is not tracked".to_owned()),
+                };
+                (t, frame)
+            })
+            .collect()
+    }
+}
+
+/// The operator's frames of the episode at `path` (damaged files: as far as they read).
+pub fn operator_frames(path: &Path, aperture: ApertureParams) -> Result<HumanFrames> {
+    let streams = read_operator(path)?;
+    let Some(first) = streams.heads.first() else {
+        return Ok(HumanFrames { frames: Vec::new(), kept: 0, dropped: 0, stop_reason: streams.stop_reason });
     };
     let episode = HumanEpisode::starting_at(&first.1, SourceFrames::webxr(), aperture);
-    let newest = |s: &[HandSample], t: u64| {
-        let i = s.partition_point(|h| h.0 <= t);
-        i.checked_sub(1).filter(|&i| t - s[i].0 <= MAX_HAND_AGE_NS).and_then(|i| s[i].1)
-    };
-    let frames: Vec<HumanSample> = heads
-        .iter()
-        .map(|&(t, head)| {
-            let sides = [newest(&hands[0], t), newest(&hands[1], t)];
-            let result = match sides {
-                [Some(l), Some(r)] => episode
-                    .action(&HumanFrame { head, wrists: [l.0, r.0], hands: [l.1, r.1] })
-                    .map_err(|e| e.to_string()),
-                [None, _] => Err("the left hand is not tracked".to_owned()),
-                [_, None] => Err("the right hand is not tracked".to_owned()),
-            };
-            match result {
-                Ok(EgocentricAction(a)) => HumanSample { time_ns: t, action: Some(a), dropped: None },
-                Err(why) => HumanSample { time_ns: t, action: None, dropped: Some(why) },
-            }
+    let frames: Vec<HumanSample> = streams
+        .frames()
+        .into_iter()
+        .map(|(t, frame)| match frame.and_then(|f| episode.action(&f).map_err(|e| e.to_string())) {
+            Ok(EgocentricAction(a)) => HumanSample { time_ns: t, action: Some(a), dropped: None },
+            Err(why) => HumanSample { time_ns: t, action: None, dropped: Some(why) },
         })
         .collect();
     let kept = frames.iter().filter(|f| f.action.is_some()).count();
-    Ok(HumanFrames { dropped: frames.len() - kept, kept, frames, stop_reason: end.stop_reason })
+    Ok(HumanFrames { dropped: frames.len() - kept, kept, frames, stop_reason: streams.stop_reason })
+}
+
+/// Two recorded frames further apart than this are not interpolated between: the grid time
+/// between them has no frame.
+pub const MAX_FRAME_GAP_NS: u64 = 200_000_000;
+
+/// One training frame of human data on the episode's grid.
+#[derive(Debug, Clone, Serialize)]
+pub struct HumanTrainingFrame {
+    pub frame_index: usize,
+    /// Seconds since the episode's first frame: frame_index / fps.
+    pub timestamp: f64,
+    /// The grid time (Unix ns).
+    pub time_ns: u64,
+    /// The 29-D state; `None` where the frame is dropped.
+    pub state: Option<[f64; ACTION_DIM]>,
+    /// The next frame's state; `None` where either is dropped.
+    pub action: Option<[f64; ACTION_DIM]>,
+    pub cognitive_label: f32,
+    pub subtask_index: usize,
+    pub instruction: String,
+    pub dropped: Option<String>,
+}
+
+/// An episode's human training frames.
+#[derive(Debug, Clone, Serialize)]
+pub struct HumanTrainingFrames {
+    pub fps: f64,
+    pub frames: Vec<HumanTrainingFrame>,
+    pub kept: usize,
+    pub dropped: usize,
+    pub stop_reason: Option<String>,
+}
+
+/// `a` moved a fraction `s` of the way to `b`: poses by translation lerp and rotation SLERP,
+/// hand joints linearly (a joint is valid where it is on both sides).
+fn interpolate(a: &HumanFrame, b: &HumanFrame, s: f64) -> HumanFrame {
+    let hand = |x: &HandJoints, y: &HandJoints| HandJoints {
+        positions: std::array::from_fn(|j| {
+            std::array::from_fn(|k| x.positions[j][k] + (y.positions[j][k] - x.positions[j][k]) * s)
+        }),
+        valid: std::array::from_fn(|j| x.valid[j] && y.valid[j]),
+    };
+    HumanFrame {
+        head: a.head.lerp_slerp(&b.head, s),
+        wrists: [a.wrists[0].lerp_slerp(&b.wrists[0], s), a.wrists[1].lerp_slerp(&b.wrists[1], s)],
+        hands: [hand(&a.hands[0], &b.hands[0]), hand(&a.hands[1], &b.hands[1])],
+    }
+}
+
+/// The operator's training frames of the episode at `path`, whose task has the sub-task
+/// instructions `subtasks`: the recorded frames resampled onto a grid at `opts.fps` (the
+/// paper's human data: 10 Hz, [`FrameOptions::human`]) from the first head pose, the
+/// cognitive labels and instructions from the recorded marks as for robot data. A grid time
+/// between frames that are not both usable, or more than [`MAX_FRAME_GAP_NS`] apart, is a
+/// dropped frame that says why.
+pub fn operator_training_frames(
+    path: &Path,
+    subtasks: &[String],
+    opts: &FrameOptions,
+    aperture: ApertureParams,
+) -> std::result::Result<HumanTrainingFrames, FramesError> {
+    if !(opts.fps.is_finite() && opts.fps > 0.0) {
+        return Err(FramesError::BadRate(opts.fps));
+    }
+    let streams = read_operator(path)?;
+    let meta = streams.metadata.clone().ok_or_else(|| FramesError::NotAnEpisode(path.to_path_buf()))?;
+    let recorded = streams.frames();
+    let (Some(first), Some(last)) = (recorded.first(), recorded.last()) else {
+        return Err(FramesError::NoSamples { path: path.to_path_buf(), topic: "/operator/head" });
+    };
+    let (t0, t_last) = (first.0, last.0);
+    let period_ns = 1e9 / opts.fps;
+    let count = ((t_last - t0) as f64 / period_ns).floor() as usize + 1;
+    let times: Vec<u64> = (0..count).map(|k| t0 + (k as f64 * period_ns).round() as u64).collect();
+    let bounds = episode_bounds(path, &meta, t0, t_last, subtasks.len())?;
+    let (subtask, label) = subtasks_and_labels(&times, &bounds, opts.label_frames);
+    let episode = HumanEpisode::starting_at(&streams.heads[0].1, SourceFrames::webxr(), aperture);
+    let states: Vec<std::result::Result<[f64; ACTION_DIM], String>> = times
+        .iter()
+        .map(|&t| {
+            let j = recorded.partition_point(|r| r.0 <= t);
+            let (ta, a) = &recorded[j - 1];
+            let frame = if *ta == t {
+                a.clone()?
+            } else {
+                let (tb, b) = recorded.get(j).ok_or("after the last frame")?;
+                if tb - ta > MAX_FRAME_GAP_NS {
+                    return Err(format!("no frames for {:.0} ms", (tb - ta) as f64 / 1e6));
+                }
+                let (a, b) = (a.clone()?, b.clone()?);
+                interpolate(&a, &b, (t - ta) as f64 / (tb - ta) as f64)
+            };
+            episode.action(&frame).map(|EgocentricAction(a)| a).map_err(|e| e.to_string())
+        })
+        .collect();
+    let frames: Vec<HumanTrainingFrame> = (0..times.len())
+        .map(|i| {
+            let state = states[i].as_ref().ok().copied();
+            let next = states.get(i + 1).map_or(state, |s| s.as_ref().ok().copied());
+            HumanTrainingFrame {
+                frame_index: i,
+                timestamp: i as f64 / opts.fps,
+                time_ns: times[i],
+                state,
+                action: state.and(next),
+                cognitive_label: label[i],
+                subtask_index: subtask[i],
+                instruction: subtasks.get(subtask[i]).cloned().unwrap_or_default(),
+                dropped: states[i].as_ref().err().cloned(),
+            }
+        })
+        .collect();
+    let kept = frames.iter().filter(|f| f.state.is_some()).count();
+    Ok(HumanTrainingFrames {
+        fps: opts.fps,
+        dropped: frames.len() - kept,
+        kept,
+        frames,
+        stop_reason: streams.stop_reason,
+    })
 }
 
 #[cfg(test)]
@@ -199,5 +349,50 @@ mod tests {
             "left wrist in B: {l:?}"
         );
         assert!((last[27] - 0.5).abs() < 1e-9 && (last[28] - 1.0).abs() < 1e-9, "grips {} {}", last[27], last[28]);
+    }
+
+    /// The same walk on a 10 Hz grid: positions interpolated between the recorded frames,
+    /// the grid times next to a dropped frame dropped, and the labels and instructions from
+    /// the mark at 0.5 s (two frames before each boundary labelled here).
+    #[test]
+    fn human_frames_resample_onto_a_10_hz_grid_with_labels() {
+        let dir = tempfile::tempdir().expect("tmp");
+        let mut meta = EpisodeMetadata::new("croissant_search", "left");
+        meta.timestamps.start_ns = Some(1_000_000_000);
+        let w = EpisodeWriter::create(dir.path(), &meta, &Default::default()).expect("writer");
+        for i in 0..30u64 {
+            let t = 1_000_000_000 + i * 33_333_333;
+            let z = -(i as f64) * 33_333_333e-9;
+            let head = PoseStamped {
+                header: Header { stamp: Time::from_nanos(t), frame_id: "webxr".into() },
+                pose: pose([0.0, 1.6, z]),
+            };
+            w.log_msg(Topic::OperatorHead, t, t, &head).expect("head");
+            w.log_msg(Topic::OperatorLeftHand, t, t, &hand(t, [-0.2, 1.2, z - 0.3], 0.06)).expect("left");
+            if !(10..20).contains(&i) {
+                w.log_msg(Topic::OperatorRightHand, t, t, &hand(t, [0.2, 1.2, z - 0.3], 0.10)).expect("right");
+            }
+        }
+        meta.timestamps.marks_ns = vec![1_500_000_000];
+        meta.timestamps.end_ns = Some(2_000_000_000);
+        let path = w.finish(meta).expect("finish").path.expect("file");
+        let subtasks = vec!["search".to_owned(), "pick".to_owned()];
+        let opts = FrameOptions { fps: 10.0, label_frames: 2 };
+        let frames = operator_training_frames(&path, &subtasks, &opts, ApertureParams::default()).expect("frames");
+        assert_eq!(frames.frames.len(), 10, "0 to 0.967 s at 10 Hz");
+        let dropped: Vec<usize> = frames.frames.iter().filter(|f| f.state.is_none()).map(|f| f.frame_index).collect();
+        assert_eq!(dropped, [4, 5, 6], "frames 13–19 have no right hand: grid 0.4–0.6 s");
+        assert_eq!(frames.frames[3].action, None, "its next frame is dropped");
+        for f in frames.frames.iter().filter(|f| f.state.is_some()) {
+            let x = f.state.expect("state")[0];
+            assert!((x - f.timestamp).abs() < 1e-9, "1 m/s forward: {x} at {} s", f.timestamp);
+            assert!((f.state.expect("state")[27] - 0.5).abs() < 1e-9);
+        }
+        let labels: Vec<f32> = frames.frames.iter().map(|f| f.cognitive_label).collect();
+        assert_eq!(labels, [0., 0., 0., 1., 1., 0., 0., 0., 1., 1.]);
+        let which: Vec<&str> = frames.frames.iter().map(|f| f.instruction.as_str()).collect();
+        assert_eq!(which, ["search", "search", "search", "search", "search", "pick", "pick", "pick", "pick", "pick"]);
+        // The paper's human rate and window are the defaults of FrameOptions::human.
+        assert_eq!(FrameOptions::human(), FrameOptions { fps: 10.0, label_frames: 30 });
     }
 }

@@ -178,6 +178,8 @@ describe("ASA's operator page on an emulated Quest 3", () => {
     await waitFor("hand frames from the page", () => page.evaluate(() => window.__asa.sent.hands > 10));
     const st = await server.waitStatus("the tracked hands at the server", (s) => operators(s)[0]?.hand_messages > before.hand_messages + 20, 30000);
     assert.equal(operators(st)[0].dropped, before.dropped, "the server dropped none of the 25-joint hand messages");
+    await post("mark"); // the first sub-task ends: the second runs until the end
+    await server.waitStatus("more hands after the mark", (s) => operators(s)[0]?.hand_messages > operators(st)[0].hand_messages + 10, 30000);
     await post("end", { outcome: "success", next: false });
     const done = await server.waitStatus("the episode file finished", (s) => s.episode.last?.finished && s.episode.last?.file);
     await page.evaluate(() => (window.xrDevice.primaryInputMode = "controller"));
@@ -191,7 +193,15 @@ describe("ASA's operator page on an emulated Quest 3", () => {
     const a = frames.frames.find((f) => f.action).action;
     assert.equal(a.length, 29);
     assert.ok(a.every(Number.isFinite) && a[27] >= 0 && a[27] <= 1 && a[28] >= 0 && a[28] <= 1, JSON.stringify(a));
-    console.log(`# hands: ${count("/operator/left_hand")} + ${count("/operator/right_hand")} recorded, ${frames.kept} operator frames in 29-D (${frames.dropped} dropped)`);
+    // As training data: a 10 Hz grid, each frame with its sub-task's instruction, both
+    // sub-tasks present and their last frames labelled complete.
+    const grid = run(["episodes", "operator", "--grid", "10", "--json", file]);
+    assert.equal(grid.fps, 10);
+    assert.ok(grid.kept > 3, `grid frames: ${grid.kept} kept, ${grid.dropped} dropped`);
+    assert.deepEqual([...new Set(grid.frames.map((f) => f.subtask_index))], [0, 1], "both sub-tasks, in order");
+    assert.ok(grid.frames.every((f, i) => Math.abs(f.timestamp - i / 10) < 1e-9 && f.instruction.length > 0));
+    assert.equal(grid.frames.at(-1).cognitive_label, 1, "the last frame before the end is labelled");
+    console.log(`# hands: ${count("/operator/left_hand")} + ${count("/operator/right_hand")} recorded, ${frames.kept} operator frames in 29-D (${frames.dropped} dropped); ${grid.frames.length} frames on the 10 Hz grid`);
   });
 
   test("the view blanks while the episode keeps the operator blind", async () => {

@@ -40,6 +40,11 @@ pub enum EpisodesCommand {
     /// space, as human data: B = the first head pose, grips from the hands' apertures.
     Operator {
         file: PathBuf,
+        /// Training frames instead: resampled onto a grid at HZ (the paper's human data: 10),
+        /// with the sub-task instructions and the cognitive labels (the last 3 s of each
+        /// sub-task, 30 frames at 10 Hz) from the recorded marks.
+        #[arg(long, value_name = "HZ")]
+        grid: Option<f64>,
         #[arg(long)]
         json: bool,
     },
@@ -65,7 +70,30 @@ pub fn run(c: EpisodesCommand) -> anyhow::Result<ExitCode> {
             let list = asa_recorder::list(&target).with_context(|| format!("listing {}", target.display()))?;
             super::print(&list, json)?;
         }
-        EpisodesCommand::Operator { file, json } => {
+        EpisodesCommand::Operator { file, grid: Some(hz), json } => {
+            let info = asa_recorder::summarize(&file).with_context(|| format!("reading {}", file.display()))?;
+            let meta = info.metadata.with_context(|| format!("{}: not an ASA episode", file.display()))?;
+            let catalog = asa_robot::tasks::TaskCatalog::builtin()?;
+            let task = catalog.task(&meta.task)?;
+            anyhow::ensure!(hz.is_finite() && hz > 0.0, "--grid must be a positive rate, not {hz}");
+            let opts = asa_recorder::frames::FrameOptions { fps: hz, label_frames: (3.0 * hz).round() as usize };
+            let frames =
+                asa_recorder::human::operator_training_frames(&file, &task.subtasks, &opts, Default::default())
+                    .with_context(|| format!("reading {}", file.display()))?;
+            if json {
+                println!("{}", serde_json::to_string(&frames)?);
+            } else {
+                let labelled = frames.frames.iter().filter(|f| f.cognitive_label > 0.5).count();
+                println!(
+                    "{}: {} training frames at {hz} Hz, {} kept, {} dropped, {labelled} labelled complete",
+                    file.display(),
+                    frames.frames.len(),
+                    frames.kept,
+                    frames.dropped
+                );
+            }
+        }
+        EpisodesCommand::Operator { file, grid: None, json } => {
             let frames = asa_recorder::human::operator_frames(&file, Default::default())
                 .with_context(|| format!("reading {}", file.display()))?;
             if json {
