@@ -5,5 +5,6 @@
 //! IK and the gripper hysteresis ([`executor`]).
 
 pub mod chunk;
+pub mod deploy;
 pub mod executor;
 pub mod switch;
