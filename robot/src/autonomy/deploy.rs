@@ -346,7 +346,17 @@ mod tests {
         let subtasks = vec!["search".to_owned(), "pick".to_owned()];
         let mut d = Deployment::start(&kin, &observation(0), subtasks, DeployOptions::default());
         let mut p = Scripted {
-            scores: vec![Some(0.9), Some(0.8), Some(0.5), Some(0.8), Some(0.9), Some(0.95), Some(0.9), Some(0.9), Some(0.9)],
+            scores: vec![
+                Some(0.9),
+                Some(0.8),
+                Some(0.5),
+                Some(0.8),
+                Some(0.9),
+                Some(0.95),
+                Some(0.9),
+                Some(0.9),
+                Some(0.9),
+            ],
             seen: vec![],
             resets: 0,
             fail_at: None,
