@@ -32,6 +32,10 @@ use crate::metadata::{EpisodeMetadata, METADATA_NAME};
 use crate::scan::{Flow, scan};
 use crate::topics::Topic;
 
+/// Where the grips sit in the 29-D vector.
+const GRIP_LEFT: usize = 27;
+const GRIP_RIGHT: usize = 28;
+
 /// How frames are made. Defaults: 30 Hz and the paper's 90-frame completion window.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FrameOptions {
@@ -222,6 +226,7 @@ pub fn training_frames(path: &Path, subtasks: &[String], opts: &FrameOptions) ->
     let mut odom: Vec<Sample<PlanarPose>> = Vec::new();
     let mut tcps: Vec<Sample<[Isometry3<f64>; 2]>> = Vec::new();
     let mut camera: [Vec<u64>; 3] = Default::default();
+    let mut grip_commands: Vec<Sample<[f64; 2]>> = Vec::new();
     let mut meta: Option<EpisodeMetadata> = None;
     let index: BTreeMap<&str, usize> = JOINT_NAMES.iter().enumerate().map(|(i, n)| (*n, i)).collect();
     let end = scan(path, |record| {
@@ -248,6 +253,15 @@ pub fn training_frames(path: &Path, subtasks: &[String], opts: &FrameOptions) ->
                                 }
                             }
                             joints.push(Sample { t, v: q });
+                        }
+                    }
+                    Some(Topic::JointCommand) => {
+                        if let Ok(js) = msg::decode::<JointState>(&data) {
+                            let width =
+                                |n: &str| js.name.iter().position(|x| x == n).and_then(|i| js.position.get(i).copied());
+                            if let (Some(l), Some(r)) = (width("joint_l_gripper"), width("joint_r_gripper")) {
+                                grip_commands.push(Sample { t, v: [l, r] });
+                            }
                         }
                     }
                     Some(Topic::Odom) => {
@@ -288,6 +302,7 @@ pub fn training_frames(path: &Path, subtasks: &[String], opts: &FrameOptions) ->
     joints.sort_by_key(|s| s.t);
     odom.sort_by_key(|s| s.t);
     tcps.sort_by_key(|s| s.t);
+    grip_commands.sort_by_key(|s| s.t);
     // Camera frames keep their file index; the search below needs them by time.
     let cams: Vec<Vec<(u64, usize)>> = camera
         .iter()
@@ -334,6 +349,14 @@ pub fn training_frames(path: &Path, subtasks: &[String], opts: &FrameOptions) ->
     let states: Vec<[f64; ACTION_DIM]> = samples.iter().map(|(s, _)| episode.action(s).0).collect();
 
     let (subtask, label) = subtasks_and_labels(&times, &bounds, opts.label_frames);
+    // The action is the next frame's state, but for the grippers: the width commanded then
+    // (the newest command at or before the next grid time). A closed grip on an object leaves
+    // the measured width at the object's, which the gripper hysteresis would read as "hold";
+    // the command says "close". Episodes without commands keep the measured widths.
+    let commanded_grips = |t: u64| -> Option<[f64; 2]> {
+        let j = grip_commands.partition_point(|c| c.t <= t);
+        j.checked_sub(1).map(|j| grip_commands[j].v)
+    };
     let frames = (0..states.len())
         .map(|i| {
             let t = times[i];
@@ -346,7 +369,15 @@ pub fn training_frames(path: &Path, subtasks: &[String], opts: &FrameOptions) ->
                 timestamp: i as f64 / opts.fps,
                 time_ns: t,
                 state: states[i],
-                action: states[(i + 1).min(states.len() - 1)],
+                action: {
+                    let next = (i + 1).min(states.len() - 1);
+                    let mut a = states[next];
+                    if let Some(w) = commanded_grips(times[next]) {
+                        a[GRIP_LEFT] = (w[0] / episode.max_width).clamp(0.0, 1.0);
+                        a[GRIP_RIGHT] = (w[1] / episode.max_width).clamp(0.0, 1.0);
+                    }
+                    a
+                },
                 joints: samples[i].1,
                 cognitive_label: label[i],
                 subtask_index: subtask[i],

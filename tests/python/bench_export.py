@@ -25,7 +25,7 @@ import pyarrow.parquet as pq  # noqa: E402
 from mcap.reader import make_reader  # noqa: E402
 from mcap_ros2.decoder import DecoderFactory  # noqa: E402
 
-from check_lerobot import CATALOG, Z_FIXED, marks_of, planar, read_streams, sample, state_of  # noqa: E402
+from check_lerobot import CATALOG, W_MAX, Z_FIXED, grip_commands, marks_of, planar, read_streams, sample, state_of  # noqa: E402
 
 FPS = 30
 SIZE = 224
@@ -109,7 +109,15 @@ def main(out, files):
             if subtasks[w] not in tasks:
                 tasks.append(subtasks[w])
         columns["observation.state"] += states.astype(np.float32).tolist()
-        columns["action"] += np.vstack([states[1:], states[-1:]]).astype(np.float32).tolist()
+        nxt = np.vstack([states[1:], states[-1:]])
+        commands = grip_commands(path)
+        if commands:
+            ct = np.array([c[0] for c in commands], dtype=np.int64)
+            for i in range(n):
+                j = int(np.searchsorted(ct, grid[min(i + 1, n - 1)], side="right")) - 1
+                if j >= 0:
+                    nxt[i, 27:29] = np.clip(np.array(commands[j][1]) / W_MAX, 0.0, 1.0)
+        columns["action"] += nxt.astype(np.float32).tolist()
         columns["cognitive_label"] += labels.tolist()
         columns["timestamp"] += [i / FPS for i in range(n)]
         columns["frame_index"] += list(range(n))

@@ -83,6 +83,22 @@ def bracket(times, t):
     return a, b, (int(t) - ta) / (tb - ta) if tb > ta else 0.0
 
 
+W_MAX = 0.1
+
+
+def grip_commands(path):
+    """(time, [left, right]) gripper widths of /joint_command, in time order."""
+    out = []
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for _s, _c, message, m in reader.iter_decoded_messages(topics=["/joint_command"], log_time_order=False):
+            named = dict(zip(m.name, m.position))
+            if "joint_l_gripper" in named and "joint_r_gripper" in named:
+                out.append((message.publish_time, [named["joint_l_gripper"], named["joint_r_gripper"]]))
+    out.sort(key=lambda x: x[0])
+    return out
+
+
 def read_streams(path):
     joints, odom, tcps = [], [], []
     with open(path, "rb") as f:
@@ -269,8 +285,17 @@ def main(root):
             j = int(np.abs(stored[k] - states[k]).argmax())
             fail(f"episode {e}: state entry {j} differs by {err:.3g} at frame {k}: {stored[k][j]!r} vs {states[k][j]!r}")
         nxt = np.vstack([states[1:], states[-1:]])
+        # The grips: the widths commanded at the next grid time, over w_max.
+        commands = grip_commands(src["source"])
+        if commands:
+            ct = np.array([c[0] for c in commands], dtype=np.int64)
+            for i in range(len(grid)):
+                j = int(np.searchsorted(ct, grid[min(i + 1, len(grid) - 1)], side="right")) - 1
+                if j >= 0:
+                    nxt[i, 27:29] = np.clip(np.array(commands[j][1]) / W_MAX, 0.0, 1.0)
         if np.abs(actions - nxt).max() > TOL:
-            fail(f"episode {e}: action is not the next frame's state")
+            k = int(np.abs(actions - nxt).max(axis=1).argmax())
+            fail(f"episode {e}: action {k} is not the next frame's state with the commanded grips: {actions[k]} vs {nxt[k]}")
         meta = marks_of(src["source"])
         marks, end = meta["timestamps"]["marks_ns"], meta["timestamps"]["end_ns"]
         subtasks = CATALOG[meta["task"]]
