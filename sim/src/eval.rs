@@ -5,8 +5,11 @@ use std::collections::BTreeMap;
 use asa_robot::tasks::TaskCatalog;
 use serde::Serialize;
 
+use asa_robot::autonomy::deploy::{DeployOptions, DeployStatus, Deployment, Policy};
+
+use crate::expert::io::{self, Io};
 use crate::expert::{self, EpisodeResult, ExpertError, ExpertKit};
-use crate::lockstep::LockstepSim;
+use crate::lockstep::{LockstepOptions, LockstepSim};
 
 /// Defaults: 20 trials per config (the target), seeds from 0, 120 s per episode.
 #[derive(Debug, Clone)]
@@ -15,6 +18,23 @@ pub struct EvalOptions {
     pub trials_per_config: usize,
     pub first_seed: u64,
     pub max_time: f64,
+    /// The configs to run (empty: every config of the task).
+    pub configs: Vec<String>,
+}
+
+/// An autonomous evaluation's settings besides [`EvalOptions`].
+#[derive(Debug, Clone)]
+pub struct PolicyEvalOptions {
+    pub deploy: DeployOptions,
+    /// Head-camera frames per simulated second (default 3: one per plan at 10 of 30 Hz, so
+    /// that each plan sees a frame at most one control step old).
+    pub camera_fps: f64,
+}
+
+impl Default for PolicyEvalOptions {
+    fn default() -> Self {
+        Self { deploy: DeployOptions::default(), camera_fps: 3.0 }
+    }
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -57,33 +77,135 @@ pub fn run_scripted(
     }
     let kit = ExpertKit::load()?;
     let mut robot = LockstepSim::new(task, Default::default()).map_err(|e| ExpertError::Setup(e.to_string()))?;
-    let total = opts.trials_per_config * task.configs.len();
+    let configs = chosen_configs(task, &opts.configs)?;
+    let total = opts.trials_per_config * configs.len();
     let mut episodes = Vec::with_capacity(total);
-    for (ci, config) in task.configs.iter().enumerate() {
+    for (ci, config) in configs.iter().enumerate() {
         for trial in 0..opts.trials_per_config {
             let seed = opts.first_seed + (ci * opts.trials_per_config + trial) as u64;
-            robot.reset(&config.name, seed).map_err(|e| ExpertError::Setup(e.to_string()))?;
-            let r = expert::run_episode(&mut robot, &kit, &config.name, seed, opts.max_time, None)?;
+            robot.reset(config, seed).map_err(|e| ExpertError::Setup(e.to_string()))?;
+            let r = expert::run_episode(&mut robot, &kit, config, seed, opts.max_time, None)?;
             progress(&r, episodes.len() + 1, total);
             episodes.push(r);
         }
     }
+    Ok(report(task, "scripted".into(), episodes))
+}
+
+/// The configs to run: those named (each must be the task's), or all of them.
+fn chosen_configs(task: &asa_robot::tasks::Task, names: &[String]) -> Result<Vec<String>, ExpertError> {
+    if names.is_empty() {
+        return Ok(task.configs.iter().map(|c| c.name.clone()).collect());
+    }
+    for n in names {
+        if !task.configs.iter().any(|c| &c.name == n) {
+            let known: Vec<&str> = task.configs.iter().map(|c| c.name.as_str()).collect();
+            return Err(ExpertError::Setup(format!("task {} has no config {n:?} (it has {known:?})", task.name)));
+        }
+    }
+    Ok(names.to_vec())
+}
+
+/// One autonomous trial: the deployment loop on the twin as it stands (set up already), sim
+/// time paused while the policy plans, until the task's predicate holds, the policy declares
+/// the task done (then 3 s to settle), a fault, or the time limit.
+pub fn run_policy_episode(
+    robot: &mut LockstepSim,
+    kit: &ExpertKit,
+    config: &str,
+    seed: u64,
+    max_time: f64,
+    policy: &mut dyn Policy,
+    deploy: &DeployOptions,
+) -> Result<(EpisodeResult, DeployStatus), ExpertError> {
+    let task = robot.world().task().clone();
+    let mut io = Io::new(robot, &kit.kin, max_time);
+    let first = io.observation().map_err(|e| ExpertError::Setup(e.to_string()))?;
+    policy.reset();
+    let mut d = Deployment::start(&kit.kin, &first, task.subtasks.clone(), deploy.clone());
+    let mut abort = None;
+    let mut settle = None;
+    loop {
+        let obs = match io.observation() {
+            Ok(o) => o,
+            Err(e) => {
+                abort = Some(e.to_string());
+                break;
+            }
+        };
+        let cmd = d.step(&obs, policy);
+        match io.send(&cmd) {
+            Ok(sent) => d.applied(&sent),
+            Err(e) => {
+                abort = Some(e.to_string());
+                break;
+            }
+        }
+        if io.progress.success {
+            break;
+        }
+        if let Some(f) = &d.status.fault {
+            abort = Some(format!("policy fault: {f}"));
+            break;
+        }
+        if d.status.finished {
+            let left = settle.get_or_insert((3.0 * io::RATE_HZ) as usize);
+            if *left == 0 {
+                abort = Some("the policy finished every sub-task; the task predicate does not hold".into());
+                break;
+            }
+            *left -= 1;
+        }
+    }
+    let r = expert::result_of(&io, task.name.clone(), config, seed, abort);
+    Ok((r, d.status))
+}
+
+/// Evaluates `policy` on seeded trials of each config (as [`run_scripted`] does the expert).
+pub fn run_policy(
+    opts: &EvalOptions,
+    policy: &mut dyn Policy,
+    popts: &PolicyEvalOptions,
+    mut progress: impl FnMut(&EpisodeResult, &DeployStatus, usize, usize),
+) -> Result<EvalReport, ExpertError> {
+    let catalog = TaskCatalog::builtin().map_err(|e| ExpertError::Setup(e.to_string()))?;
+    let task = catalog.task(&opts.task).map_err(|e| ExpertError::Setup(e.to_string()))?;
+    let kit = ExpertKit::load()?;
+    let lockstep = LockstepOptions { camera_fps: popts.camera_fps, ..Default::default() };
+    let mut robot = LockstepSim::new(task, lockstep).map_err(|e| ExpertError::Setup(e.to_string()))?;
+    let configs = chosen_configs(task, &opts.configs)?;
+    let total = opts.trials_per_config * configs.len();
+    let mut episodes = Vec::with_capacity(total);
+    for (ci, config) in configs.iter().enumerate() {
+        for trial in 0..opts.trials_per_config {
+            let seed = opts.first_seed + (ci * opts.trials_per_config + trial) as u64;
+            robot.reset(config, seed).map_err(|e| ExpertError::Setup(e.to_string()))?;
+            let (r, status) = run_policy_episode(&mut robot, &kit, config, seed, opts.max_time, policy, &popts.deploy)?;
+            progress(&r, &status, episodes.len() + 1, total);
+            episodes.push(r);
+        }
+    }
+    Ok(report(task, policy.describe(), episodes))
+}
+
+fn report(task: &asa_robot::tasks::Task, policy: String, episodes: Vec<EpisodeResult>) -> EvalReport {
     let all: Vec<&EpisodeResult> = episodes.iter().collect();
     let overall = figures(&all);
     let per_config = task
         .configs
         .iter()
+        .filter(|c| episodes.iter().any(|r| r.config == c.name))
         .map(|c| (c.name.clone(), figures(&episodes.iter().filter(|r| r.config == c.name).collect::<Vec<_>>())))
         .collect();
-    Ok(EvalReport {
+    EvalReport {
         task: task.name.clone(),
-        policy: "scripted".into(),
+        policy,
         trials: episodes.len(),
         success_rate: overall.success_rate,
         search_time_s: overall.search_time_s,
         per_config,
         episodes,
-    })
+    }
 }
 
 impl std::fmt::Display for EvalReport {

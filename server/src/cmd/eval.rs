@@ -35,6 +35,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<ExitCode> {
         trials_per_config: args.trials,
         first_seed: args.seed,
         max_time: args.max_time,
+        configs: vec![],
     };
     let report = eval::run_scripted(&opts, |r, i, n| {
         eprintln!(

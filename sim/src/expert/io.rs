@@ -101,6 +101,23 @@ impl<'a> Io<'a> {
 
     /// One 30 Hz control step with the current command, through the robot's clamp.
     pub fn step(&mut self) -> Step {
+        self.step_sent().map(|_| ())
+    }
+
+    /// One control step with `action` as the whole command (an autonomous episode): the
+    /// action actually sent, after the robot's clamp.
+    pub fn send(&mut self, action: &Action) -> Step<Action> {
+        self.targets = action.joint_targets;
+        self.twist = action.chassis;
+        self.step_sent()
+    }
+
+    /// What the robot observes now (the newest camera frames by sim time).
+    pub fn observation(&mut self) -> Step<asa_robot::robot::Observation> {
+        self.robot.get_observation().map_err(|e| Abort::Failed(e.to_string()))
+    }
+
+    fn step_sent(&mut self) -> Step<Action> {
         let action = Action { joint_targets: self.targets, chassis: self.twist };
         let sent = self.robot.send_action(&action).map_err(|e| Abort::Failed(e.to_string()))?;
         self.robot.advance(DT).map_err(|e| Abort::Failed(e.to_string()))?;
@@ -112,7 +129,7 @@ impl<'a> Io<'a> {
         if self.time() > self.max_time {
             return Err(Abort::Timeout);
         }
-        Ok(())
+        Ok(sent)
     }
 
     fn update_progress(&mut self) {

@@ -114,12 +114,18 @@ pub fn run_episode(
             }
         }
     }
+    Ok(result_of(&io, task, config, seed, abort))
+}
+
+/// How the episode `io` ran went, by the task's predicates: success, the paper's search
+/// time (1000 s for a failure), sub-task times.
+pub(crate) fn result_of(io: &Io<'_>, task: String, config: &str, seed: u64, abort: Option<String>) -> EpisodeResult {
     let success = io.progress.success;
     let search_time_s = match (success, io.search_started_at, io.search_done_at) {
         (true, Some(start), Some(done)) => done - start,
         _ => FAILED_SEARCH_TIME,
     };
-    Ok(EpisodeResult {
+    EpisodeResult {
         task,
         config: config.to_owned(),
         seed,
@@ -128,7 +134,7 @@ pub fn run_episode(
         duration_s: io.time(),
         subtask_times_s: io.subtask_times.clone(),
         abort,
-    })
+    }
 }
 
 /// One seeded episode of every config of a task, for the experts' tests.
