@@ -295,6 +295,31 @@ impl<'k> Deployment<'k> {
     }
 }
 
+/// Plays back a recorded episode's actions: the reference policy that needs no model. Each
+/// plan is the recorded actions from the requested step on (the last one repeated past the
+/// end). It has no notion of progress, so it reports a cognitive score of 0: the loop never
+/// switches sub-tasks on its own, and the task's predicate (or the time limit) ends the
+/// episode.
+#[derive(Debug, Clone)]
+pub struct ReplayPolicy {
+    pub actions: Vec<EgocentricAction>,
+    pub horizon: usize,
+    pub name: String,
+}
+
+impl Policy for ReplayPolicy {
+    fn plan(&mut self, request: &PlanRequest<'_>) -> Result<Plan, String> {
+        let Some(last) = self.actions.len().checked_sub(1) else { return Err("no recorded actions".into()) };
+        let k = usize::try_from(request.step).unwrap_or(usize::MAX);
+        let actions = (0..self.horizon).map(|i| self.actions[k.saturating_add(i).min(last)]).collect();
+        Ok(Plan { actions, cognitive: Some(0.0), infer_ms: Some(0.0) })
+    }
+
+    fn describe(&self) -> String {
+        self.name.clone()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

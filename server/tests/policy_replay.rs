@@ -1,0 +1,45 @@
+//! The deployment loop closed in the twin without a network: a collected episode's exported
+//! actions (its training frames) replayed through the executor (inverse map, head/chassis
+//! decomposition, chassis controller, IK, gripper hysteresis) into a fresh twin set up with
+//! the episode's config and seed solve the task again.
+
+use asa_robot::action_space::EgocentricAction;
+use asa_robot::autonomy::deploy::{DeployOptions, ReplayPolicy};
+use asa_robot::tasks::TaskCatalog;
+use asa_sim::eval::run_policy_episode;
+use asa_sim::expert::ExpertKit;
+use asa_sim::lockstep::{LockstepOptions, LockstepSim};
+
+#[test]
+fn a_collected_episode_replayed_through_the_executor_succeeds_again() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let runtime = std::env::temp_dir().join(format!("asa-runtime-{}", std::process::id()));
+    let _ = std::fs::create_dir_all(&runtime);
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_asa"))
+        .args(["collect", "--task", "croissant_search", "--configs", "left", "--episodes", "1", "--seed", "5"])
+        .args(["--camera-fps", "3", "--json", "--data"])
+        .arg(dir.path())
+        .env("XDG_RUNTIME_DIR", runtime)
+        .output()
+        .expect("collect");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let list = asa_recorder::list(dir.path()).expect("list");
+    let ep = &list.episodes[0];
+    assert_eq!(ep.outcome, Some(asa_recorder::Outcome::Success), "the expert's episode succeeded");
+    let catalog = TaskCatalog::builtin().expect("catalog");
+    let task = catalog.task("croissant_search").expect("task");
+    let frames = asa_recorder::frames::training_frames(&ep.path, &task.subtasks, &Default::default()).expect("frames");
+    let meta = frames.metadata.clone();
+    let actions: Vec<EgocentricAction> = frames.frames.iter().map(|f| EgocentricAction(f.action)).collect();
+
+    let kit = ExpertKit::load().expect("kit");
+    let mut twin = LockstepSim::new(task, LockstepOptions { camera_fps: 0.0, ..Default::default() }).expect("twin");
+    twin.reset(&meta.config, meta.seed).expect("reset");
+    let mut policy = ReplayPolicy { actions, horizon: 30, name: "replay".into() };
+    let (r, status) =
+        run_policy_episode(&mut twin, &kit, &meta.config, meta.seed, 90.0, &mut policy, &DeployOptions::default())
+            .expect("episode");
+    eprintln!("replay: {r:?}\n{status:?}");
+    assert!(r.success, "the replayed episode fails: {r:?}");
+    assert!(status.plans > 10 && status.fault.is_none(), "{status:?}");
+}
