@@ -10,6 +10,7 @@
 //! frame traces back to its MCAP, and is how a rerun knows what is there.
 
 mod decode;
+pub mod read;
 pub mod stats;
 pub mod tables;
 pub mod video;
@@ -105,6 +106,9 @@ struct SourceEpisode {
     source: PathBuf,
     task: String,
     config: String,
+    /// The scene seed: with the task and config, what sets the twin up as it was.
+    #[serde(default)]
+    seed: Option<u64>,
     outcome: Option<Outcome>,
     first_time_ns: u64,
     frames: usize,
@@ -550,6 +554,7 @@ fn write_episodes(
             source: ep.source.clone(),
             task: ep.metadata.task.clone(),
             config: ep.metadata.config.clone(),
+            seed: Some(ep.metadata.seed),
             outcome: ep.metadata.outcome,
             first_time_ns: ep.frames[0].time_ns,
             frames: n,
