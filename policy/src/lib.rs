@@ -18,6 +18,7 @@
 #![warn(missing_docs)]
 
 pub mod client;
+pub mod deploy;
 pub mod error;
 pub mod message;
 pub mod numpy;

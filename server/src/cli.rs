@@ -38,9 +38,13 @@ pub enum Command {
     /// Record synthetic demonstrations: the task's scripted expert drives the twin faster than
     /// real time, recorded as blind-protocol episodes exactly like teleop ones.
     Collect(cmd::collect::CollectArgs),
-    /// Run seeded evaluation episodes with the scripted expert; prints success rate and search
-    /// time per config.
+    /// Run seeded evaluation episodes with the scripted expert or a policy (openpi websocket
+    /// server); prints success rate and search time per config.
     Eval(cmd::eval::EvalArgs),
+    /// Policy hosting: `serve` a reference policy (an exported episode's actions) over the
+    /// openpi websocket protocol.
+    #[command(subcommand)]
+    Policy(cmd::policy::PolicyCommand),
     /// Benchmarks against the named peers (ik, record, sim), reported as ratios.
     Bench(cmd::bench::BenchArgs),
     /// List the task catalog: the five tasks, their configs and target distribution.
@@ -189,6 +193,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Export(e) => cmd::export::run(&e),
         Command::Collect(c) => cmd::collect::run(&c),
         Command::Eval(e) => cmd::eval::run(&e),
+        Command::Policy(p) => cmd::policy::run(&p),
         Command::Bench(b) => cmd::bench::run(&b),
         Command::Tasks(t) => cmd::tasks::run(&t),
     }

@@ -7,6 +7,7 @@ pub mod collect;
 pub mod episodes;
 pub mod eval;
 pub mod export;
+pub mod policy;
 pub mod sim;
 pub mod tasks;
 

@@ -14,6 +14,8 @@ using `msgpack` and `websockets` directly; the server follows openpi's Websocket
 
 Usage:
   openpi_peer.py serve               prints `PORT <n>` on the first line, serves until stdin closes
+  openpi_peer.py serve --dataset DIR [--episode N]
+                                     the same, replaying an `asa export` dataset episode's actions
   openpi_peer.py client --port N     runs the checks against ws://127.0.0.1:N, prints one JSON object
 """
 
@@ -79,7 +81,31 @@ def describe(value):
 
 # --- server: openpi's WebsocketPolicyServer behaviour --------------------------------------
 
+REPLAY = None  # [frames, 29] actions of a dataset episode, with `serve --dataset`
+
+
+def load_replay(dataset, episode):
+    """An `asa export` dataset's episode actions, read with pyarrow."""
+    import glob
+
+    import pyarrow.parquet as pq
+    table = pq.read_table(sorted(glob.glob(f"{dataset}/data/*/*.parquet")))
+    rows = table.to_pydict()
+    actions = [a for a, e in zip(rows["action"], rows["episode_index"]) if e == episode]
+    if not actions:
+        raise SystemExit(f"{dataset} has no episode {episode}")
+    return np.array(actions, dtype=np.float32)
+
+
+def replay_infer(obs):
+    step = int(obs["asa/step"])
+    idx = np.minimum(np.arange(step, step + HORIZON), len(REPLAY) - 1)
+    return {"actions": REPLAY[idx], "cognitive": np.float32(0.0), "policy_timing": {"infer_ms": 0.0}}
+
+
 def policy_infer(obs):
+    if REPLAY is not None:
+        return replay_infer(obs)
     if "asa/fail" in obs:
         raise ValueError(f"asa/fail requested (asa/fail={obs['asa/fail']})")
     step = int(obs.get("asa/step", 0))
@@ -187,8 +213,13 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("mode", choices=["serve", "client"])
     parser.add_argument("--port", type=int)
+    parser.add_argument("--dataset", help="serve: replay this `asa export` dataset's episode")
+    parser.add_argument("--episode", type=int, default=0)
     args = parser.parse_args()
     if args.mode == "serve":
+        global REPLAY
+        if args.dataset:
+            REPLAY = load_replay(args.dataset, args.episode)
         asyncio.run(serve())
     else:
         if args.port is None:

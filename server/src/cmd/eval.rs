@@ -1,15 +1,19 @@
-//! `asa eval`: seeded evaluation episodes.
+//! `asa eval`: seeded evaluation episodes, with the scripted expert or a policy.
 
+use std::path::PathBuf;
 use std::process::ExitCode;
 
-use asa_sim::eval::{self, EvalOptions};
+use asa_policy::ClientOptions;
+use asa_policy::deploy::{ObservationKeys, RemotePolicy};
+use asa_sim::eval::{self, EvalOptions, PolicyEvalOptions};
 
 #[derive(Debug, clap::Args)]
 pub struct EvalArgs {
     /// The task to evaluate.
     #[arg(long, default_value = asa_robot::tasks::DEFAULT_TASK)]
     pub task: String,
-    /// Which policy drives the robot: `scripted` (the task's expert).
+    /// Which policy drives the robot: `scripted` (the task's expert) or `ws://HOST:PORT` (an
+    /// openpi websocket policy server, e.g. `asa policy serve`).
     #[arg(long, default_value = "scripted")]
     pub policy: String,
     /// Trials per randomization config.
@@ -18,35 +22,69 @@ pub struct EvalArgs {
     /// Seed of the first trial; trial i uses seed + i.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Only these configs (comma-separated; default: all of the task's).
+    #[arg(long, value_delimiter = ',')]
+    pub configs: Vec<String>,
     /// Episode time limit (s of sim time).
     #[arg(long, default_value_t = asa_sim::expert::DEFAULT_MAX_TIME)]
     pub max_time: f64,
+    /// A JSON file renaming observation keys for this policy server (see `asa_policy::deploy`).
+    #[arg(long, value_name = "FILE")]
+    pub policy_keys: Option<PathBuf>,
+    /// Seconds to wait for a policy reply before the robot holds (sim time is paused meanwhile).
+    #[arg(long, default_value_t = 10.0)]
+    pub reply_timeout: f64,
     #[arg(long)]
     pub json: bool,
 }
 
 pub fn run(args: &EvalArgs) -> anyhow::Result<ExitCode> {
-    if args.policy != "scripted" {
-        return Ok(crate::cli::not_built(&format!("asa eval --policy {}", args.policy)));
-    }
     anyhow::ensure!(args.trials > 0, "--trials must be at least 1");
     let opts = EvalOptions {
         task: args.task.clone(),
         trials_per_config: args.trials,
         first_seed: args.seed,
         max_time: args.max_time,
-        configs: vec![],
+        configs: args.configs.clone(),
     };
-    let report = eval::run_scripted(&opts, |r, i, n| {
-        eprintln!(
-            "[{i}/{n}] {} seed {}: {} (search {:.1} s, {:.1} s)",
-            r.config,
-            r.seed,
-            if r.success { "success" } else { "failure" },
-            r.search_time_s,
-            r.duration_s
-        );
-    })?;
+    let report = if args.policy == "scripted" {
+        eval::run_scripted(&opts, |r, i, n| {
+            eprintln!(
+                "[{i}/{n}] {} seed {}: {} (search {:.1} s, {:.1} s)",
+                r.config,
+                r.seed,
+                if r.success { "success" } else { "failure" },
+                r.search_time_s,
+                r.duration_s
+            );
+        })?
+    } else if args.policy.starts_with("ws://") {
+        anyhow::ensure!(args.reply_timeout > 0.0, "--reply-timeout must be positive");
+        let keys = match &args.policy_keys {
+            Some(f) => ObservationKeys::from_json_file(f).map_err(anyhow::Error::msg)?,
+            None => ObservationKeys::default(),
+        };
+        let client = ClientOptions {
+            reply_timeout: std::time::Duration::from_secs_f64(args.reply_timeout),
+            ..Default::default()
+        };
+        let mut policy = RemotePolicy::new(&args.policy, client, keys)?;
+        eval::run_policy(&opts, &mut policy, &PolicyEvalOptions::default(), |r, st, i, n| {
+            eprintln!(
+                "[{i}/{n}] {} seed {}: {} (search {:.1} s, {:.1} s; {} plans, sub-task {}{})",
+                r.config,
+                r.seed,
+                if r.success { "success" } else { "failure" },
+                r.search_time_s,
+                r.duration_s,
+                st.plans,
+                st.subtask_index,
+                r.abort.as_deref().map(|a| format!("; {a}")).unwrap_or_default()
+            );
+        })?
+    } else {
+        return Ok(crate::cli::not_built(&format!("asa eval --policy {}", args.policy)));
+    };
     super::print(&report, args.json)?;
     Ok(ExitCode::SUCCESS)
 }

@@ -1,0 +1,104 @@
+//! Autonomy over a real network hop: a collected episode, exported, is served by
+//! `asa policy serve --dataset` and by the Python openpi peer (openpi-client's encoding), and
+//! `asa eval --policy ws://…` replays it closed-loop in a fresh twin with the episode's
+//! config and seed through the deployment loop — it succeeds again by the task's predicate.
+//! A policy that cannot be reached is a held robot and a failed trial, not a crash.
+
+use std::io::{BufRead, BufReader};
+use std::process::{Command, Stdio};
+
+fn asa() -> Command {
+    let runtime = std::env::temp_dir().join(format!("asa-runtime-{}", std::process::id()));
+    let _ = std::fs::create_dir_all(&runtime);
+    let mut c = Command::new(env!("CARGO_BIN_EXE_asa"));
+    c.env("XDG_RUNTIME_DIR", runtime);
+    c
+}
+
+fn ok(out: std::process::Output, what: &str) -> serde_json::Value {
+    assert!(out.status.success(), "{what} failed: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout)
+        .unwrap_or_else(|e| panic!("{what}: {e}: {}", String::from_utf8_lossy(&out.stdout)))
+}
+
+/// Kills the child when the test ends, however it ends.
+struct Reaped(std::process::Child);
+
+impl Drop for Reaped {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn eval(url: &str) -> serde_json::Value {
+    let out = asa()
+        .args(["eval", "--policy", url, "--task", "croissant_search", "--configs", "left", "--seed", "5"])
+        .args(["--trials", "1", "--max-time", "60", "--json"])
+        .output()
+        .expect("eval");
+    ok(out, "eval")
+}
+
+#[test]
+fn an_exported_episode_served_over_the_openpi_protocol_solves_its_scene_again() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let data = dir.path().join("data");
+    let dataset = dir.path().join("dataset");
+    ok(
+        asa()
+            .args(["collect", "--task", "croissant_search", "--configs", "left", "--episodes", "1", "--seed", "5"])
+            .args(["--camera-fps", "3", "--json", "--data"])
+            .arg(&data)
+            .output()
+            .expect("collect"),
+        "collect",
+    );
+    ok(
+        asa().args(["export", "--json", "--data"]).arg(&data).arg("--out").arg(&dataset).output().expect("export"),
+        "export",
+    );
+
+    // Our reference server.
+    let mut server = asa()
+        .args(["policy", "serve", "--port", "0", "--dataset"])
+        .arg(&dataset)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .map(Reaped)
+        .expect("policy serve");
+    let mut first = String::new();
+    BufReader::new(server.0.stdout.take().expect("stdout")).read_line(&mut first).expect("address line");
+    let url = first.trim().strip_prefix("serving ").expect("`serving ws://…`").to_owned();
+    let r = eval(&url);
+    assert_eq!(r["success_rate"], 1.0, "the replay through asa policy serve: {r}");
+    assert_eq!(r["episodes"][0]["seed"], 5);
+    drop(server);
+
+    // The Python peer, speaking openpi-client's encoding, replaying the same dataset episode.
+    let mut peer = asa_tests::interop_python()
+        .arg(asa_tests::repo_root().join("tests/python/openpi_peer.py"))
+        .args(["serve", "--dataset"])
+        .arg(&dataset)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .map(Reaped)
+        .expect("python peer");
+    let mut first = String::new();
+    BufReader::new(peer.0.stdout.take().expect("stdout")).read_line(&mut first).expect("port line");
+    let port = first.trim().strip_prefix("PORT ").expect("`PORT n`").to_owned();
+    let r = eval(&format!("ws://127.0.0.1:{port}"));
+    assert_eq!(r["success_rate"], 1.0, "the replay through the Python peer: {r}");
+    drop(peer);
+
+    // Nobody listening: the robot holds from the first step, the trial fails and says why.
+    let closed = std::net::TcpListener::bind("127.0.0.1:0").expect("bind");
+    let port = closed.local_addr().expect("addr").port();
+    drop(closed);
+    let r = eval(&format!("ws://127.0.0.1:{port}"));
+    assert_eq!(r["success_rate"], 0.0, "{r}");
+    let why = r["episodes"][0]["abort"].as_str().unwrap_or_default();
+    assert!(why.starts_with("policy fault"), "{r}");
+}
