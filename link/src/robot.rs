@@ -5,10 +5,11 @@
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
+use asa_robot::limits::CommandLimiter;
 use asa_robot::monte02::{self, JOINT_NAMES};
 use asa_robot::msg::{self, CompressedImage, JointState, Odometry};
 use asa_robot::robot::{
-    Action, CameraFrame, ChassisLimits, ChassisState, Features, FrameNotify, NUM_JOINTS, Observation, Robot, RobotError,
+    Action, CameraFrame, ChassisState, Features, FrameNotify, NUM_JOINTS, Observation, Robot, RobotError,
 };
 use zenoh::Wait;
 
@@ -53,7 +54,11 @@ pub struct ZenohRobot {
     subscribers: Vec<zenoh::pubsub::Subscriber<()>>,
     latest: Arc<Mutex<Latest>>,
     name: String,
-    chassis_limits: ChassisLimits,
+    /// The one clamp (URDF position limits, rate limits, chassis limits) on the wall clock;
+    /// loaded at connect.
+    limiter: Option<CommandLimiter>,
+    /// The limiter's clock origin.
+    epoch: Instant,
     wrist_cameras: bool,
     /// Called for each head frame received ([`Robot::on_new_frame`]).
     frame_notify: Arc<Mutex<Option<FrameNotify>>>,
@@ -96,7 +101,8 @@ impl ZenohRobot {
             publishers: None,
             subscribers: Vec::new(),
             latest: Arc::new(Mutex::new(Latest::default())),
-            chassis_limits: ChassisLimits::default(),
+            limiter: None,
+            epoch: Instant::now(),
             wrist_cameras: false,
             frame_notify: Arc::new(Mutex::new(None)),
         }
@@ -142,6 +148,7 @@ impl Robot for ZenohRobot {
         if self.session.is_some() {
             return Ok(());
         }
+        self.limiter = Some(CommandLimiter::monte02().map_err(link_err)?);
         let config = crate::session_config(&self.endpoint).map_err(link_err)?;
         let session = zenoh::open(config).wait().map_err(link_err)?;
         let joints = subscribe(&session, &self.topics.joint_states, &self.latest, |l, js: JointState| {
@@ -218,14 +225,25 @@ impl Robot for ZenohRobot {
         })
     }
 
-    /// Sends the command; the robot end clamps to its URDF limits, this end clamps the
-    /// chassis twist and rejects non-finite joint targets, so what is returned is what went out.
+    /// Sends the command through the one clamp (URDF position limits, the rate limits from
+    /// the last command or, for the first, from the robot's measured joints, the chassis
+    /// limits); non-finite joint targets are refused. What is returned is what went out.
     fn send_action(&mut self, action: &Action) -> Result<Action, RobotError> {
         let (cmd, vel) = self.publishers.as_ref().ok_or(RobotError::NotConnected)?;
         if let Some(i) = action.joint_targets.iter().position(|q| !q.is_finite()) {
             return Err(RobotError::InvalidAction(format!("{} is not finite", JOINT_NAMES[i])));
         }
-        let sent = Action { joint_targets: action.joint_targets, chassis: self.chassis_limits.clamp(action.chassis) };
+        let limiter = self.limiter.as_mut().ok_or(RobotError::NotConnected)?;
+        let now_s = self.epoch.elapsed().as_secs_f64();
+        if !limiter.has_sent() {
+            // The first command moves at most what the rate limits allow from where the
+            // robot stands (one control period's worth).
+            let measured = self.latest.lock().ok().and_then(|l| l.joints.map(|j| j.0));
+            if let Some(q) = measured {
+                limiter.start_from(q, now_s - 1.0 / 30.0);
+            }
+        }
+        let sent = limiter.limit(action, now_s).map_err(|e| RobotError::InvalidAction(e.to_string()))?;
         let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos() as u64);
         let js = msg::encode(&convert::joint_command(now, &sent)).map_err(link_err)?;
         let tw = msg::encode(&convert::twist(&sent.chassis)).map_err(link_err)?;

@@ -147,6 +147,63 @@ impl Limits {
     }
 }
 
+/// The one clamp every command passes before it reaches a robot — the twin's, the lockstep
+/// twin's and the zenoh link's alike, whether it comes from teleop, a policy or a replay: the
+/// URDF position limits, the velocity limits over the time since the last command (rate
+/// limits) and the chassis limits. Time is the caller's: the wall clock for a robot, sim time
+/// for the lockstep twin.
+#[derive(Debug, Clone)]
+pub struct CommandLimiter {
+    pub limits: Limits,
+    pub chassis: crate::robot::ChassisLimits,
+    /// The last command sent and when (s on the caller's clock).
+    last: Option<([f64; crate::robot::NUM_JOINTS], f64)>,
+}
+
+impl CommandLimiter {
+    /// Monte02's limits from its URDF, the default chassis limits.
+    pub fn monte02() -> Result<Self, LimitsError> {
+        Ok(Self::new(Limits::monte02()?))
+    }
+
+    pub fn new(limits: Limits) -> Self {
+        Self { limits, chassis: Default::default(), last: None }
+    }
+
+    /// The command actually sent for `action` at time `now_s`.
+    pub fn limit(&mut self, action: &crate::robot::Action, now_s: f64) -> Result<crate::robot::Action, LimitsError> {
+        let previous = self.last.map(|(q, t)| (q, (now_s - t).max(0.0)));
+        let clamped = self.limits.clamp(
+            &action.joint_targets,
+            previous.as_ref().map(|(q, _)| &q[..]),
+            previous.map_or(0.0, |(_, dt)| dt),
+        )?;
+        let mut sent = crate::robot::Action {
+            joint_targets: [0.0; crate::robot::NUM_JOINTS],
+            chassis: self.chassis.clamp(action.chassis),
+        };
+        sent.joint_targets.copy_from_slice(&clamped.sent);
+        self.last = Some((sent.joint_targets, now_s));
+        Ok(sent)
+    }
+
+    /// Forgets the last command (a new scene, a reconnect): the next one is limited by
+    /// position only, unless [`CommandLimiter::start_from`] says where the robot is.
+    pub fn reset(&mut self) {
+        self.last = None;
+    }
+
+    /// Rate-limits the next command from `q` (the measured joints) as if sent at `t_s`.
+    pub fn start_from(&mut self, q: [f64; crate::robot::NUM_JOINTS], t_s: f64) {
+        self.last = Some((q, t_s));
+    }
+
+    /// Whether a command has been limited since the last reset.
+    pub fn has_sent(&self) -> bool {
+        self.last.is_some()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

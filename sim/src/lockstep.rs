@@ -7,11 +7,9 @@
 //! [`SimWorld::clock_ns`] (the wall clock at the scene's reset plus simulated time), and rate
 //! limits use the simulated time between two commands.
 
-use asa_robot::limits::Limits;
+use asa_robot::limits::CommandLimiter;
 use asa_robot::monte02::{self, JOINT_NAMES};
-use asa_robot::robot::{
-    Action, CameraFrame, ChassisLimits, Features, NUM_JOINTS, Observation, Robot, RobotError, SceneSetUp,
-};
+use asa_robot::robot::{Action, CameraFrame, Features, Observation, Robot, RobotError, SceneSetUp};
 use asa_robot::tasks::Task;
 
 use crate::camera::Camera;
@@ -41,10 +39,8 @@ pub struct LockstepSim {
     world: SimWorld,
     streams: Vec<Stream>,
     opts: LockstepOptions,
-    limits: Limits,
-    chassis_limits: ChassisLimits,
+    limiter: CommandLimiter,
     /// The last command sent and the sim time it was sent at, for the rate limits.
-    last_sent: Option<([f64; NUM_JOINTS], f64)>,
     /// The newest frame of the head and the wrists.
     frames: [Option<CameraFrame>; 3],
     /// Simulated time asked for but not yet stepped (less than one physics step).
@@ -57,16 +53,14 @@ impl LockstepSim {
     /// The twin of `task` at its first config, seed 0, with the cameras `opts` asks for.
     pub fn new(task: &Task, opts: LockstepOptions) -> Result<Self, RobotError> {
         let sim = |e: &dyn std::fmt::Display| RobotError::Sim(e.to_string());
-        let limits = Limits::monte02().map_err(|e| sim(&e))?;
+        let limiter = CommandLimiter::monte02().map_err(|e| sim(&e))?;
         let world = SimWorld::new(task).map_err(|e| sim(&e))?;
         let streams = camera_streams(&world, opts.camera_fps, opts.wrist_camera_fps).map_err(|e| sim(&e))?;
         Ok(Self {
             world,
             streams,
             opts,
-            limits,
-            chassis_limits: ChassisLimits::default(),
-            last_sent: None,
+            limiter,
             frames: [None, None, None],
             carry: 0.0,
             // Nothing to connect to: ready at once (`disconnect` still refuses commands after).
@@ -129,7 +123,7 @@ impl LockstepSim {
     /// Resets the scene to a config and the robot to its home pose; frames start again.
     pub fn reset(&mut self, config: &str, seed: u64) -> Result<(), RobotError> {
         self.world.reset(config, seed).map_err(|e| RobotError::Sim(e.to_string()))?;
-        self.last_sent = None;
+        self.limiter.reset();
         self.frames = [None, None, None];
         self.carry = 0.0;
         for s in &mut self.streams {
@@ -186,15 +180,8 @@ impl Robot for LockstepSim {
         if !self.connected {
             return Err(RobotError::NotConnected);
         }
-        let now = self.world.time();
-        let previous = self.last_sent.map(|(q, t)| (q, (now - t).max(0.0)));
-        let clamped = self
-            .limits
-            .clamp(&action.joint_targets, previous.as_ref().map(|(q, _)| &q[..]), previous.map_or(0.0, |(_, dt)| dt))
-            .map_err(|e| RobotError::InvalidAction(e.to_string()))?;
-        let mut sent = Action { joint_targets: [0.0; NUM_JOINTS], chassis: self.chassis_limits.clamp(action.chassis) };
-        sent.joint_targets.copy_from_slice(&clamped.sent);
-        self.last_sent = Some((sent.joint_targets, now));
+        let sent =
+            self.limiter.limit(action, self.world.time()).map_err(|e| RobotError::InvalidAction(e.to_string()))?;
         self.world.apply(&sent);
         Ok(sent)
     }
@@ -254,7 +241,7 @@ mod tests {
         let mut jump = hold;
         jump.joint_targets[crate::world::HEAD_YAW] += 1.2;
         let sent = robot.send_action(&jump).expect("send");
-        let lim = robot.limits.joints[crate::world::HEAD_YAW].velocity * 0.1;
+        let lim = robot.limiter.limits.joints[crate::world::HEAD_YAW].velocity * 0.1;
         let moved = sent.joint_targets[crate::world::HEAD_YAW] - hold.joint_targets[crate::world::HEAD_YAW];
         assert!(moved > 0.0 && moved <= lim + 1e-9 && lim < 1.2, "moved {moved} for a limit of {lim}");
     }

@@ -10,11 +10,9 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use asa_robot::limits::Limits;
+use asa_robot::limits::CommandLimiter;
 use asa_robot::monte02::{self, JOINT_NAMES};
-use asa_robot::robot::{
-    Action, CameraFrame, Features, FrameNotify, NUM_JOINTS, Observation, Robot, RobotError, SceneSetUp,
-};
+use asa_robot::robot::{Action, CameraFrame, Features, FrameNotify, Observation, Robot, RobotError, SceneSetUp};
 use asa_robot::tasks::TaskCatalog;
 
 use crate::camera::Camera;
@@ -81,14 +79,15 @@ pub struct SimRobot {
     opts: SimRobotOptions,
     shared: Arc<Shared>,
     thread: Option<JoinHandle<()>>,
-    limits: Limits,
-    last_sent: Option<([f64; NUM_JOINTS], Instant)>,
+    limiter: CommandLimiter,
+    /// The limiter's clock: seconds since the robot was made.
+    epoch: Instant,
     name: String,
 }
 
 impl SimRobot {
     pub fn new(opts: SimRobotOptions) -> Result<Self, RobotError> {
-        let limits = Limits::monte02().map_err(|e| RobotError::Sim(e.to_string()))?;
+        let limiter = CommandLimiter::monte02().map_err(|e| RobotError::Sim(e.to_string()))?;
         Ok(Self {
             name: format!("monte02-sim/{}", opts.task),
             opts,
@@ -98,15 +97,15 @@ impl SimRobot {
                 frame_notify: Mutex::new(None),
             }),
             thread: None,
-            limits,
-            last_sent: None,
+            limiter,
+            epoch: Instant::now(),
         })
     }
 
     /// Sets the scene to a config (the blind phase of an episode) and resets the robot.
     pub fn reset_scene(&mut self, config: &str, seed: u64) -> Result<(), RobotError> {
         self.lock()?.reset = Some((config.to_owned(), seed));
-        self.last_sent = None;
+        self.limiter.reset();
         Ok(())
     }
 
@@ -186,18 +185,10 @@ impl Robot for SimRobot {
         if !self.is_connected() {
             return Err(RobotError::NotConnected);
         }
-        let now = Instant::now();
-        let previous = self.last_sent.map(|(q, t)| (q, now.duration_since(t).as_secs_f64()));
-        let clamped = self
-            .limits
-            .clamp(&action.joint_targets, previous.as_ref().map(|(q, _)| &q[..]), previous.map_or(0.0, |(_, dt)| dt))
+        let sent = self
+            .limiter
+            .limit(action, self.epoch.elapsed().as_secs_f64())
             .map_err(|e| RobotError::InvalidAction(e.to_string()))?;
-        let mut sent = Action {
-            joint_targets: [0.0; NUM_JOINTS],
-            chassis: asa_robot::robot::ChassisLimits::default().clamp(action.chassis),
-        };
-        sent.joint_targets.copy_from_slice(&clamped.sent);
-        self.last_sent = Some((sent.joint_targets, now));
         self.lock()?.action = Some(sent);
         Ok(sent)
     }
