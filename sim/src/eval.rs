@@ -229,3 +229,100 @@ impl std::fmt::Display for EvalReport {
         Ok(())
     }
 }
+
+/// Several tasks' evaluations in the layout of the paper's Table 1: per task SR (successes /
+/// trials) and ST, then the mean SR (%) and mean ST over the tasks.
+#[derive(Debug, Clone, Serialize)]
+pub struct TableReport {
+    pub policy: String,
+    pub tasks: Vec<EvalReport>,
+    pub mean_success_rate: f64,
+    pub mean_search_time_s: f64,
+}
+
+impl TableReport {
+    pub fn new(policy: String, tasks: Vec<EvalReport>) -> Self {
+        let n = tasks.len().max(1) as f64;
+        Self {
+            mean_success_rate: tasks.iter().map(|t| t.success_rate).sum::<f64>() / n,
+            mean_search_time_s: tasks.iter().map(|t| t.search_time_s).sum::<f64>() / n,
+            policy,
+            tasks,
+        }
+    }
+}
+
+/// "croissant_search" → "Croissant Search", as the paper's table heads read.
+fn heading(task: &str) -> String {
+    task.split('_')
+        .map(|w| {
+            let mut c = w.chars();
+            c.next().map(|f| f.to_uppercase().chain(c).collect::<String>()).unwrap_or_default()
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+impl std::fmt::Display for TableReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let width = 20;
+        write!(f, "{:<12}", "Method")?;
+        for t in &self.tasks {
+            write!(f, " | {:^width$}", heading(&t.task))?;
+        }
+        writeln!(f, " | {:^width$}", "Mean")?;
+        write!(f, "{:<12}", "")?;
+        for _ in 0..=self.tasks.len() {
+            write!(f, " | {:>9} {:>10}", "SR ↑", "ST ↓")?;
+        }
+        writeln!(f)?;
+        write!(f, "{:<12}", self.policy)?;
+        for t in &self.tasks {
+            let ok = t.episodes.iter().filter(|e| e.success).count();
+            write!(f, " | {:>9} {:>9.1}s", format!("{ok}/{}", t.trials), t.search_time_s)?;
+        }
+        writeln!(f, " | {:>8.1}% {:>9.1}s", self.mean_success_rate * 100.0, self.mean_search_time_s)
+    }
+}
+
+#[cfg(test)]
+mod table_tests {
+    use super::*;
+
+    #[test]
+    fn the_table_reads_like_the_papers() {
+        let ep = |ok: bool| EpisodeResult {
+            task: "ring_peg".into(),
+            config: "a".into(),
+            seed: 0,
+            success: ok,
+            search_time_s: if ok { 10.0 } else { 1000.0 },
+            duration_s: 1.0,
+            subtask_times_s: vec![],
+            abort: None,
+        };
+        let r = |task: &str, eps: Vec<EpisodeResult>| report_of(task, eps);
+        let t = TableReport::new(
+            "scripted".into(),
+            vec![r("croissant_search", vec![ep(true), ep(true)]), r("ring_peg", vec![ep(true), ep(false)])],
+        );
+        let s = t.to_string();
+        assert!(s.contains("Croissant Search") && s.contains("Ring Peg") && s.contains("Mean"), "{s}");
+        assert!(s.contains("2/2") && s.contains("1/2") && s.contains("75.0%"), "{s}");
+        assert!((t.mean_search_time_s - (10.0 + 505.0) / 2.0).abs() < 1e-9);
+    }
+
+    fn report_of(task: &str, episodes: Vec<EpisodeResult>) -> EvalReport {
+        let all: Vec<&EpisodeResult> = episodes.iter().collect();
+        let f = figures(&all);
+        EvalReport {
+            task: task.into(),
+            policy: "scripted".into(),
+            trials: episodes.len(),
+            success_rate: f.success_rate,
+            search_time_s: f.search_time_s,
+            per_config: Default::default(),
+            episodes,
+        }
+    }
+}

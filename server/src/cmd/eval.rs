@@ -9,7 +9,8 @@ use asa_sim::eval::{self, EvalOptions, PolicyEvalOptions};
 
 #[derive(Debug, clap::Args)]
 pub struct EvalArgs {
-    /// The task to evaluate.
+    /// The task to evaluate, or `all` (the five tasks, printed in the layout of the paper's
+    /// Table 1).
     #[arg(long, default_value = asa_robot::tasks::DEFAULT_TASK)]
     pub task: String,
     /// Which policy drives the robot: `scripted` (the task's expert) or `ws://HOST:PORT` (an
@@ -40,24 +41,8 @@ pub struct EvalArgs {
 
 pub fn run(args: &EvalArgs) -> anyhow::Result<ExitCode> {
     anyhow::ensure!(args.trials > 0, "--trials must be at least 1");
-    let opts = EvalOptions {
-        task: args.task.clone(),
-        trials_per_config: args.trials,
-        first_seed: args.seed,
-        max_time: args.max_time,
-        configs: args.configs.clone(),
-    };
-    let report = if args.policy == "scripted" {
-        eval::run_scripted(&opts, |r, i, n| {
-            eprintln!(
-                "[{i}/{n}] {} seed {}: {} (search {:.1} s, {:.1} s)",
-                r.config,
-                r.seed,
-                if r.success { "success" } else { "failure" },
-                r.search_time_s,
-                r.duration_s
-            );
-        })?
+    let mut policy: Option<RemotePolicy> = if args.policy == "scripted" {
+        None
     } else if args.policy.starts_with("ws://") {
         anyhow::ensure!(args.reply_timeout > 0.0, "--reply-timeout must be positive");
         let keys = match &args.policy_keys {
@@ -68,23 +53,57 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<ExitCode> {
             reply_timeout: std::time::Duration::from_secs_f64(args.reply_timeout),
             ..Default::default()
         };
-        let mut policy = RemotePolicy::new(&args.policy, client, keys)?;
-        eval::run_policy(&opts, &mut policy, &PolicyEvalOptions::default(), |r, st, i, n| {
-            eprintln!(
-                "[{i}/{n}] {} seed {}: {} (search {:.1} s, {:.1} s; {} plans, sub-task {}{})",
-                r.config,
-                r.seed,
-                if r.success { "success" } else { "failure" },
-                r.search_time_s,
-                r.duration_s,
-                st.plans,
-                st.subtask_index,
-                r.abort.as_deref().map(|a| format!("; {a}")).unwrap_or_default()
-            );
-        })?
+        Some(RemotePolicy::new(&args.policy, client, keys)?)
     } else {
         return Ok(crate::cli::not_built(&format!("asa eval --policy {}", args.policy)));
     };
-    super::print(&report, args.json)?;
+    let tasks: Vec<String> = if args.task == "all" {
+        anyhow::ensure!(args.configs.is_empty(), "--configs names one task's configs; it does not go with --task all");
+        asa_robot::tasks::TaskCatalog::builtin()?.tasks.iter().map(|t| t.name.clone()).collect()
+    } else {
+        vec![args.task.clone()]
+    };
+    let mut reports = Vec::new();
+    for task in &tasks {
+        let opts = EvalOptions {
+            task: task.clone(),
+            trials_per_config: args.trials,
+            first_seed: args.seed,
+            max_time: args.max_time,
+            configs: args.configs.clone(),
+        };
+        let report = match policy.as_mut() {
+            None => eval::run_scripted(&opts, |r, i, n| {
+                eprintln!(
+                    "{task} [{i}/{n}] {} seed {}: {} (search {:.1} s, {:.1} s)",
+                    r.config,
+                    r.seed,
+                    if r.success { "success" } else { "failure" },
+                    r.search_time_s,
+                    r.duration_s
+                );
+            })?,
+            Some(p) => eval::run_policy(&opts, p, &PolicyEvalOptions::default(), |r, st, i, n| {
+                eprintln!(
+                    "{task} [{i}/{n}] {} seed {}: {} (search {:.1} s, {:.1} s; {} plans, sub-task {}{})",
+                    r.config,
+                    r.seed,
+                    if r.success { "success" } else { "failure" },
+                    r.search_time_s,
+                    r.duration_s,
+                    st.plans,
+                    st.subtask_index,
+                    r.abort.as_deref().map(|a| format!("; {a}")).unwrap_or_default()
+                );
+            })?,
+        };
+        reports.push(report);
+    }
+    if args.task == "all" {
+        let name = reports.first().map_or(args.policy.clone(), |r| r.policy.clone());
+        super::print(&eval::TableReport::new(name, reports), args.json)?;
+    } else if let Some(r) = reports.pop() {
+        super::print(&r, args.json)?;
+    }
     Ok(ExitCode::SUCCESS)
 }
