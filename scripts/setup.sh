@@ -89,9 +89,10 @@ step_npm() {
   echo "$sha" >"$stamp"
 }
 
-# The interop venv is rebuilt when requirements-interop.txt changes.
-step_venv() {
-  local req=tests/requirements-interop.txt venv=.venv
+# A venv is rebuilt when its requirements file changes: .venv (the interop peers) and
+# .venv-openpi (openpi-client, which needs numpy<2).
+venv_from() {
+  local req=$1 venv=$2
   [ -f "$req" ] || return 0
   local stamp=$venv/.asa-req-sha sha
   sha=$(sha256sum "$req" | cut -d' ' -f1)
@@ -100,6 +101,10 @@ step_venv() {
   [ -x "$venv/bin/python" ] || python3 -m venv "$venv"
   "$venv/bin/python" -m pip install --quiet -r "$req"
   echo "$sha" >"$stamp"
+}
+step_venv() {
+  venv_from tests/requirements-interop.txt .venv
+  venv_from tests/requirements-openpi.txt .venv-openpi
 }
 
 # The official Vuer client ships only inside the Python package: take its client_build/ out of

@@ -72,19 +72,54 @@ fn image(frame: &CameraFrame, size: u32) -> Result<Vec<u8>, String> {
     Ok(rgb)
 }
 
+/// Decoded head frames by (capture time, sequence): a history frame is in several plans'
+/// observations (one per second for 5 s) and is decoded once.
+#[derive(Debug, Default)]
+pub struct FrameCache {
+    frames: std::collections::VecDeque<((u64, u64), std::sync::Arc<Vec<u8>>)>,
+}
+
+impl FrameCache {
+    /// Frames kept: the current one and the 5 history frames, with room to spare.
+    const KEEP: usize = 12;
+
+    fn get(&mut self, f: &CameraFrame, size: u32) -> Result<std::sync::Arc<Vec<u8>>, String> {
+        let key = (f.capture_time_ns, f.sequence);
+        if let Some((_, rgb)) = self.frames.iter().find(|(k, _)| *k == key) {
+            return Ok(rgb.clone());
+        }
+        let rgb = std::sync::Arc::new(image(f, size)?);
+        self.frames.push_back((key, rgb.clone()));
+        while self.frames.len() > Self::KEEP {
+            self.frames.pop_front();
+        }
+        Ok(rgb)
+    }
+}
+
 /// The openpi observation for a plan request.
 pub fn observation(r: &PlanRequest<'_>, keys: &ObservationKeys, size: u32) -> Result<Message, String> {
+    observation_cached(r, keys, size, &mut FrameCache::default())
+}
+
+/// [`observation`], decoding only the frames `cache` does not hold yet.
+pub fn observation_cached(
+    r: &PlanRequest<'_>,
+    keys: &ObservationKeys,
+    size: u32,
+    cache: &mut FrameCache,
+) -> Result<Message, String> {
     let s = size as usize;
     let mut m = Message::new();
     let (current, history) = match r.frames.split_last() {
-        Some((c, h)) => (image(c, size)?, h),
+        Some((c, h)) => (cache.get(c, size)?.as_ref().clone(), h),
         // No frame yet (a camera that has not delivered): black, so the shape holds.
         None => (vec![0u8; s * s * 3], &[][..]),
     };
     m.insert(keys.image.clone(), NdArray::from_u8(vec![s, s, 3], current));
     let mut stacked = Vec::with_capacity(history.len() * s * s * 3);
     for f in history {
-        stacked.extend(image(f, size)?);
+        stacked.extend_from_slice(&cache.get(f, size)?);
     }
     m.insert(keys.history_images.clone(), NdArray::from_u8(vec![history.len(), s, s, 3], stacked));
     let (state, earlier) = r.proprio.split_last().ok_or("no proprioceptive state")?;
@@ -105,18 +140,19 @@ pub struct RemotePolicy {
     pub keys: ObservationKeys,
     /// Images are sent at this size (224).
     pub image_size: u32,
+    cache: FrameCache,
 }
 
 impl RemotePolicy {
     /// A policy at `url` (`ws://HOST:PORT`); connects on the first plan.
     pub fn new(url: &str, opts: ClientOptions, keys: ObservationKeys) -> Result<Self, PolicyError> {
-        Ok(Self { client: OpenPiClient::new(url, opts)?, keys, image_size: 224 })
+        Ok(Self { client: OpenPiClient::new(url, opts)?, keys, image_size: 224, cache: FrameCache::default() })
     }
 }
 
 impl Policy for RemotePolicy {
     fn plan(&mut self, request: &PlanRequest<'_>) -> Result<Plan, String> {
-        let obs = observation(request, &self.keys, self.image_size)?;
+        let obs = observation_cached(request, &self.keys, self.image_size, &mut self.cache)?;
         let reply = self.client.infer(&obs, Some(request.time_ns)).map_err(|e| e.to_string())?;
         let actions =
             reply.actions.iter().map(|a| EgocentricAction(std::array::from_fn(|i| f64::from(a[i])))).collect();

@@ -143,12 +143,26 @@ impl Message {
     }
 
     /// Encodes to msgpack bytes, as one websocket binary frame carries them.
+    ///
+    /// Written straight into one buffer sized for the arrays' bytes (no intermediate value
+    /// tree, array data copied once): observations carry several images, and every copy of
+    /// them costs per request. The bytes are those [`Message::to_value`] would encode to.
     pub fn to_msgpack(&self) -> Vec<u8> {
-        let mut out = Vec::new();
-        // Writing into a Vec cannot fail: rmpv's only error source is the writer.
-        let written = rmpv::encode::write_value(&mut out, &self.to_value());
-        debug_assert!(written.is_ok(), "{written:?}");
+        let mut out = Vec::with_capacity(self.payload_bytes() + 1024);
+        write_message(&mut out, self);
         out
+    }
+
+    /// Array bytes in the message, nested maps included.
+    fn payload_bytes(&self) -> usize {
+        self.0
+            .values()
+            .map(|f| match f {
+                Field::Array(a) => a.data.len(),
+                Field::Map(m) => m.payload_bytes(),
+                _ => 0,
+            })
+            .sum()
     }
 
     /// Decodes one frame's bytes: exactly one msgpack map with str keys.
@@ -275,5 +289,74 @@ mod tests {
         let m = Message::from_value(v.clone()).expect("decodes");
         assert!(matches!(m.get("k"), Some(Field::Other(_))));
         assert_eq!(m.to_value(), v);
+    }
+}
+
+// Writing into a Vec cannot fail (rmp's only error source is the writer): results ignored.
+fn write_message(out: &mut Vec<u8>, m: &Message) {
+    let _ = rmp::encode::write_map_len(out, m.0.len() as u32);
+    for (k, v) in &m.0 {
+        let _ = rmp::encode::write_str(out, k);
+        write_field(out, v);
+    }
+}
+
+fn write_field(out: &mut Vec<u8>, f: &Field) {
+    match f {
+        Field::Array(a) => {
+            // The key order of `numpy::encode_array` (openpi_client's pack_array).
+            let _ = rmp::encode::write_map_len(out, 4);
+            let _ = rmp::encode::write_bin(out, crate::numpy::NDARRAY_KEY);
+            let _ = rmp::encode::write_bool(out, true);
+            let _ = rmp::encode::write_bin(out, b"data");
+            let _ = rmp::encode::write_bin(out, &a.data);
+            let _ = rmp::encode::write_bin(out, b"dtype");
+            let _ = rmp::encode::write_str(out, a.dtype.as_str());
+            let _ = rmp::encode::write_bin(out, b"shape");
+            let _ = rmp::encode::write_array_len(out, a.shape.len() as u32);
+            for &d in &a.shape {
+                let _ = rmp::encode::write_uint(out, d as u64);
+            }
+        }
+        Field::Text(s) => {
+            let _ = rmp::encode::write_str(out, s);
+        }
+        Field::Int(i) => {
+            let _ = rmpv::encode::write_value(out, &Value::from(*i));
+        }
+        Field::Float(x) => {
+            let _ = rmp::encode::write_f64(out, *x);
+        }
+        Field::Bool(b) => {
+            let _ = rmp::encode::write_bool(out, *b);
+        }
+        Field::Map(m) => write_message(out, m),
+        Field::Other(v) => {
+            let _ = rmpv::encode::write_value(out, v);
+        }
+    }
+}
+
+#[cfg(test)]
+mod direct_write_tests {
+    use super::*;
+    use crate::NdArray;
+
+    #[test]
+    fn the_direct_writer_writes_the_bytes_of_the_value_tree() {
+        let mut inner = Message::new();
+        inner.insert("infer_ms", 1.5);
+        let mut m = Message::new();
+        m.insert("image", NdArray::from_u8(vec![2, 2, 3], (0..12).collect()));
+        m.insert("state", NdArray::from_f32(vec![3], &[1.0, -2.0, 0.5]));
+        m.insert("prompt", "pick");
+        m.insert("step", -7i64);
+        m.insert("big", 300i64);
+        m.insert("ok", true);
+        m.insert("timing", inner);
+        let mut tree = Vec::new();
+        rmpv::encode::write_value(&mut tree, &m.to_value()).expect("encode");
+        assert_eq!(m.to_msgpack(), tree);
+        assert_eq!(Message::from_msgpack(&m.to_msgpack()).expect("decode"), m);
     }
 }

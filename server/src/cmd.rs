@@ -2,6 +2,7 @@
 
 pub mod bench;
 pub mod bench_export;
+pub mod bench_policy;
 pub mod bench_teleop;
 pub mod collect;
 pub mod episodes;

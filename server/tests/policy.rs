@@ -101,4 +101,10 @@ fn an_exported_episode_served_over_the_openpi_protocol_solves_its_scene_again() 
     assert_eq!(r["success_rate"], 0.0, "{r}");
     let why = r["episodes"][0]["abort"].as_str().unwrap_or_default();
     assert!(why.starts_with("policy fault"), "{r}");
+
+    // The client benchmark runs both sides (its figures are its business, not a test's).
+    let b = ok(asa().args(["bench", "policy", "--requests", "20", "--json"]).output().expect("bench"), "bench policy");
+    for k in ["ours_overhead_p50_us", "ours_overhead_p99_us", "python_overhead_p50_us", "speedup_p50"] {
+        assert!(b[k].as_f64().is_some_and(|x| x > 0.0), "{k}: {b}");
+    }
 }

@@ -1,4 +1,4 @@
-//! `asa bench ik | record | sim | teleop | export`: each compares against its named peer in the same run.
+//! `asa bench ik | record | sim | teleop | export | policy`: each compares against its named peer in the same run.
 
 use std::process::ExitCode;
 
@@ -38,6 +38,9 @@ pub enum Which {
     /// Dataset export: `asa export --format lerobot` against an equivalent Python conversion
     /// (mcap, numpy, PyAV, pyarrow) of the same episodes.
     Export(super::bench_export::BenchExportArgs),
+    /// Policy client: the per-request overhead besides inference, ours against openpi-client's
+    /// WebsocketClientPolicy on the same server and observation.
+    Policy(super::bench_policy::BenchPolicyArgs),
     /// Simulation: physics real-time factor per scene, and render + read-back + JPEG frames
     /// per second at 640×480.
     Sim {
@@ -71,6 +74,10 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<ExitCode> {
         }
         Which::Export(a) => {
             let report = super::bench_export::run(a)?;
+            super::print(&report, a.json)?;
+        }
+        Which::Policy(a) => {
+            let report = super::bench_policy::run(a)?;
             super::print(&report, a.json)?;
         }
         Which::Teleop(a) => {
