@@ -69,7 +69,8 @@ fn an_exported_episode_served_over_the_openpi_protocol_solves_its_scene_again() 
         .map(Reaped)
         .expect("policy serve");
     let mut first = String::new();
-    BufReader::new(server.0.stdout.take().expect("stdout")).read_line(&mut first).expect("address line");
+    let mut lines = BufReader::new(server.0.stdout.take().expect("stdout"));
+    lines.read_line(&mut first).expect("address line");
     let url = first.trim().strip_prefix("serving ").expect("`serving ws://…`").to_owned();
     let r = eval(&url);
     assert_eq!(r["success_rate"], 1.0, "the replay through asa policy serve: {r}");
@@ -87,7 +88,8 @@ fn an_exported_episode_served_over_the_openpi_protocol_solves_its_scene_again() 
         .map(Reaped)
         .expect("python peer");
     let mut first = String::new();
-    BufReader::new(peer.0.stdout.take().expect("stdout")).read_line(&mut first).expect("port line");
+    let mut peer_lines = BufReader::new(peer.0.stdout.take().expect("stdout"));
+    peer_lines.read_line(&mut first).expect("port line");
     let port = first.trim().strip_prefix("PORT ").expect("`PORT n`").to_owned();
     let r = eval(&format!("ws://127.0.0.1:{port}"));
     assert_eq!(r["success_rate"], 1.0, "the replay through the Python peer: {r}");

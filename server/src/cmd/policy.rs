@@ -48,8 +48,12 @@ pub fn run(c: &PolicyCommand) -> anyhow::Result<ExitCode> {
     let addr = server.local_addr();
     let seed = episode.seed.map_or("unknown".to_owned(), |s| s.to_string());
     // The address line first, alone: scripts read it to find a port picked with --port 0.
-    println!("serving ws://{addr}");
-    println!(
+    // Whoever reads it may close the pipe afterwards: the server goes on all the same.
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    let _ = writeln!(out, "serving ws://{addr}");
+    let _ = writeln!(
+        out,
         "episode {} of {}: {} frames of {} config {} seed {seed}",
         episode.episode_index,
         args.dataset.display(),
@@ -57,12 +61,13 @@ pub fn run(c: &PolicyCommand) -> anyhow::Result<ExitCode> {
         episode.task,
         episode.config
     );
-    println!(
+    let _ = writeln!(
+        out,
         "replay it: asa eval --policy ws://{addr} --task {} --configs {} --seed {seed} --trials 1",
         episode.task, episode.config
     );
-    use std::io::Write;
-    std::io::stdout().flush()?;
+    let _ = out.flush();
+    drop(out);
     let stop = Arc::new(AtomicBool::new(false));
     {
         let stop = stop.clone();
