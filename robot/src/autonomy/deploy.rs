@@ -123,7 +123,140 @@ pub struct Deployment<'k> {
     consistency: ConsistencySwitch,
     subtasks: Vec<String>,
     memory: Memory,
+    /// Counts sub-task switches and resumes: an answer to a request of an older epoch is stale.
+    epoch: u64,
     pub status: DeployStatus,
+}
+
+/// What became of a policy's answer.
+enum Accepted {
+    Taken,
+    Switched,
+    Finished,
+    Fault(Action),
+}
+
+/// A [`PlanRequest`] that owns its instruction, to cross to a policy thread.
+#[derive(Debug, Clone)]
+pub struct OwnedRequest {
+    pub step: u64,
+    pub time_ns: u64,
+    pub instruction: String,
+    pub subtask_index: usize,
+    pub frames: Vec<CameraFrame>,
+    pub proprio: Vec<[f32; ACTION_DIM]>,
+}
+
+impl OwnedRequest {
+    pub fn borrowed(&self) -> PlanRequest<'_> {
+        PlanRequest {
+            step: self.step,
+            time_ns: self.time_ns,
+            instruction: &self.instruction,
+            subtask_index: self.subtask_index,
+            frames: self.frames.clone(),
+            proprio: self.proprio.clone(),
+        }
+    }
+}
+
+/// An answer from a [`BackgroundPolicy`].
+pub struct Answer {
+    pub epoch: u64,
+    /// The step the request was made at.
+    pub step: u64,
+    pub result: Result<Plan, String>,
+}
+
+enum Job {
+    Plan(u64, OwnedRequest),
+    Reset,
+}
+
+/// Asks the policy thread to clear its memory (cheap to clone into closures).
+#[derive(Clone)]
+pub struct Resetter(std::sync::mpsc::Sender<Job>);
+
+impl Resetter {
+    pub fn reset(&self) {
+        let _ = self.0.send(Job::Reset);
+    }
+}
+
+/// A policy on a thread of its own, so that the control loop never waits for inference: at
+/// most one request in flight.
+pub struct BackgroundPolicy {
+    jobs: Option<std::sync::mpsc::Sender<Job>>,
+    answers: std::sync::mpsc::Receiver<Answer>,
+    in_flight: bool,
+    name: String,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl BackgroundPolicy {
+    /// Moves `policy` to a new thread.
+    pub fn spawn(mut policy: Box<dyn Policy + Send>) -> Self {
+        let name = policy.describe();
+        let (jobs, job_rx) = std::sync::mpsc::channel::<Job>();
+        let (answer_tx, answers) = std::sync::mpsc::channel();
+        let thread = std::thread::Builder::new()
+            .name("policy".into())
+            .spawn(move || {
+                for job in job_rx {
+                    match job {
+                        Job::Reset => policy.reset(),
+                        Job::Plan(epoch, r) => {
+                            let result = policy.plan(&r.borrowed());
+                            if answer_tx.send(Answer { epoch, step: r.step, result }).is_err() {
+                                break;
+                            }
+                        }
+                    }
+                }
+            })
+            .ok();
+        Self { jobs: Some(jobs), answers, in_flight: false, name, thread }
+    }
+
+    /// Sends a request (the caller checks [`BackgroundPolicy::busy`] first).
+    pub fn request(&mut self, epoch: u64, r: OwnedRequest) -> Result<(), String> {
+        let jobs = self.jobs.as_ref().ok_or("the policy thread is gone")?;
+        jobs.send(Job::Plan(epoch, r)).map_err(|_| "the policy thread is gone".to_owned())?;
+        self.in_flight = true;
+        Ok(())
+    }
+
+    /// An answer, if one has come.
+    pub fn poll(&mut self) -> Option<Answer> {
+        let a = self.answers.try_recv().ok()?;
+        self.in_flight = false;
+        Some(a)
+    }
+
+    pub fn busy(&self) -> bool {
+        self.in_flight
+    }
+
+    /// What clears the policy's memory from the control thread.
+    pub fn resetter(&self) -> Resetter {
+        match &self.jobs {
+            Some(j) => Resetter(j.clone()),
+            None => Resetter(std::sync::mpsc::channel().0),
+        }
+    }
+
+    pub fn describe(&self) -> &str {
+        &self.name
+    }
+}
+
+impl Drop for BackgroundPolicy {
+    fn drop(&mut self) {
+        self.jobs = None;
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
 }
 
 impl<'k> Deployment<'k> {
@@ -138,6 +271,7 @@ impl<'k> Deployment<'k> {
             consistency: ConsistencySwitch::new(options.consistency),
             subtasks,
             memory: Memory::default(),
+            epoch: 0,
             status: DeployStatus {
                 step: 0,
                 subtask_index: 0,
@@ -166,6 +300,7 @@ impl<'k> Deployment<'k> {
     /// Clears a fault: the loop plans afresh from the next step.
     pub fn resume(&mut self) {
         self.status.fault = None;
+        self.epoch += 1;
         self.queue.clear();
         self.consistency.reset();
         self.cognitive.reset();
@@ -187,13 +322,14 @@ impl<'k> Deployment<'k> {
         }
     }
 
-    fn next_subtask(&mut self, policy: &mut dyn Policy) {
+    fn next_subtask(&mut self, reset: &mut dyn FnMut()) {
         self.status.switches.push(self.status.step.saturating_sub(1));
         self.queue.clear();
         self.cognitive.reset();
         self.consistency.reset();
         self.memory.kept.clear();
-        policy.reset();
+        self.epoch += 1;
+        reset();
         if self.status.subtask_index + 1 >= self.subtasks.len() {
             self.status.finished = true;
         } else {
@@ -202,8 +338,85 @@ impl<'k> Deployment<'k> {
         }
     }
 
-    /// One control step from `obs`: the command to send (a hold when there is no action,
-    /// the task is finished or the policy failed).
+    /// The request for step `step`: the kept history (oldest first) and the present.
+    fn request(&self, step: u64, obs: &Observation, state: [f32; ACTION_DIM]) -> OwnedRequest {
+        let mut frames: Vec<CameraFrame> = Vec::new();
+        let mut proprio: Vec<[f32; ACTION_DIM]> = Vec::new();
+        let newest_kept = self.memory.kept.back().map(|k| k.0);
+        for (t, f, s) in &self.memory.kept {
+            if Some(*t) == newest_kept && *t == obs.time_ns {
+                continue; // the present is added below
+            }
+            if let Some(f) = f {
+                frames.push(f.clone());
+            }
+            proprio.push(*s);
+        }
+        if let Some(f) = &obs.head_camera {
+            frames.push(f.clone());
+        }
+        proprio.push(state);
+        OwnedRequest {
+            step,
+            time_ns: obs.time_ns,
+            instruction: self.status.instruction.clone(),
+            subtask_index: self.status.subtask_index,
+            frames,
+            proprio,
+        }
+    }
+
+    /// Takes a policy's answer to the request of step `observed_at`, at step `now`.
+    fn accept(
+        &mut self,
+        result: Result<Plan, String>,
+        observed_at: u64,
+        now: u64,
+        reset: &mut dyn FnMut(),
+    ) -> Accepted {
+        let plan = match result {
+            Ok(p) => p,
+            Err(e) => return Accepted::Fault(self.fault(e)),
+        };
+        self.status.plans += 1;
+        self.status.last_infer_ms = plan.infer_ms;
+        self.status.cognitive = plan.cognitive;
+        let cognitive = plan.cognitive;
+        if let Err(e) = self.queue.push(plan.actions, observed_at, now) {
+            self.status.refused += 1;
+            return Accepted::Fault(self.fault(format!("plan refused: {e}")));
+        }
+        let switched = cognitive.is_some() && self.cognitive.update(cognitive);
+        self.status.cognitive_run = self.cognitive.run();
+        if switched {
+            self.next_subtask(reset);
+            return if self.status.finished { Accepted::Finished } else { Accepted::Switched };
+        }
+        Accepted::Taken
+    }
+
+    /// The command of step `step` from the chunk (a hold where there is none).
+    fn act(&mut self, step: u64, obs: &Observation, reset: &mut dyn FnMut()) -> Action {
+        let Some(action) = self.queue.action(step).copied() else {
+            self.status.held_steps += 1;
+            return self.executor.hold();
+        };
+        self.status.chunk_age_steps = self.queue.observed_at().map(|o| step - o);
+        match self.executor.command(&action, obs) {
+            Ok(cmd) => {
+                if self.status.cognitive.is_none() && self.consistency.update(&action.0) {
+                    self.next_subtask(reset);
+                }
+                self.status.consistency_mean = self.consistency.mean();
+                cmd
+            }
+            Err(e) => self.fault(format!("action not executable: {e}")),
+        }
+    }
+
+    /// One control step from `obs`, waiting for the policy when a plan is due: the command
+    /// to send (a hold when there is no action, the task is finished or the policy failed).
+    /// For the twin on the sim clock, whose time stands still meanwhile.
     pub fn step(&mut self, obs: &Observation, policy: &mut dyn Policy) -> Action {
         let step = self.status.step;
         self.status.step += 1;
@@ -218,73 +431,55 @@ impl<'k> Deployment<'k> {
             if !self.queue.wants_plan(step) {
                 break;
             }
-            // The history (oldest first) and the present.
-            let mut frames: Vec<CameraFrame> = Vec::new();
-            let mut proprio: Vec<[f32; ACTION_DIM]> = Vec::new();
-            let newest_kept = self.memory.kept.back().map(|k| k.0);
-            for (t, f, s) in &self.memory.kept {
-                if Some(*t) == newest_kept && *t == obs.time_ns {
-                    continue; // the present is added below
-                }
-                if let Some(f) = f {
-                    frames.push(f.clone());
-                }
-                proprio.push(*s);
-            }
-            if let Some(f) = &obs.head_camera {
-                frames.push(f.clone());
-            }
-            proprio.push(state);
-            let request = PlanRequest {
-                step,
-                time_ns: obs.time_ns,
-                instruction: &self.status.instruction,
-                subtask_index: self.status.subtask_index,
-                frames,
-                proprio,
-            };
+            let request = self.request(step, obs, state);
             self.status.requests += 1;
-            match policy.plan(&request) {
-                Ok(plan) => {
-                    self.status.plans += 1;
-                    self.status.last_infer_ms = plan.infer_ms;
-                    self.status.cognitive = plan.cognitive;
-                    let cognitive = plan.cognitive;
-                    match self.queue.push(plan.actions, step, step) {
-                        Ok(()) => {}
-                        Err(e) => {
-                            self.status.refused += 1;
-                            return self.fault(format!("plan refused: {e}"));
-                        }
-                    }
-                    let switched = cognitive.is_some() && self.cognitive.update(cognitive);
-                    self.status.cognitive_run = self.cognitive.run();
-                    if switched {
-                        self.next_subtask(policy);
-                        if self.status.finished {
-                            return self.executor.hold();
-                        }
-                        self.remember(obs, state);
-                    }
-                }
-                Err(e) => return self.fault(e),
+            let result = policy.plan(&request.borrowed());
+            match self.accept(result, step, step, &mut || policy.reset()) {
+                Accepted::Fault(hold) => return hold,
+                Accepted::Finished => return self.executor.hold(),
+                Accepted::Switched => self.remember(obs, state),
+                Accepted::Taken => {}
             }
         }
-        let Some(action) = self.queue.action(step).copied() else {
+        self.act(step, obs, &mut || policy.reset())
+    }
+
+    /// One control step on the wall clock with the policy on its own thread: never waits.
+    /// Answers that came are taken (aligned by the step they were asked at; one asked before
+    /// a sub-task switch or a resume is dropped), a request goes out when the chunk queue
+    /// wants one and none is in flight, and the step's action is executed — or the robot
+    /// holds while the first plan is on its way. A chunk that comes after its executed part is
+    /// a fault.
+    pub fn step_background(&mut self, obs: &Observation, policy: &mut BackgroundPolicy) -> Action {
+        let step = self.status.step;
+        self.status.step += 1;
+        if self.status.finished || self.status.fault.is_some() {
             self.status.held_steps += 1;
             return self.executor.hold();
-        };
-        self.status.chunk_age_steps = self.queue.observed_at().map(|o| step - o);
-        match self.executor.command(&action, obs) {
-            Ok(cmd) => {
-                if self.status.cognitive.is_none() && self.consistency.update(&action.0) {
-                    self.next_subtask(policy);
-                }
-                self.status.consistency_mean = self.consistency.mean();
-                cmd
-            }
-            Err(e) => self.fault(format!("action not executable: {e}")),
         }
+        let state = self.executor.state(obs).as_f32();
+        self.remember(obs, state);
+        let resetter = policy.resetter();
+        while let Some(answer) = policy.poll() {
+            if answer.epoch != self.epoch {
+                self.status.refused += 1;
+                continue;
+            }
+            match self.accept(answer.result, answer.step, step, &mut || resetter.reset()) {
+                Accepted::Fault(hold) => return hold,
+                Accepted::Finished => return self.executor.hold(),
+                Accepted::Switched => self.remember(obs, state),
+                Accepted::Taken => {}
+            }
+        }
+        if self.queue.wants_plan(step) && !policy.busy() {
+            let request = self.request(step, obs, state);
+            self.status.requests += 1;
+            if let Err(e) = policy.request(self.epoch, request) {
+                return self.fault(e);
+            }
+        }
+        self.act(step, obs, &mut || resetter.reset())
     }
 
     fn fault(&mut self, why: String) -> Action {
@@ -323,6 +518,7 @@ impl Policy for ReplayPolicy {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::autonomy::chunk::ChunkParams;
     use crate::robot::{ChassisState, NUM_JOINTS};
 
     fn observation(t: u64) -> Observation {
@@ -424,5 +620,63 @@ mod tests {
         }
         assert_eq!(d.status.switches, [35], "{:?}", d.status);
         assert_eq!(d.status.instruction, "b");
+    }
+
+    /// Plans "stay" when the test lets it (one gate per plan) and says when it has answered.
+    struct Gated {
+        gate: std::sync::mpsc::Receiver<()>,
+        done: std::sync::mpsc::Sender<u64>,
+    }
+
+    impl Policy for Gated {
+        fn plan(&mut self, r: &PlanRequest<'_>) -> Result<Plan, String> {
+            self.gate.recv().map_err(|_| "gate closed".to_owned())?;
+            let state = EgocentricAction(std::array::from_fn(|i| f64::from(r.proprio.last().expect("state")[i])));
+            let _ = self.done.send(r.step);
+            Ok(Plan { actions: vec![state; 30], cognitive: Some(0.0), infer_ms: None })
+        }
+        fn describe(&self) -> String {
+            "gated".into()
+        }
+    }
+
+    #[test]
+    fn on_the_wall_clock_the_loop_never_waits_and_a_chunk_past_its_window_is_a_fault() {
+        let kin = Monte02::load().expect("model");
+        let (open, gate) = std::sync::mpsc::channel();
+        let (done, answered) = std::sync::mpsc::channel();
+        let mut bg = BackgroundPolicy::spawn(Box::new(Gated { gate, done }));
+        let opts = DeployOptions { chunk: ChunkParams { request_lead: 3, ..Default::default() }, ..Default::default() };
+        let mut d = Deployment::start(&kin, &observation(0), vec!["a".into()], opts);
+        let t = |k: u64| observation(k * 33_333_333);
+        // Steps 0–2: the first plan is on its way; the robot holds, nothing blocks.
+        for k in 0..3 {
+            d.step_background(&t(k), &mut bg);
+        }
+        assert_eq!((d.status.requests, d.status.plans, d.status.held_steps), (1, 0, 3));
+        open.send(()).expect("gate");
+        assert_eq!(answered.recv().expect("answered"), 0);
+        // Step 3 takes the chunk asked at step 0: its action 3 is executed.
+        d.step_background(&t(3), &mut bg);
+        assert_eq!((d.status.plans, d.status.chunk_age_steps), (1, Some(3)));
+        // The next request goes out 3 steps before the executed part ends (at step 7).
+        for k in 4..8 {
+            d.step_background(&t(k), &mut bg);
+        }
+        assert_eq!(d.status.requests, 2);
+        open.send(()).expect("gate");
+        assert_eq!(answered.recv().expect("answered"), 7);
+        d.step_background(&t(8), &mut bg);
+        assert_eq!(d.status.chunk_age_steps, Some(1), "the newer chunk took over, aligned");
+        assert_eq!(d.status.held_steps, 3, "no hold between the chunks");
+        // The third plan (asked at step 14) comes back at step 30: past its window.
+        for k in 9..30 {
+            d.step_background(&t(k), &mut bg);
+        }
+        open.send(()).expect("gate");
+        assert_eq!(answered.recv().expect("answered"), 14);
+        let hold = d.step_background(&t(30), &mut bg);
+        assert!(d.status.fault.as_deref().is_some_and(|f| f.contains("after its executed part")), "{:?}", d.status);
+        assert_eq!(hold.chassis, Default::default());
     }
 }
