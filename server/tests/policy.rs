@@ -31,10 +31,10 @@ impl Drop for Reaped {
     }
 }
 
-fn eval(url: &str) -> serde_json::Value {
+fn eval(url: &str, clock: &str) -> serde_json::Value {
     let out = asa()
         .args(["eval", "--policy", url, "--task", "croissant_search", "--configs", "left", "--seed", "5"])
-        .args(["--trials", "1", "--max-time", "60", "--json"])
+        .args(["--trials", "1", "--max-time", "60", "--clock", clock, "--json"])
         .output()
         .expect("eval");
     ok(out, "eval")
@@ -72,9 +72,12 @@ fn an_exported_episode_served_over_the_openpi_protocol_solves_its_scene_again() 
     let mut lines = BufReader::new(server.0.stdout.take().expect("stdout"));
     lines.read_line(&mut first).expect("address line");
     let url = first.trim().strip_prefix("serving ").expect("`serving ws://…`").to_owned();
-    let r = eval(&url);
+    let r = eval(&url, "sim");
     assert_eq!(r["success_rate"], 1.0, "the replay through asa policy serve: {r}");
     assert_eq!(r["episodes"][0]["seed"], 5);
+    // (`--clock wall` is not run here: on the wall clock a plan slower than 10 control steps
+    // is a fault by design, and a loaded debug build can be that slow. The loop's wall-clock
+    // logic is tested step by step in `robot::autonomy::deploy`.)
     drop(server);
 
     // The Python peer, speaking openpi-client's encoding, replaying the same dataset episode.
@@ -91,7 +94,7 @@ fn an_exported_episode_served_over_the_openpi_protocol_solves_its_scene_again() 
     let mut peer_lines = BufReader::new(peer.0.stdout.take().expect("stdout"));
     peer_lines.read_line(&mut first).expect("port line");
     let port = first.trim().strip_prefix("PORT ").expect("`PORT n`").to_owned();
-    let r = eval(&format!("ws://127.0.0.1:{port}"));
+    let r = eval(&format!("ws://127.0.0.1:{port}"), "sim");
     assert_eq!(r["success_rate"], 1.0, "the replay through the Python peer: {r}");
     drop(peer);
 
@@ -99,7 +102,7 @@ fn an_exported_episode_served_over_the_openpi_protocol_solves_its_scene_again() 
     let closed = std::net::TcpListener::bind("127.0.0.1:0").expect("bind");
     let port = closed.local_addr().expect("addr").port();
     drop(closed);
-    let r = eval(&format!("ws://127.0.0.1:{port}"));
+    let r = eval(&format!("ws://127.0.0.1:{port}"), "sim");
     assert_eq!(r["success_rate"], 0.0, "{r}");
     let why = r["episodes"][0]["abort"].as_str().unwrap_or_default();
     assert!(why.starts_with("policy fault"), "{r}");

@@ -6,7 +6,7 @@
 use asa_robot::action_space::EgocentricAction;
 use asa_robot::autonomy::deploy::{DeployOptions, ReplayPolicy};
 use asa_robot::tasks::TaskCatalog;
-use asa_sim::eval::run_policy_episode;
+use asa_sim::eval::{Planner, run_policy_episode};
 use asa_sim::expert::ExpertKit;
 use asa_sim::lockstep::{LockstepOptions, LockstepSim};
 
@@ -36,9 +36,16 @@ fn a_collected_episode_replayed_through_the_executor_succeeds_again() {
     let mut twin = LockstepSim::new(task, LockstepOptions { camera_fps: 0.0, ..Default::default() }).expect("twin");
     twin.reset(&meta.config, meta.seed).expect("reset");
     let mut policy = ReplayPolicy { actions, horizon: 30, name: "replay".into() };
-    let (r, status) =
-        run_policy_episode(&mut twin, &kit, &meta.config, meta.seed, 90.0, &mut policy, &DeployOptions::default())
-            .expect("episode");
+    let (r, status) = run_policy_episode(
+        &mut twin,
+        &kit,
+        &meta.config,
+        meta.seed,
+        90.0,
+        &mut Planner::Sim(&mut policy),
+        &DeployOptions::default(),
+    )
+    .expect("episode");
     eprintln!("replay: {r:?}\n{status:?}");
     assert!(r.success, "the replayed episode fails: {r:?}");
     assert!(status.plans > 10 && status.fault.is_none(), "{status:?}");

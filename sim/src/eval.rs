@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use asa_robot::tasks::TaskCatalog;
 use serde::Serialize;
 
-use asa_robot::autonomy::deploy::{DeployOptions, DeployStatus, Deployment, Policy};
+use asa_robot::autonomy::deploy::{BackgroundPolicy, DeployOptions, DeployStatus, Deployment, Policy};
 
 use crate::expert::io::{self, Io};
 use crate::expert::{self, EpisodeResult, ExpertError, ExpertKit};
@@ -20,6 +20,25 @@ pub struct EvalOptions {
     pub max_time: f64,
     /// The configs to run (empty: every config of the task).
     pub configs: Vec<String>,
+}
+
+/// Who plans, and on which clock.
+pub enum Planner<'p> {
+    /// Sim time stands still while the policy plans (`--clock sim`, the default for eval):
+    /// figures independent of inference speed.
+    Sim(&'p mut dyn Policy),
+    /// The twin runs at real time and the policy plans on its own thread, as deployed
+    /// (`--clock wall`): slow inference shows as holds and late chunks.
+    Wall(&'p mut BackgroundPolicy),
+}
+
+impl Planner<'_> {
+    fn describe(&self) -> String {
+        match self {
+            Planner::Sim(p) => p.describe(),
+            Planner::Wall(b) => b.describe().to_owned(),
+        }
+    }
 }
 
 /// An autonomous evaluation's settings besides [`EvalOptions`].
@@ -115,16 +134,29 @@ pub fn run_policy_episode(
     config: &str,
     seed: u64,
     max_time: f64,
-    policy: &mut dyn Policy,
+    planner: &mut Planner<'_>,
     deploy: &DeployOptions,
 ) -> Result<(EpisodeResult, DeployStatus), ExpertError> {
     let task = robot.world().task().clone();
     let mut io = Io::new(robot, &kit.kin, max_time);
     let first = io.observation().map_err(|e| ExpertError::Setup(e.to_string()))?;
-    policy.reset();
+    match planner {
+        Planner::Sim(p) => p.reset(),
+        Planner::Wall(b) => {
+            // An answer still on its way from the last episode is for another scene.
+            while b.busy() {
+                if b.poll().is_none() {
+                    std::thread::sleep(std::time::Duration::from_millis(2));
+                }
+            }
+            b.resetter().reset();
+        }
+    }
     let mut d = Deployment::start(&kit.kin, &first, task.subtasks.clone(), deploy.clone());
     let mut abort = None;
     let mut settle = None;
+    let started = std::time::Instant::now();
+    let mut steps: u32 = 0;
     loop {
         let obs = match io.observation() {
             Ok(o) => o,
@@ -133,7 +165,18 @@ pub fn run_policy_episode(
                 break;
             }
         };
-        let cmd = d.step(&obs, policy);
+        let cmd = match planner {
+            Planner::Sim(p) => d.step(&obs, *p),
+            Planner::Wall(b) => {
+                // Real time: each control step at its 30 Hz tick.
+                let due = started + std::time::Duration::from_secs_f64(f64::from(steps) / io::RATE_HZ);
+                if let Some(wait) = due.checked_duration_since(std::time::Instant::now()) {
+                    std::thread::sleep(wait);
+                }
+                d.step_background(&obs, b)
+            }
+        };
+        steps += 1;
         match io.send(&cmd) {
             Ok(sent) => d.applied(&sent),
             Err(e) => {
@@ -164,7 +207,7 @@ pub fn run_policy_episode(
 /// Evaluates `policy` on seeded trials of each config (as [`run_scripted`] does the expert).
 pub fn run_policy(
     opts: &EvalOptions,
-    policy: &mut dyn Policy,
+    mut planner: Planner<'_>,
     popts: &PolicyEvalOptions,
     mut progress: impl FnMut(&EpisodeResult, &DeployStatus, usize, usize),
 ) -> Result<EvalReport, ExpertError> {
@@ -180,12 +223,13 @@ pub fn run_policy(
         for trial in 0..opts.trials_per_config {
             let seed = opts.first_seed + (ci * opts.trials_per_config + trial) as u64;
             robot.reset(config, seed).map_err(|e| ExpertError::Setup(e.to_string()))?;
-            let (r, status) = run_policy_episode(&mut robot, &kit, config, seed, opts.max_time, policy, &popts.deploy)?;
+            let (r, status) =
+                run_policy_episode(&mut robot, &kit, config, seed, opts.max_time, &mut planner, &popts.deploy)?;
             progress(&r, &status, episodes.len() + 1, total);
             episodes.push(r);
         }
     }
-    Ok(report(task, policy.describe(), episodes))
+    Ok(report(task, planner.describe(), episodes))
 }
 
 fn report(task: &asa_robot::tasks::Task, policy: String, episodes: Vec<EpisodeResult>) -> EvalReport {

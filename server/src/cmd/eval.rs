@@ -5,7 +5,23 @@ use std::process::ExitCode;
 
 use asa_policy::ClientOptions;
 use asa_policy::deploy::{ObservationKeys, RemotePolicy};
-use asa_sim::eval::{self, EvalOptions, PolicyEvalOptions};
+use asa_robot::autonomy::deploy::BackgroundPolicy;
+use asa_sim::eval::{self, EvalOptions, Planner, PolicyEvalOptions};
+
+/// The policy, hosted for the chosen clock.
+enum Host {
+    Sim(RemotePolicy),
+    Wall(BackgroundPolicy),
+}
+
+impl Host {
+    fn planner(&mut self) -> Planner<'_> {
+        match self {
+            Host::Sim(p) => Planner::Sim(p),
+            Host::Wall(b) => Planner::Wall(b),
+        }
+    }
+}
 
 #[derive(Debug, clap::Args)]
 pub struct EvalArgs {
@@ -32,16 +48,22 @@ pub struct EvalArgs {
     /// A JSON file renaming observation keys for this policy server (see `asa_policy::deploy`).
     #[arg(long, value_name = "FILE")]
     pub policy_keys: Option<PathBuf>,
-    /// Seconds to wait for a policy reply before the robot holds (sim time is paused meanwhile).
+    /// Seconds to wait for a policy reply before the robot holds (with `--clock sim`, sim time
+    /// is paused meanwhile).
     #[arg(long, default_value_t = 10.0)]
     pub reply_timeout: f64,
+    /// `sim`: sim time stands still while the policy plans (figures independent of inference
+    /// speed); `wall`: the twin at real time with the policy on its own thread, as deployed
+    /// (slow inference shows as holds and late chunks, which end the trial as faults).
+    #[arg(long, default_value = "sim", value_parser = ["sim", "wall"])]
+    pub clock: String,
     #[arg(long)]
     pub json: bool,
 }
 
 pub fn run(args: &EvalArgs) -> anyhow::Result<ExitCode> {
     anyhow::ensure!(args.trials > 0, "--trials must be at least 1");
-    let mut policy: Option<RemotePolicy> = if args.policy == "scripted" {
+    let mut policy: Option<Host> = if args.policy == "scripted" {
         None
     } else if args.policy.starts_with("ws://") {
         anyhow::ensure!(args.reply_timeout > 0.0, "--reply-timeout must be positive");
@@ -53,7 +75,12 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<ExitCode> {
             reply_timeout: std::time::Duration::from_secs_f64(args.reply_timeout),
             ..Default::default()
         };
-        Some(RemotePolicy::new(&args.policy, client, keys)?)
+        let remote = RemotePolicy::new(&args.policy, client, keys)?;
+        Some(if args.clock == "wall" {
+            Host::Wall(BackgroundPolicy::spawn(Box::new(remote)))
+        } else {
+            Host::Sim(remote)
+        })
     } else {
         return Ok(crate::cli::not_built(&format!("asa eval --policy {}", args.policy)));
     };
@@ -83,7 +110,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<ExitCode> {
                     r.duration_s
                 );
             })?,
-            Some(p) => eval::run_policy(&opts, p, &PolicyEvalOptions::default(), |r, st, i, n| {
+            Some(p) => eval::run_policy(&opts, p.planner(), &PolicyEvalOptions::default(), |r, st, i, n| {
                 eprintln!(
                     "{task} [{i}/{n}] {} seed {}: {} (search {:.1} s, {:.1} s; {} plans, sub-task {}{})",
                     r.config,
