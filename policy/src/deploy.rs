@@ -164,6 +164,35 @@ impl Policy for RemotePolicy {
     }
 }
 
+/// Answers each observation with its own state, 30 times: a policy that keeps the robot where
+/// it is (score 0), to run the whole loop without a model or a dataset.
+#[derive(Debug, Clone, Default)]
+pub struct HoldHandler;
+
+impl Handler for HoldHandler {
+    fn metadata(&self) -> Message {
+        let mut m = Message::new();
+        m.insert("asa/policy", "hold");
+        m
+    }
+
+    fn infer(&mut self, obs: &Message) -> Result<Message, String> {
+        let keys = ObservationKeys::default();
+        let state = match obs.get(&keys.state) {
+            Some(Field::Array(a)) => a.to_f32().map_err(|e| e.to_string())?,
+            _ => return Err(format!("the hold policy needs {} in the observation", keys.state)),
+        };
+        if state.len() != ACTION_DIM {
+            return Err(format!("{} has {} values, not {ACTION_DIM}", keys.state, state.len()));
+        }
+        let flat: Vec<f32> = (0..30).flat_map(|_| state.iter().copied()).collect();
+        let mut m = Message::new();
+        m.insert(crate::reply::ACTIONS_KEY, NdArray::from_f32(vec![30, ACTION_DIM], &flat));
+        m.insert(crate::COGNITIVE_KEY, 0.0);
+        Ok(m)
+    }
+}
+
 /// Answers each observation with an exported episode's actions from the step it asks for
 /// (`asa/step`; the last action repeated past the end) and a cognitive score of 0 (the
 /// replay has no notion of progress: the twin's predicate ends the episode). The reference

@@ -203,7 +203,10 @@ impl EpisodeMetadata {
                 self.outcome = Some(*outcome);
                 self.timestamps.end_ns = Some(t_ns);
             }
-            EpisodeEvent::Note { .. } => {}
+            EpisodeEvent::Note { .. }
+            | EpisodeEvent::AutonomyEngaged { .. }
+            | EpisodeEvent::AutonomyStopped { .. }
+            | EpisodeEvent::Intervention { .. } => {}
         }
     }
 }
@@ -226,6 +229,18 @@ pub enum EpisodeEvent {
     /// Free text from the experimenter.
     Note {
         text: String,
+    },
+    /// A policy took over the robot (autonomous mode), named by its address.
+    AutonomyEngaged {
+        policy: String,
+    },
+    /// Autonomy ended: stopped by the experimenter, or a fault (`reason`).
+    AutonomyStopped {
+        reason: String,
+    },
+    /// The operator took over from the policy (a clutch engaged during autonomy).
+    Intervention {
+        reason: String,
     },
 }
 

@@ -54,6 +54,13 @@ pub enum Command {
 /// Options of `asa serve`.
 #[derive(Debug, Args)]
 pub struct ServeArgs {
+    /// Host a policy for autonomous mode: an openpi websocket server (`ws://HOST:PORT`, e.g.
+    /// `asa policy serve`); the experimenter starts it with `POST /api/autonomy/start`.
+    #[arg(long, value_name = "ws://HOST:PORT")]
+    pub policy: Option<String>,
+    /// A JSON file renaming that policy's observation keys.
+    #[arg(long, value_name = "FILE", requires = "policy")]
+    pub policy_keys: Option<std::path::PathBuf>,
     /// Port for HTTPS and WSS.
     #[arg(long, default_value_t = 8012)]
     pub port: u16,
@@ -184,6 +191,8 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 operator: a.operator,
                 realtime: !a.no_realtime,
                 cpu_latency_us: (!a.no_cpu_latency_request).then_some(a.cpu_latency_us),
+                policy: a.policy,
+                policy_keys: a.policy_keys,
             })?;
             Ok(ExitCode::SUCCESS)
         }

@@ -4,6 +4,7 @@
 
 mod api;
 mod auth;
+mod autonomy;
 pub(crate) mod control;
 pub mod cpu_latency;
 mod pages;
@@ -57,6 +58,10 @@ pub struct ServeOptions {
     /// The CPU wake-up latency to ask the kernel for while serving (µs; `None`: no request).
     /// See [`cpu_latency`].
     pub cpu_latency_us: Option<i32>,
+    /// A policy to host for autonomous mode (`ws://HOST:PORT`, an openpi server).
+    pub policy: Option<String>,
+    /// Renamed observation keys for that policy (a JSON file).
+    pub policy_keys: Option<PathBuf>,
 }
 
 /// Which robot `asa serve` drives.
@@ -83,6 +88,8 @@ pub struct AppState {
     /// Set while the operator must not see the scene; read for every camera frame.
     blind: Arc<AtomicBool>,
     requests: Arc<api::Requests>,
+    /// Whether a policy is hosted (`--policy`): the autonomy API refuses otherwise.
+    autonomy_hosted: bool,
     data: PathBuf,
     /// Messages read from whoever held the operator seat, and those dropped (malformed or a
     /// full control queue), over the server's life: a session's own counters go with it.
@@ -249,6 +256,20 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
         }
     }
     let task = catalog.task(&opts.task)?.clone();
+    let autonomy = match &opts.policy {
+        None => None,
+        Some(url) if url.starts_with("ws://") => {
+            let keys = match &opts.policy_keys {
+                Some(f) => asa_policy::deploy::ObservationKeys::from_json_file(f).map_err(anyhow::Error::msg)?,
+                None => Default::default(),
+            };
+            let remote = asa_policy::deploy::RemotePolicy::new(url, Default::default(), keys)?;
+            tracing::info!(%url, "hosting a policy for autonomous mode (POST /api/autonomy/start)");
+            Some(autonomy::Autonomy::new(Box::new(remote), task.subtasks.clone())?)
+        }
+        Some(other) => anyhow::bail!("--policy {other}: expected ws://HOST:PORT (an openpi websocket policy server)"),
+    };
+    let autonomy_hosted = autonomy.is_some();
     let mut flow_opts = FlowOptions::new(opts.data.clone(), task, robot.name().to_owned());
     if let Some(seed) = opts.episode_seed {
         flow_opts.seed = seed;
@@ -294,6 +315,7 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
             stop: stop.clone(),
             task: opts.task.clone(),
             realtime: opts.realtime,
+            autonomy,
         };
         control::spawn(robot, links, input_tx)?
     };
@@ -310,6 +332,7 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
         flow,
         blind,
         requests,
+        autonomy_hosted,
         data: opts.data.clone(),
         operator_totals: session::Counters::default(),
     });
@@ -317,6 +340,7 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
         .route("/", get(root))
         .route("/api/status", get(api_status))
         .route("/api/episode/{action}", post(api::episode_action))
+        .route("/api/autonomy/{action}", post(api::autonomy_action))
         .route("/api/soft_stop", post(api::soft_stop))
         .route("/api/latency", get(api::latency))
         .merge(pages::router(token.clone(), pages::dist_dir()))

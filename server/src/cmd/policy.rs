@@ -23,8 +23,12 @@ pub enum PolicyCommand {
 #[derive(Debug, clap::Args)]
 pub struct ServeArgs {
     /// A dataset written by `asa export --format lerobot`.
-    #[arg(long, value_name = "DIR")]
-    pub dataset: PathBuf,
+    #[arg(long, value_name = "DIR", required_unless_present = "hold")]
+    pub dataset: Option<PathBuf>,
+    /// Instead of a dataset: answer every observation with its own state (the robot stays
+    /// where it is), to run the autonomy loop without a model.
+    #[arg(long, conflicts_with = "dataset")]
+    pub hold: bool,
     /// The episode to replay (its index in the dataset).
     #[arg(long, default_value_t = 0)]
     pub episode: usize,
@@ -42,21 +46,36 @@ pub struct ServeArgs {
 pub fn run(c: &PolicyCommand) -> anyhow::Result<ExitCode> {
     let PolicyCommand::Serve(args) = c;
     anyhow::ensure!(args.horizon > 0, "--horizon must be at least 1");
-    let episode = asa_export::read::episode(&args.dataset, args.episode)
-        .with_context(|| format!("reading episode {} of {}", args.episode, args.dataset.display()))?;
-    let server = PolicyServer::bind(&format!("{}:{}", args.bind, args.port))?;
-    let addr = server.local_addr();
-    let seed = episode.seed.map_or("unknown".to_owned(), |s| s.to_string());
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        ctrlc_stop(move || stop.store(true, Ordering::SeqCst));
+    }
     // The address line first, alone: scripts read it to find a port picked with --port 0.
     // Whoever reads it may close the pipe afterwards: the server goes on all the same.
     use std::io::Write;
+    let Some(dataset) = &args.dataset else {
+        let server = PolicyServer::bind(&format!("{}:{}", args.bind, args.port))?;
+        let mut out = std::io::stdout().lock();
+        let _ = writeln!(out, "serving ws://{}", server.local_addr());
+        let _ = writeln!(out, "the hold policy: every observation answered with its own state");
+        let _ = out.flush();
+        drop(out);
+        server.serve(|| asa_policy::deploy::HoldHandler, stop)?;
+        return Ok(ExitCode::SUCCESS);
+    };
+    let episode = asa_export::read::episode(dataset, args.episode)
+        .with_context(|| format!("reading episode {} of {}", args.episode, dataset.display()))?;
+    let server = PolicyServer::bind(&format!("{}:{}", args.bind, args.port))?;
+    let addr = server.local_addr();
+    let seed = episode.seed.map_or("unknown".to_owned(), |s| s.to_string());
     let mut out = std::io::stdout().lock();
     let _ = writeln!(out, "serving ws://{addr}");
     let _ = writeln!(
         out,
         "episode {} of {}: {} frames of {} config {} seed {seed}",
         episode.episode_index,
-        args.dataset.display(),
+        dataset.display(),
         episode.actions.len(),
         episode.task,
         episode.config
@@ -68,11 +87,6 @@ pub fn run(c: &PolicyCommand) -> anyhow::Result<ExitCode> {
     );
     let _ = out.flush();
     drop(out);
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        ctrlc_stop(move || stop.store(true, Ordering::SeqCst));
-    }
     let horizon = args.horizon;
     server.serve(move || ReplayHandler { episode: episode.clone(), horizon }, stop)?;
     Ok(ExitCode::SUCCESS)

@@ -450,6 +450,26 @@ impl EpisodeFlow {
         Ok(())
     }
 
+    /// An event of the running episode (autonomy engaged or stopped, an intervention); outside
+    /// an episode nothing is recorded. An episode in which a policy drove is marked so in its
+    /// metadata (`extra.autonomy`: the policy).
+    pub fn log_event(&mut self, event: EpisodeEvent, now_ns: u64) {
+        let Some(r) = self.running.as_mut() else { return };
+        if let EpisodeEvent::AutonomyEngaged { policy } = &event {
+            r.meta.extra.insert("autonomy".into(), policy.clone());
+        }
+        if let EpisodeEvent::Intervention { .. } = &event {
+            let n = r.meta.extra.get("interventions").and_then(|v| v.parse::<u64>().ok()).unwrap_or(0);
+            r.meta.extra.insert("interventions".into(), (n + 1).to_string());
+        }
+        r.writer.log_event(&event, now_ns);
+    }
+
+    /// Whether an episode is being recorded.
+    pub fn is_recording(&self) -> bool {
+        self.running.is_some()
+    }
+
     /// A sub-task boundary (A, or `/api/episode/mark`). Outside an episode it is only counted
     /// (free teleop has no sub-tasks); the API refuses it there.
     pub fn mark(&mut self, now_ns: u64, from_api: bool) -> Result<(), FlowError> {

@@ -203,6 +203,37 @@ pub async fn soft_stop(
 pub struct Requests {
     /// 0 nothing, 1 stop, 2 resume.
     pub soft_stop: std::sync::atomic::AtomicU8,
+    /// 0 nothing, 1 start, 2 stop, 3 resume (autonomous mode).
+    pub autonomy: std::sync::atomic::AtomicU8,
+}
+
+/// `POST /api/autonomy/{start,stop,resume}`: the policy takes the robot from where it stands,
+/// gives it back (teleop holds it at the last command), or plans again after a fault. Refused
+/// when `asa serve` hosts no policy (`--policy`).
+pub async fn autonomy_action(
+    State(state): State<Arc<AppState>>,
+    Path(action): Path<String>,
+    Query(q): Query<Access>,
+    headers: HeaderMap,
+) -> Response {
+    if let Err(refused) = authorized(&state, &q, &headers) {
+        return refused;
+    }
+    if !state.autonomy_hosted {
+        return (
+            StatusCode::CONFLICT,
+            Json(json!({"error": "no policy is hosted: start asa serve with --policy ws://HOST:PORT"})),
+        )
+            .into_response();
+    }
+    let code = match action.as_str() {
+        "start" => 1,
+        "stop" => 2,
+        "resume" => 3,
+        other => return bad_request(format!("unknown autonomy action {other:?} (start, stop or resume)")),
+    };
+    state.requests.autonomy.store(code, Ordering::SeqCst);
+    Json(json!({"autonomy": action})).into_response()
 }
 
 /// `GET /api/latency`: send → command of every input a client stamped with `probe`

@@ -132,6 +132,8 @@ pub struct Links {
     pub task: String,
     /// Ask for real-time scheduling (see [`realtime_priority`]).
     pub realtime: bool,
+    /// The policy hosted for autonomous mode, if any.
+    pub autonomy: Option<super::autonomy::Autonomy>,
 }
 
 /// The loop's state, behind a mutex the periodic thread and the operator's socket share.
@@ -176,11 +178,13 @@ pub struct ControlLoop {
     logger: EpisodeLogger,
     was_recording: bool,
     was_blind: bool,
+    autonomy: Option<super::autonomy::Autonomy>,
 }
 
 impl ControlLoop {
     pub fn new(robot: Box<dyn Robot>, links: Links) -> anyhow::Result<Self> {
-        let Links { inputs, status, frames, events, flow, requests, probes, stop: _, task, realtime: _ } = links;
+        let Links { inputs, status, frames, events, flow, requests, probes, stop: _, task, realtime: _, autonomy } =
+            links;
         let kin = Monte02::load()?;
         let now = Instant::now();
         Ok(Self {
@@ -214,6 +218,7 @@ impl ControlLoop {
             logger: EpisodeLogger::new(crate::episode::logger::RECORD_HZ),
             was_recording: false,
             was_blind: false,
+            autonomy,
         })
     }
 
@@ -311,9 +316,41 @@ impl ControlLoop {
                 newest_input = Some(input.received);
             }
         }
+        // Autonomous mode: the experimenter's requests, and a clutch the operator engages
+        // takes over at once (an intervention, recorded).
+        let mut auto_events: Vec<asa_recorder::EpisodeEvent> = Vec::new();
+        if let Some(a) = self.autonomy.as_mut() {
+            use asa_recorder::EpisodeEvent as E;
+            match self.requests.autonomy.swap(0, Ordering::SeqCst) {
+                1 => {
+                    a.start(&obs);
+                    auto_events.push(E::AutonomyEngaged { policy: a.policy().to_owned() });
+                }
+                2 if a.engaged() => {
+                    a.stop("stopped by the experimenter");
+                    auto_events.push(E::AutonomyStopped { reason: "stopped by the experimenter".into() });
+                }
+                3 => {
+                    a.resume();
+                    auto_events.push(E::AutonomyEngaged { policy: a.policy().to_owned() });
+                }
+                _ => {}
+            }
+            if a.engaged() && self.teleop.clutched().iter().any(|c| *c) {
+                a.intervene();
+                auto_events.push(E::Intervention { reason: "the operator engaged a clutch".into() });
+            }
+        }
+        let auto_cmd =
+            if self.soft_stop || blind { None } else { self.autonomy.as_mut().and_then(|a| a.command(&obs)) };
+        if let Some(f) = self.autonomy.as_mut().and_then(|a| a.take_new_fault()) {
+            auto_events.push(asa_recorder::EpisodeEvent::AutonomyStopped { reason: format!("fault: {f}") });
+        }
         let t_map = Instant::now();
         let mut t_ik = t_map;
-        let action = if self.soft_stop || blind {
+        let action = if let Some(cmd) = auto_cmd {
+            cmd
+        } else if self.soft_stop || blind {
             // Soft stop or blind phase: everything holds at its last command (not at the
             // measured pose, which sags under gravity); recenter resumes from there.
             Action::hold(&self.commands.held(&obs.joint_positions))
@@ -326,6 +363,14 @@ impl ControlLoop {
         self.clutch = self.teleop.clutched();
         let t_send = Instant::now();
         let sent = self.robot.send_action(&action)?;
+        if auto_cmd.is_some()
+            && let Some(a) = self.autonomy.as_mut()
+        {
+            a.applied(&sent);
+            // Teleop takes over from where the policy left the robot, not from its own last
+            // command.
+            self.commands.hold_at(sent.joint_targets);
+        }
         if !self.probed.is_empty() {
             let issued = monotonic_ns();
             // Drained whether or not the log can be locked, so it never grows.
@@ -366,6 +411,15 @@ impl ControlLoop {
             let recording = f.writer().is_some();
             if recording && !self.was_recording {
                 self.logger.restart();
+                // An episode that starts under autonomy says so from its start.
+                if let Some(a) = self.autonomy.as_ref().filter(|a| a.engaged()) {
+                    auto_events.push(asa_recorder::EpisodeEvent::AutonomyEngaged { policy: a.policy().to_owned() });
+                }
+            }
+            let now = asa_recorder::layout::now_ns();
+            for e in auto_events.drain(..) {
+                tracing::info!(?e, "autonomy");
+                f.log_event(e, now);
             }
             self.was_recording = recording;
             if let Some(w) = f.writer() {
@@ -423,6 +477,7 @@ impl ControlLoop {
                 ..Default::default()
             };
             st.task = self.task.clone();
+            st.autonomy = self.autonomy.as_ref().map(|a| a.status());
         }
         Ok(())
     }

@@ -109,6 +109,8 @@ pub struct Status {
     pub task: String,
     /// How the host is set up for latency, so a figure can be read with its conditions.
     pub tuning: Tuning,
+    /// Autonomous mode, where a policy is hosted (`asa serve --policy`).
+    pub autonomy: Option<super::autonomy::AutonomyStatus>,
 }
 
 /// The host settings the server asked for and got.
