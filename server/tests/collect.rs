@@ -70,7 +70,7 @@ fn a_collected_episode_is_recorded_like_a_teleop_one() {
     assert_eq!(info["dropped"], 0);
 
     // The same file as training frames: on the 30 Hz grid, the first state at B's origin,
-    // each action the next state, labels on the last 90 frames of each sub-task.
+    // each action the next state (grips commanded), labels on the last 90 frames of each sub-task.
     let catalog = asa_robot::tasks::TaskCatalog::builtin().expect("catalog");
     let subtasks = &catalog.task("croissant_search").expect("task").subtasks;
     let ep = asa_recorder::frames::training_frames(std::path::Path::new(file), subtasks, &Default::default())
@@ -83,7 +83,10 @@ fn a_collected_episode_is_recorded_like_a_teleop_one() {
         assert!((fr.time_ns - f[0].time_ns) as i64 - (i as f64 * 1e9 / 30.0).round() as i64 == 0, "grid time {i}");
         let cam = fr.head_camera().expect("a camera frame at every grid time");
         assert!(cam.capture_ns <= fr.time_ns && fr.time_ns - cam.capture_ns <= 200_000_000, "frame {i}: {cam:?}");
-        assert_eq!(fr.action, f[(i + 1).min(f.len() - 1)].state);
+        // The next state, but for the grips: the widths commanded then (check_lerobot.py
+        // recomputes those from /joint_command).
+        assert_eq!(fr.action[..27], f[(i + 1).min(f.len() - 1)].state[..27]);
+        assert!(fr.action[27..].iter().all(|g| (0.0..=1.0).contains(g)));
         assert_eq!(fr.instruction, subtasks[fr.subtask_index]);
     }
     assert!(f[0].state[0..3].iter().all(|x| x.abs() < 1e-6), "the viewpoint starts at B's origin");
