@@ -8,7 +8,7 @@
  */
 import { apiUrl } from "./connection";
 import { debug, escapeHtml, renderEpisode, renderTelemetry, startCamera, startStatus, text } from "./panels";
-import { countRows, type EpisodeStatus, type Status } from "./status";
+import { autonomyRows, countRows, type EpisodeStatus, type Status } from "./status";
 
 const page = new URL(location.href);
 
@@ -25,7 +25,8 @@ actions.actions = [];
 
 /** POSTs one episode action; shows the server's answer (the new episode, or why not). */
 async function post(action: string, body?: unknown): Promise<void> {
-  const path = action === "soft_stop" ? "/api/soft_stop" : `/api/episode/${action}`;
+  const path =
+    action === "soft_stop" ? "/api/soft_stop" : action.startsWith("autonomy:") ? `/api/autonomy/${action.slice(9)}` : `/api/episode/${action}`;
   const label = body && typeof body === "object" && "outcome" in body ? `${action} (${String((body as { outcome: string }).outcome)})` : action;
   text("message", `${label}…`);
   let status = 0;
@@ -66,6 +67,19 @@ for (const b of document.querySelectorAll<HTMLButtonElement>("#buttons button"))
   });
 }
 document.getElementById("soft-stop")?.addEventListener("click", () => void post("soft_stop"));
+for (const b of document.querySelectorAll<HTMLButtonElement>("#autonomy-buttons button")) {
+  b.addEventListener("click", () => void post(`autonomy:${b.dataset.autonomy ?? ""}`));
+}
+
+function renderAutonomy(st: Status | null) {
+  const card = document.getElementById("autonomy-card");
+  const rows = autonomyRows(st?.autonomy);
+  if (card) card.hidden = rows.length === 0;
+  const table = document.getElementById("autonomy");
+  if (!table) return;
+  const html = rows.map(([k, v]) => `<tr><th>${escapeHtml(k)}</th><td>${escapeHtml(v)}</td></tr>`).join("");
+  if (table.innerHTML !== html) table.innerHTML = html;
+}
 
 let last: Status | null = null;
 let lastRtt: number | null = null;
@@ -103,6 +117,7 @@ function render(st: Status | null, rtt: number | null) {
   renderCounts(st?.episode);
   renderTelemetry(st, rtt);
   renderClients(st);
+  renderAutonomy(st);
   const expected = NEXT_ACTION[st?.episode?.state ?? ""] ?? [];
   for (const b of document.querySelectorAll<HTMLButtonElement>("#buttons button")) {
     const id = b.dataset.outcome ? `${b.dataset.action}:${b.dataset.outcome}` : (b.dataset.action ?? "");

@@ -1,5 +1,5 @@
 import { describe, expect, it } from "vitest";
-import { countRows, formatBytes, formatElapsed, formatMs } from "./status";
+import { autonomyRows, countRows, formatBytes, formatElapsed, formatMs } from "./status";
 
 describe("status formatting", () => {
   it("timers, latencies and sizes for people", () => {
@@ -24,5 +24,28 @@ describe("status formatting", () => {
       { config: "none", done: 0, share: 0, target: null },
     ]);
     expect(countRows(undefined)).toEqual([]);
+  });
+});
+
+describe("autonomyRows", () => {
+  it("is empty where no policy is hosted", () => {
+    expect(autonomyRows(undefined)).toEqual([]);
+    expect(autonomyRows(null)).toEqual([]);
+  });
+  it("says what the policy is doing, and why it holds", () => {
+    const rows = Object.fromEntries(
+      autonomyRows({
+        policy: "ws://127.0.0.1:8000/",
+        engaged: true,
+        interventions: 1,
+        deploy: { instruction: "Search the table for the croissant.", subtask_index: 0, cognitive: 0.8, cognitive_run: 2, chunk_age_steps: 4, last_infer_ms: 12.5, requests: 9, plans: 8, refused: 0, fault: "no policy reply within 1000 ms" },
+      }),
+    );
+    expect(rows["mode"]).toBe("HOLDING (fault)");
+    expect(rows["cognitive score"]).toBe("0.80 (2 above τ)");
+    expect(rows["chunk age"]).toBe("4 steps");
+    expect(rows["requests / plans / refused"]).toBe("9 / 8 / 0");
+    expect(rows["fault"]).toContain("no policy reply");
+    expect(autonomyRows({ engaged: false })[1]).toEqual(["mode", "teleop"]);
   });
 });

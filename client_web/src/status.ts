@@ -60,6 +60,52 @@ export interface Status {
     camera_to_socket_us?: number;
   };
   task?: string;
+  /** Present where `asa serve --policy` hosts a policy. */
+  autonomy?: AutonomyStatus | null;
+}
+
+/** `autonomy` in /api/status: the hosted policy and the deployment loop's state. */
+export interface AutonomyStatus {
+  policy?: string;
+  engaged?: boolean;
+  last_end?: string | null;
+  interventions?: number;
+  deploy?: {
+    step?: number;
+    subtask_index?: number;
+    instruction?: string;
+    cognitive?: number | null;
+    cognitive_run?: number;
+    requests?: number;
+    plans?: number;
+    refused?: number;
+    held_steps?: number;
+    chunk_age_steps?: number | null;
+    last_infer_ms?: number | null;
+    finished?: boolean;
+    fault?: string | null;
+  } | null;
+}
+
+/** The autonomy panel's rows (label, value), or none where no policy is hosted. */
+export function autonomyRows(a: AutonomyStatus | null | undefined): [string, string][] {
+  if (!a) return [];
+  const d = a.deploy ?? null;
+  const num = (x: number | null | undefined, digits = 0) => (typeof x === "number" && Number.isFinite(x) ? x.toFixed(digits) : "—");
+  const mode = a.engaged ? (d?.fault ? "HOLDING (fault)" : d?.finished ? "finished" : "AUTONOMOUS") : "teleop";
+  return [
+    ["policy", a.policy ?? "—"],
+    ["mode", mode],
+    ["instruction", d?.instruction ?? "—"],
+    ["sub-task", d ? String((d.subtask_index ?? 0) + 1) : "—"],
+    ["cognitive score", d?.cognitive == null ? "—" : `${num(d.cognitive, 2)} (${d.cognitive_run ?? 0} above τ)`],
+    ["chunk age", d?.chunk_age_steps == null ? "—" : `${d.chunk_age_steps} steps`],
+    ["inference", d?.last_infer_ms == null ? "—" : `${num(d.last_infer_ms, 1)} ms`],
+    ["requests / plans / refused", d ? `${d.requests ?? 0} / ${d.plans ?? 0} / ${d.refused ?? 0}` : "—"],
+    ["fault", d?.fault ?? "none"],
+    ["last end", a.last_end ?? "—"],
+    ["interventions", String(a.interventions ?? 0)],
+  ];
 }
 
 /** mm:ss (or h:mm:ss) of a non-negative number of seconds; "--:--" when unknown. */
