@@ -305,18 +305,15 @@ mod tests {
         PoseArray { header: Header { stamp: Time::from_nanos(t), frame_id: "webxr".into() }, poses }
     }
 
-    /// The operator walks 1 m forward (WebXR −z) over 1 s at 30 Hz with both hands tracked,
-    /// except for 10 frames where the right hand is lost: those are dropped, the rest become
-    /// actions with the viewpoint moving along B's x and the grips from the apertures.
-    #[test]
-    fn recorded_head_and_hands_become_human_frames() {
-        let dir = tempfile::tempdir().expect("tmp");
+    /// Records the operator walking forward (WebXR −z) by `step` m per frame for 30 frames at
+    /// 30 Hz with both hands tracked, except frames 10–19 where the right hand is lost.
+    fn walk(dir: &std::path::Path, step: f64) -> (EpisodeWriter, EpisodeMetadata) {
         let mut meta = EpisodeMetadata::new("croissant_search", "left");
         meta.timestamps.start_ns = Some(1_000_000_000);
-        let w = EpisodeWriter::create(dir.path(), &meta, &Default::default()).expect("writer");
+        let w = EpisodeWriter::create(dir, &meta, &Default::default()).expect("writer");
         for i in 0..30u64 {
             let t = 1_000_000_000 + i * 33_333_333;
-            let z = -(i as f64) / 29.0;
+            let z = -(i as f64) * step;
             let head = PoseStamped {
                 header: Header { stamp: Time::from_nanos(t), frame_id: "webxr".into() },
                 pose: pose([0.0, 1.6, z]),
@@ -327,6 +324,16 @@ mod tests {
                 w.log_msg(Topic::OperatorRightHand, t, t, &hand(t, [0.2, 1.2, z - 0.3], 0.10)).expect("right");
             }
         }
+        (w, meta)
+    }
+
+    /// The operator walks 1 m forward (WebXR −z) over 1 s at 30 Hz with both hands tracked,
+    /// except for 10 frames where the right hand is lost: those are dropped, the rest become
+    /// actions with the viewpoint moving along B's x and the grips from the apertures.
+    #[test]
+    fn recorded_head_and_hands_become_human_frames() {
+        let dir = tempfile::tempdir().expect("tmp");
+        let (w, meta) = walk(dir.path(), 1.0 / 29.0);
         let path = w.finish(meta).expect("finish").path.expect("file");
         let frames = operator_frames(&path, ApertureParams::default()).expect("frames");
         assert_eq!(
@@ -357,22 +364,7 @@ mod tests {
     #[test]
     fn human_frames_resample_onto_a_10_hz_grid_with_labels() {
         let dir = tempfile::tempdir().expect("tmp");
-        let mut meta = EpisodeMetadata::new("croissant_search", "left");
-        meta.timestamps.start_ns = Some(1_000_000_000);
-        let w = EpisodeWriter::create(dir.path(), &meta, &Default::default()).expect("writer");
-        for i in 0..30u64 {
-            let t = 1_000_000_000 + i * 33_333_333;
-            let z = -(i as f64) * 33_333_333e-9;
-            let head = PoseStamped {
-                header: Header { stamp: Time::from_nanos(t), frame_id: "webxr".into() },
-                pose: pose([0.0, 1.6, z]),
-            };
-            w.log_msg(Topic::OperatorHead, t, t, &head).expect("head");
-            w.log_msg(Topic::OperatorLeftHand, t, t, &hand(t, [-0.2, 1.2, z - 0.3], 0.06)).expect("left");
-            if !(10..20).contains(&i) {
-                w.log_msg(Topic::OperatorRightHand, t, t, &hand(t, [0.2, 1.2, z - 0.3], 0.10)).expect("right");
-            }
-        }
+        let (w, mut meta) = walk(dir.path(), 33_333_333e-9);
         meta.timestamps.marks_ns = vec![1_500_000_000];
         meta.timestamps.end_ns = Some(2_000_000_000);
         let path = w.finish(meta).expect("finish").path.expect("file");

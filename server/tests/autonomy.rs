@@ -5,34 +5,11 @@
 
 mod common;
 
-use std::io::{BufRead, BufReader};
-use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use common::{TOKEN, controller_move, free_port, head_move, request, start_with, status};
+use common::{TOKEN, controller_move, free_port, head_move, policy_server, request, start_with, wait_for};
 use futures_util::SinkExt;
 use tokio_tungstenite::tungstenite::Message;
-
-struct Reaped(std::process::Child);
-
-impl Drop for Reaped {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-fn wait_for(port: u16, what: &str, timeout: Duration, ok: impl Fn(&serde_json::Value) -> bool) -> serde_json::Value {
-    let deadline = Instant::now() + timeout;
-    loop {
-        let st = status(port);
-        if ok(&st) {
-            return st;
-        }
-        assert!(Instant::now() < deadline, "timed out waiting for {what}: {}", st["autonomy"]);
-        std::thread::sleep(Duration::from_millis(50));
-    }
-}
 
 fn post(port: u16, path: &str, body: &str) -> (u16, serde_json::Value) {
     let (code, text) = request(port, "POST", &format!("{path}?token={TOKEN}"), body);
@@ -41,20 +18,7 @@ fn post(port: u16, path: &str, body: &str) -> (u16, serde_json::Value) {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_policy_drives_until_the_operator_takes_over_and_the_episode_says_so() {
-    let runtime = std::env::temp_dir().join(format!("asa-runtime-{}", std::process::id()));
-    let _ = std::fs::create_dir_all(&runtime);
-    let mut policy = Command::new(env!("CARGO_BIN_EXE_asa"))
-        .args(["policy", "serve", "--hold", "--port", "0"])
-        .env("XDG_RUNTIME_DIR", &runtime)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .map(Reaped)
-        .expect("policy serve");
-    let mut first = String::new();
-    let mut lines = BufReader::new(policy.0.stdout.take().expect("stdout"));
-    lines.read_line(&mut first).expect("address line");
-    let url = first.trim().strip_prefix("serving ").expect("`serving ws://…`").to_owned();
+    let (_policy, url, _out) = policy_server(&["--hold"]);
 
     let dir = tempfile::tempdir().expect("tmp");
     let port = free_port();

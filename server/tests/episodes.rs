@@ -8,7 +8,7 @@ mod common;
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
-use common::{TOKEN, controller_move_buttons, episode, free_port, head_move, start_with, status};
+use common::{TOKEN, controller_move_buttons, episode, free_port, head_move, start_with, status, wait_for};
 use futures_util::{SinkExt, StreamExt};
 use tokio_tungstenite::tungstenite::Message;
 
@@ -50,18 +50,6 @@ impl Operator {
                 }
             }
         }
-    }
-}
-
-fn wait_for(port: u16, what: &str, timeout: Duration, ok: impl Fn(&serde_json::Value) -> bool) -> serde_json::Value {
-    let deadline = Instant::now() + timeout;
-    loop {
-        let st = status(port);
-        if ok(&st) {
-            return st;
-        }
-        assert!(Instant::now() < deadline, "timed out waiting for {what}: {}", st["episode"]);
-        std::thread::sleep(Duration::from_millis(50));
     }
 }
 

@@ -4,6 +4,8 @@
 //! config and seed through the deployment loop — it succeeds again by the task's predicate.
 //! A policy that cannot be reached is a held robot and a failed trial, not a crash.
 
+mod common;
+
 use std::io::{BufRead, BufReader};
 use std::process::{Command, Stdio};
 
@@ -21,15 +23,7 @@ fn ok(out: std::process::Output, what: &str) -> serde_json::Value {
         .unwrap_or_else(|e| panic!("{what}: {e}: {}", String::from_utf8_lossy(&out.stdout)))
 }
 
-/// Kills the child when the test ends, however it ends.
-struct Reaped(std::process::Child);
-
-impl Drop for Reaped {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
+use common::Server as Reaped;
 
 fn eval(url: &str, clock: &str) -> serde_json::Value {
     let out = asa()
@@ -60,18 +54,8 @@ fn an_exported_episode_served_over_the_openpi_protocol_solves_its_scene_again() 
     );
 
     // Our reference server.
-    let mut server = asa()
-        .args(["policy", "serve", "--port", "0", "--dataset"])
-        .arg(&dataset)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .map(Reaped)
-        .expect("policy serve");
-    let mut first = String::new();
-    let mut lines = BufReader::new(server.0.stdout.take().expect("stdout"));
-    lines.read_line(&mut first).expect("address line");
-    let url = first.trim().strip_prefix("serving ").expect("`serving ws://…`").to_owned();
+    let dataset_s = dataset.to_str().expect("utf-8");
+    let (server, url, _out) = common::policy_server(&["--dataset", dataset_s]);
     let r = eval(&url, "sim");
     assert_eq!(r["success_rate"], 1.0, "the replay through asa policy serve: {r}");
     assert_eq!(r["episodes"][0]["seed"], 5);

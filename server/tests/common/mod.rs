@@ -55,6 +55,48 @@ pub fn start_with(port: u16, tls: bool, data: &std::path::Path, camera_fps: f64,
     server
 }
 
+/// `asa policy serve --port 0` with `args`: the process, and the `ws://` address it printed
+/// (its stdout is kept open: the server writes more after the address).
+pub fn policy_server(args: &[&str]) -> (Server, String, std::io::BufReader<std::process::ChildStdout>) {
+    use std::io::BufRead;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_asa"))
+        .args(["policy", "serve", "--port", "0"])
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .map(Server)
+        .expect("asa policy serve");
+    let mut lines = std::io::BufReader::new(child.0.stdout.take().expect("stdout"));
+    let mut first = String::new();
+    lines.read_line(&mut first).expect("address line");
+    let url = first.trim().strip_prefix("serving ").expect("`serving ws://…`").to_owned();
+    (child, url, lines)
+}
+
+/// Polls `/api/status` until `ok` holds (or fails the test after `timeout`, showing `what`).
+pub fn wait_for(
+    port: u16,
+    what: &str,
+    timeout: Duration,
+    ok: impl Fn(&serde_json::Value) -> bool,
+) -> serde_json::Value {
+    let deadline = Instant::now() + timeout;
+    loop {
+        let st = status(port);
+        if ok(&st) {
+            return st;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "timed out waiting for {what}: episode {} autonomy {}",
+            st["episode"],
+            st["autonomy"]
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
 /// One plain HTTP/1.1 request on loopback: status code and body.
 pub fn request(port: u16, method: &str, path: &str, body: &str) -> (u16, String) {
     let mut s = TcpStream::connect(("127.0.0.1", port)).expect("connect");
