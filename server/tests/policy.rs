@@ -26,9 +26,14 @@ fn ok(out: std::process::Output, what: &str) -> serde_json::Value {
 use common::Server as Reaped;
 
 fn eval(url: &str, clock: &str) -> serde_json::Value {
+    eval_with(url, &["--clock", clock])
+}
+
+fn eval_with(url: &str, extra: &[&str]) -> serde_json::Value {
     let out = asa()
         .args(["eval", "--policy", url, "--task", "croissant_search", "--configs", "left", "--seed", "5"])
-        .args(["--trials", "1", "--max-time", "60", "--clock", clock, "--json"])
+        .args(["--trials", "1", "--max-time", "60", "--json"])
+        .args(extra)
         .output()
         .expect("eval");
     ok(out, "eval")
@@ -59,6 +64,13 @@ fn an_exported_episode_served_over_the_openpi_protocol_solves_its_scene_again() 
     let r = eval(&url, "sim");
     assert_eq!(r["success_rate"], 1.0, "the replay through asa policy serve: {r}");
     assert_eq!(r["episodes"][0]["seed"], 5);
+    // The robustness run: the croissant moved out of sight when first centred. The replay
+    // does not look for it (it is no policy), so it is never found again: the run says so.
+    let r = eval_with(&url, &["--perturb", "relocate", "--max-time", "15"]);
+    let p = &r["episodes"][0]["perturbation"];
+    assert_eq!(p["kind"], "relocate", "{r}");
+    assert!(p["at_s"].as_f64().is_some_and(|t| t > 0.0) && p["reacquired_after_s"].is_null(), "{p}");
+    assert!(p["scan_rate_while_away"].as_f64().is_some(), "{p}");
     // (`--clock wall` is not run here: on the wall clock a plan slower than 10 control steps
     // is a fault by design, and a loaded debug build can be that slow. The loop's wall-clock
     // logic is tested step by step in `robot::autonomy::deploy`.)

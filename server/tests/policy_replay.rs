@@ -44,6 +44,7 @@ fn a_collected_episode_replayed_through_the_executor_succeeds_again() {
         90.0,
         &mut Planner::Sim(&mut policy),
         &DeployOptions::default(),
+        None,
     )
     .expect("episode");
     eprintln!("replay: {r:?}\n{status:?}");

@@ -41,6 +41,134 @@ impl Planner<'_> {
     }
 }
 
+/// The robustness runs of the paper's §6.6 (croissant search): when the target is first
+/// centred in view it is taken away — removed from the workspace for a while and put back,
+/// or moved out of sight to the table's other side — and the run measures whether the robot
+/// keeps scanning and how soon it finds the target again.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Perturbation {
+    Disappear,
+    Relocate,
+}
+
+impl std::str::FromStr for Perturbation {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "disappear" => Ok(Self::Disappear),
+            "relocate" => Ok(Self::Relocate),
+            other => Err(format!("unknown perturbation {other:?} (disappear or relocate)")),
+        }
+    }
+}
+
+/// The target of the robustness runs, per task (the paper runs them on croissant search).
+pub fn perturbation_target(task: &str) -> Option<&'static str> {
+    (task == "croissant_search").then_some("croissant")
+}
+
+/// Seconds a removed target stays away before it is put back.
+pub const ABSENT_S: f64 = 5.0;
+
+/// What a perturbation did in one run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PerturbationResult {
+    pub kind: Perturbation,
+    /// Sim time (s) of the first centring, when the target was taken away; `None`: never found.
+    pub at_s: Option<f64>,
+    /// When it was back in the scene (put back, or relocated: at once).
+    pub back_at_s: Option<f64>,
+    /// Seconds from its return until it was centred in view again; `None`: not within the run.
+    pub reacquired_after_s: Option<f64>,
+    /// Mean |rate| of the viewpoint's yaw (head + chassis, rad/s) while the target was away:
+    /// above zero, the robot kept scanning rather than holding a fixed view.
+    pub scan_rate_while_away: Option<f64>,
+}
+
+/// The perturbation's state during a run.
+struct Perturber {
+    kind: Perturbation,
+    target: &'static str,
+    original: Option<[f64; 3]>,
+    result: PerturbationResult,
+    away_yaw: Vec<(f64, f64)>,
+}
+
+impl Perturber {
+    fn new(kind: Perturbation, target: &'static str) -> Self {
+        Self {
+            kind,
+            target,
+            original: None,
+            result: PerturbationResult {
+                kind,
+                at_s: None,
+                back_at_s: None,
+                reacquired_after_s: None,
+                scan_rate_while_away: None,
+            },
+            away_yaw: Vec::new(),
+        }
+    }
+
+    /// The viewpoint's yaw in the world: chassis heading plus head yaw.
+    fn yaw(world: &crate::world::SimWorld) -> f64 {
+        world.chassis_state().theta + world.observation().joint_positions[crate::world::HEAD_YAW]
+    }
+
+    /// Called after every control step.
+    fn after_step(&mut self, io: &mut Io<'_>) {
+        let t = io.time();
+        let world = io.world_mut();
+        let centred = crate::predicates::sight(world, self.target).is_some_and(|s| s.centred());
+        let searching = self.result.at_s.is_some() && self.result.reacquired_after_s.is_none();
+        match (self.result.at_s, self.result.back_at_s) {
+            (None, _) if centred => {
+                let Some((p, _)) = world.object_pose(self.target) else { return };
+                self.original = Some(p);
+                self.result.at_s = Some(t);
+                match self.kind {
+                    // Far out of the room, on the floor.
+                    Perturbation::Disappear => {
+                        world.place_object(self.target, [40.0, 40.0, 0.3]);
+                    }
+                    // The table's other side (mirrored across the robot's start heading).
+                    Perturbation::Relocate => {
+                        world.place_object(self.target, [p[0], -p[1], p[2] + 0.01]);
+                        self.result.back_at_s = Some(t);
+                    }
+                }
+                return;
+            }
+            (Some(at), None) => {
+                if t - at >= ABSENT_S
+                    && let Some(p) = self.original
+                {
+                    world.place_object(self.target, [p[0], p[1], p[2] + 0.01]);
+                    self.result.back_at_s = Some(t);
+                }
+            }
+            (Some(_), Some(back)) if searching && centred && t > back => {
+                self.result.reacquired_after_s = Some(t - back);
+            }
+            _ => {}
+        }
+        if searching {
+            self.away_yaw.push((t, Self::yaw(world)));
+        }
+    }
+
+    fn finish(mut self) -> PerturbationResult {
+        let w = &self.away_yaw;
+        if w.len() >= 2 {
+            let travel: f64 = w.windows(2).map(|p| crate::world::wrap_angle(p[1].1 - p[0].1).abs()).sum();
+            self.result.scan_rate_while_away = Some(travel / (w[w.len() - 1].0 - w[0].0).max(1e-9));
+        }
+        self.result
+    }
+}
+
 /// An autonomous evaluation's settings besides [`EvalOptions`].
 #[derive(Debug, Clone)]
 pub struct PolicyEvalOptions {
@@ -48,11 +176,14 @@ pub struct PolicyEvalOptions {
     /// Head-camera frames per simulated second (default 3: one per plan at 10 of 30 Hz, so
     /// that each plan sees a frame at most one control step old).
     pub camera_fps: f64,
+    /// A robustness perturbation (croissant search only); the run then goes on to the time
+    /// limit or success.
+    pub perturb: Option<Perturbation>,
 }
 
 impl Default for PolicyEvalOptions {
     fn default() -> Self {
-        Self { deploy: DeployOptions::default(), camera_fps: 3.0 }
+        Self { deploy: DeployOptions::default(), camera_fps: 3.0, perturb: None }
     }
 }
 
@@ -136,8 +267,21 @@ pub fn run_policy_episode(
     max_time: f64,
     planner: &mut Planner<'_>,
     deploy: &DeployOptions,
+    perturb: Option<Perturbation>,
 ) -> Result<(EpisodeResult, DeployStatus), ExpertError> {
     let task = robot.world().task().clone();
+    let mut perturber = match perturb {
+        None => None,
+        Some(kind) => Some(Perturber::new(
+            kind,
+            perturbation_target(&task.name).ok_or_else(|| {
+                ExpertError::Setup(format!(
+                    "--perturb is defined for croissant_search (as in the paper), not {}",
+                    task.name
+                ))
+            })?,
+        )),
+    };
     let mut io = Io::new(robot, &kit.kin, max_time);
     let first = io.observation().map_err(|e| ExpertError::Setup(e.to_string()))?;
     match planner {
@@ -178,7 +322,12 @@ pub fn run_policy_episode(
         };
         steps += 1;
         match io.send(&cmd) {
-            Ok(sent) => d.applied(&sent),
+            Ok(sent) => {
+                d.applied(&sent);
+                if let Some(p) = perturber.as_mut() {
+                    p.after_step(&mut io);
+                }
+            }
             Err(e) => {
                 abort = Some(e.to_string());
                 break;
@@ -200,7 +349,8 @@ pub fn run_policy_episode(
             *left -= 1;
         }
     }
-    let r = expert::result_of(&io, task.name.clone(), config, seed, abort);
+    let mut r = expert::result_of(&io, task.name.clone(), config, seed, abort);
+    r.perturbation = perturber.map(Perturber::finish);
     Ok((r, d.status))
 }
 
@@ -223,8 +373,16 @@ pub fn run_policy(
         for trial in 0..opts.trials_per_config {
             let seed = opts.first_seed + (ci * opts.trials_per_config + trial) as u64;
             robot.reset(config, seed).map_err(|e| ExpertError::Setup(e.to_string()))?;
-            let (r, status) =
-                run_policy_episode(&mut robot, &kit, config, seed, opts.max_time, &mut planner, &popts.deploy)?;
+            let (r, status) = run_policy_episode(
+                &mut robot,
+                &kit,
+                config,
+                seed,
+                opts.max_time,
+                &mut planner,
+                &popts.deploy,
+                popts.perturb,
+            )?;
             progress(&r, &status, episodes.len() + 1, total);
             episodes.push(r);
         }
@@ -344,6 +502,7 @@ mod table_tests {
             duration_s: 1.0,
             subtask_times_s: vec![],
             abort: None,
+            perturbation: None,
         };
         let r = |task: &str, eps: Vec<EpisodeResult>| report_of(task, eps);
         let t = TableReport::new(

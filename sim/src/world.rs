@@ -299,6 +299,16 @@ impl SimWorld {
         Some(([q[0], q[1], q[2]], [q[3], q[4], q[5], q[6]]))
     }
 
+    /// Puts a free object at `pos` (orientation kept), at rest: the perturbations of the
+    /// robustness runs (a target removed or relocated mid-episode). False for no such object.
+    pub fn place_object(&mut self, name: &str, pos: [f64; 3]) -> bool {
+        let Some(obj) = self.objects.get(name).copied() else { return false };
+        self.data.qpos_mut()[obj.qpos..obj.qpos + 3].copy_from_slice(&pos);
+        self.data.qvel_mut()[obj.dof..obj.dof + 6].fill(0.0);
+        self.data.forward();
+        true
+    }
+
     /// A free object's linear velocity (m/s).
     pub fn object_velocity(&self, name: &str) -> Option<[f64; 3]> {
         let obj = self.objects.get(name)?;

@@ -57,6 +57,12 @@ pub struct EvalArgs {
     /// (slow inference shows as holds and late chunks, which end the trial as faults).
     #[arg(long, default_value = "sim", value_parser = ["sim", "wall"])]
     pub clock: String,
+    /// The robustness runs of the paper's §6.6 (croissant search): when the target is first
+    /// centred it is removed for 5 s and put back (`disappear`) or moved out of sight to the
+    /// table's other side (`relocate`); each trial reports how soon it was found again and
+    /// how much the robot kept scanning meanwhile.
+    #[arg(long, value_name = "disappear|relocate")]
+    pub perturb: Option<asa_sim::eval::Perturbation>,
     #[arg(long)]
     pub json: bool,
 }
@@ -90,6 +96,11 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<ExitCode> {
     } else {
         vec![args.task.clone()]
     };
+    anyhow::ensure!(
+        args.perturb.is_none() || policy.is_some(),
+        "--perturb needs a policy (--policy ws://…): the scripted expert does not look for a target it has found"
+    );
+    let popts = PolicyEvalOptions { perturb: args.perturb, ..Default::default() };
     let mut reports = Vec::new();
     for task in &tasks {
         let opts = EvalOptions {
@@ -110,7 +121,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<ExitCode> {
                     r.duration_s
                 );
             })?,
-            Some(p) => eval::run_policy(&opts, p.planner(), &PolicyEvalOptions::default(), |r, st, i, n| {
+            Some(p) => eval::run_policy(&opts, p.planner(), &popts, |r, st, i, n| {
                 eprintln!(
                     "{task} [{i}/{n}] {} seed {}: {} (search {:.1} s, {:.1} s; {} plans, sub-task {}{})",
                     r.config,

@@ -95,6 +95,11 @@ impl<'a> Io<'a> {
         self.robot.world()
     }
 
+    /// The scene, to perturb it (evaluation only; experts never move what they look at).
+    pub(crate) fn world_mut(&mut self) -> &mut SimWorld {
+        self.robot.world_mut()
+    }
+
     pub fn time(&self) -> f64 {
         self.world().time()
     }

@@ -35,6 +35,9 @@ pub struct EpisodeResult {
     pub subtask_times_s: Vec<f64>,
     /// Why the script stopped early, if it did.
     pub abort: Option<String>,
+    /// What a robustness perturbation did, in runs that had one (`asa eval --perturb`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub perturbation: Option<crate::eval::PerturbationResult>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -134,6 +137,7 @@ pub(crate) fn result_of(io: &Io<'_>, task: String, config: &str, seed: u64, abor
         duration_s: io.time(),
         subtask_times_s: io.subtask_times.clone(),
         abort,
+        perturbation: None,
     }
 }
 
