@@ -83,7 +83,8 @@ impl FrameCache {
     /// Frames kept: the current one and the 5 history frames, with room to spare.
     const KEEP: usize = 12;
 
-    fn get(&mut self, f: &CameraFrame, size: u32) -> Result<std::sync::Arc<Vec<u8>>, String> {
+    /// The frame decoded at `size`×`size`, from the cache or decoded now.
+    pub fn get(&mut self, f: &CameraFrame, size: u32) -> Result<std::sync::Arc<Vec<u8>>, String> {
         let key = (f.capture_time_ns, f.sequence);
         if let Some((_, rgb)) = self.frames.iter().find(|(k, _)| *k == key) {
             return Ok(rgb.clone());

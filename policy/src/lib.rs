@@ -22,6 +22,7 @@ pub mod deploy;
 pub mod error;
 pub mod message;
 pub mod numpy;
+pub mod onnx;
 pub mod reply;
 pub mod server;
 

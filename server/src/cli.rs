@@ -55,8 +55,9 @@ pub enum Command {
 #[derive(Debug, Args)]
 pub struct ServeArgs {
     /// Host a policy for autonomous mode: an openpi websocket server (`ws://HOST:PORT`, e.g.
-    /// `asa policy serve`); the experimenter starts it with `POST /api/autonomy/start`.
-    #[arg(long, value_name = "ws://HOST:PORT")]
+    /// `asa policy serve`) or an ONNX model run in this process (`onnx:PATH`, with its sidecar
+    /// PATH.json); the experimenter starts it with `POST /api/autonomy/start`.
+    #[arg(long, value_name = "ws://HOST:PORT|onnx:PATH")]
     pub policy: Option<String>,
     /// A JSON file renaming that policy's observation keys.
     #[arg(long, value_name = "FILE", requires = "policy")]

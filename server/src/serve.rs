@@ -267,7 +267,15 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
             tracing::info!(%url, "hosting a policy for autonomous mode (POST /api/autonomy/start)");
             Some(autonomy::Autonomy::new(Box::new(remote), task.subtasks.clone())?)
         }
-        Some(other) => anyhow::bail!("--policy {other}: expected ws://HOST:PORT (an openpi websocket policy server)"),
+        Some(spec) if spec.starts_with("onnx:") => {
+            let path = std::path::Path::new(&spec["onnx:".len()..]);
+            let model = asa_policy::onnx::OnnxPolicy::load(path).map_err(anyhow::Error::msg)?;
+            tracing::info!(%spec, "hosting an in-process ONNX policy for autonomous mode (POST /api/autonomy/start)");
+            Some(autonomy::Autonomy::new(Box::new(model), task.subtasks.clone())?)
+        }
+        Some(other) => anyhow::bail!(
+            "--policy {other}: expected ws://HOST:PORT (an openpi websocket policy server) or onnx:PATH (an ONNX model)"
+        ),
     };
     let autonomy_hosted = autonomy.is_some();
     let mut flow_opts = FlowOptions::new(opts.data.clone(), task, robot.name().to_owned());

@@ -26,13 +26,13 @@ fn ok(out: std::process::Output, what: &str) -> serde_json::Value {
 use common::Server as Reaped;
 
 fn eval(url: &str, clock: &str) -> serde_json::Value {
-    eval_with(url, &["--clock", clock])
+    eval_with(url, &["--clock", clock, "--max-time", "60"])
 }
 
 fn eval_with(url: &str, extra: &[&str]) -> serde_json::Value {
     let out = asa()
         .args(["eval", "--policy", url, "--task", "croissant_search", "--configs", "left", "--seed", "5"])
-        .args(["--trials", "1", "--max-time", "60", "--json"])
+        .args(["--trials", "1", "--json"])
         .args(extra)
         .output()
         .expect("eval");
@@ -102,6 +102,20 @@ fn an_exported_episode_served_over_the_openpi_protocol_solves_its_scene_again() 
     assert_eq!(r["success_rate"], 0.0, "{r}");
     let why = r["episodes"][0]["abort"].as_str().unwrap_or_default();
     assert!(why.starts_with("policy fault"), "{r}");
+
+    // An ONNX policy in-process (random weights: it drives, it does not solve).
+    let model = dir.path().join("onnx");
+    let made = asa_tests::interop_python()
+        .arg(asa_tests::repo_root().join("tests/python/make_onnx_policy.py"))
+        .arg(&model)
+        .output()
+        .expect("python");
+    assert!(made.status.success(), "{}", String::from_utf8_lossy(&made.stderr));
+    let spec = format!("onnx:{}", model.join("policy.onnx").display());
+    let r = eval_with(&spec, &["--max-time", "3"]);
+    assert_eq!(r["trials"], 1, "{r}");
+    assert_eq!(r["episodes"][0]["abort"], "episode time limit reached", "it ran to the limit, no fault: {r}");
+    assert_eq!(r["policy"], spec);
 
     // The client benchmark runs both sides (its figures are its business, not a test's).
     let b = ok(asa().args(["bench", "policy", "--requests", "20", "--json"]).output().expect("bench"), "bench policy");

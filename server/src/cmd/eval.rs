@@ -5,19 +5,20 @@ use std::process::ExitCode;
 
 use asa_policy::ClientOptions;
 use asa_policy::deploy::{ObservationKeys, RemotePolicy};
-use asa_robot::autonomy::deploy::BackgroundPolicy;
+use asa_policy::onnx::OnnxPolicy;
+use asa_robot::autonomy::deploy::{BackgroundPolicy, Policy};
 use asa_sim::eval::{self, EvalOptions, Planner, PolicyEvalOptions};
 
 /// The policy, hosted for the chosen clock.
 enum Host {
-    Sim(RemotePolicy),
+    Sim(Box<dyn Policy + Send>),
     Wall(BackgroundPolicy),
 }
 
 impl Host {
     fn planner(&mut self) -> Planner<'_> {
         match self {
-            Host::Sim(p) => Planner::Sim(p),
+            Host::Sim(p) => Planner::Sim(p.as_mut()),
             Host::Wall(b) => Planner::Wall(b),
         }
     }
@@ -29,8 +30,9 @@ pub struct EvalArgs {
     /// Table 1).
     #[arg(long, default_value = asa_robot::tasks::DEFAULT_TASK)]
     pub task: String,
-    /// Which policy drives the robot: `scripted` (the task's expert) or `ws://HOST:PORT` (an
-    /// openpi websocket policy server, e.g. `asa policy serve`).
+    /// Which policy drives the robot: `scripted` (the task's expert), `ws://HOST:PORT` (an
+    /// openpi websocket policy server, e.g. `asa policy serve`) or `onnx:PATH` (an ONNX model
+    /// run in this process, with its sidecar PATH.json; see `asa_policy::onnx`).
     #[arg(long, default_value = "scripted")]
     pub policy: String,
     /// Trials per randomization config.
@@ -71,7 +73,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<ExitCode> {
     anyhow::ensure!(args.trials > 0, "--trials must be at least 1");
     let mut policy: Option<Host> = if args.policy == "scripted" {
         None
-    } else if args.policy.starts_with("ws://") {
+    } else if args.policy.starts_with("ws://") || args.policy.starts_with("onnx:") {
         anyhow::ensure!(args.reply_timeout > 0.0, "--reply-timeout must be positive");
         let keys = match &args.policy_keys {
             Some(f) => ObservationKeys::from_json_file(f).map_err(anyhow::Error::msg)?,
@@ -81,12 +83,11 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<ExitCode> {
             reply_timeout: std::time::Duration::from_secs_f64(args.reply_timeout),
             ..Default::default()
         };
-        let remote = RemotePolicy::new(&args.policy, client, keys)?;
-        Some(if args.clock == "wall" {
-            Host::Wall(BackgroundPolicy::spawn(Box::new(remote)))
-        } else {
-            Host::Sim(remote)
-        })
+        let hosted: Box<dyn Policy + Send> = match args.policy.strip_prefix("onnx:") {
+            Some(path) => Box::new(OnnxPolicy::load(std::path::Path::new(path)).map_err(anyhow::Error::msg)?),
+            None => Box::new(RemotePolicy::new(&args.policy, client, keys)?),
+        };
+        Some(if args.clock == "wall" { Host::Wall(BackgroundPolicy::spawn(hosted)) } else { Host::Sim(hosted) })
     } else {
         return Ok(crate::cli::not_built(&format!("asa eval --policy {}", args.policy)));
     };
