@@ -82,6 +82,7 @@ export interface AutonomyStatus {
     held_steps?: number;
     chunk_age_steps?: number | null;
     last_infer_ms?: number | null;
+    policy?: { discarded_late?: number; reconnects?: number };
     finished?: boolean;
     fault?: string | null;
   } | null;
@@ -102,6 +103,7 @@ export function autonomyRows(a: AutonomyStatus | null | undefined): [string, str
     ["chunk age", d?.chunk_age_steps == null ? "—" : `${d.chunk_age_steps} steps`],
     ["inference", d?.last_infer_ms == null ? "—" : `${num(d.last_infer_ms, 1)} ms`],
     ["requests / plans / refused", d ? `${d.requests ?? 0} / ${d.plans ?? 0} / ${d.refused ?? 0}` : "—"],
+    ["late replies discarded / reconnects", d ? `${d.policy?.discarded_late ?? 0} / ${d.policy?.reconnects ?? 0}` : "—"],
     ["fault", d?.fault ?? "none"],
     ["last end", a.last_end ?? "—"],
     ["interventions", String(a.interventions ?? 0)],

@@ -163,6 +163,11 @@ impl Policy for RemotePolicy {
     fn describe(&self) -> String {
         self.client.url().to_owned()
     }
+
+    fn counters(&self) -> asa_robot::autonomy::deploy::PolicyCounters {
+        let s = self.client.stats();
+        asa_robot::autonomy::deploy::PolicyCounters { discarded_late: s.discarded_late, reconnects: s.reconnects }
+    }
 }
 
 /// Answers each observation with its own state, 30 times: a policy that keeps the robot where

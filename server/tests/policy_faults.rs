@@ -159,6 +159,9 @@ fn every_policy_fault_holds_the_robot_and_nothing_stale_or_unlimited_is_sent() {
         d.resume();
         run(&mut d, &mut twin, &mut policy, &mut sent_log, 15);
         assert!(d.status.fault.is_none(), "{fault:?}: resumes when asked: {:?}", d.status);
+        if fault == Mode::Slow {
+            assert!(d.status.policy.discarded_late >= 1, "the status counts the discarded reply: {:?}", d.status);
+        }
     }
     assert!(policy.client.stats().discarded_late >= 1, "{:?}", policy.client.stats());
 

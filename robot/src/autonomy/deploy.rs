@@ -51,8 +51,20 @@ pub trait Policy {
     fn plan(&mut self, request: &PlanRequest<'_>) -> Result<Plan, String>;
     /// The policy's memory is cleared (a sub-task switch, a new episode).
     fn reset(&mut self) {}
+    /// Its connection's counters, for a policy across a network (zeros otherwise).
+    fn counters(&self) -> PolicyCounters {
+        PolicyCounters::default()
+    }
     /// What the status and reports call it.
     fn describe(&self) -> String;
+}
+
+/// What a remote policy's connection has seen: replies that came after their request timed
+/// out (discarded, never executed) and reconnections.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+pub struct PolicyCounters {
+    pub discarded_late: u64,
+    pub reconnects: u64,
 }
 
 /// The deployment's settings; defaults are the paper's.
@@ -99,6 +111,8 @@ pub struct DeployStatus {
     /// Steps since the executing chunk's observation.
     pub chunk_age_steps: Option<u64>,
     pub last_infer_ms: Option<f64>,
+    /// The policy connection's counters (late replies discarded, reconnects).
+    pub policy: PolicyCounters,
     /// Every sub-task has been switched past: the policy says the task is done.
     pub finished: bool,
     /// Why the robot is holding (a policy fault); the loop stays stopped until restarted.
@@ -166,6 +180,7 @@ pub struct Answer {
     /// The step the request was made at.
     pub step: u64,
     pub result: Result<Plan, String>,
+    pub counters: PolicyCounters,
 }
 
 enum Job {
@@ -207,7 +222,8 @@ impl BackgroundPolicy {
                         Job::Reset => policy.reset(),
                         Job::Plan(epoch, r) => {
                             let result = policy.plan(&r.borrowed());
-                            if answer_tx.send(Answer { epoch, step: r.step, result }).is_err() {
+                            let counters = policy.counters();
+                            if answer_tx.send(Answer { epoch, step: r.step, result, counters }).is_err() {
                                 break;
                             }
                         }
@@ -285,6 +301,7 @@ impl<'k> Deployment<'k> {
                 held_steps: 0,
                 chunk_age_steps: None,
                 last_infer_ms: None,
+                policy: PolicyCounters::default(),
                 finished: false,
                 fault: None,
                 switches: Vec::new(),
@@ -434,6 +451,7 @@ impl<'k> Deployment<'k> {
             let request = self.request(step, obs, state);
             self.status.requests += 1;
             let result = policy.plan(&request.borrowed());
+            self.status.policy = policy.counters();
             match self.accept(result, step, step, &mut || policy.reset()) {
                 Accepted::Fault(hold) => return hold,
                 Accepted::Finished => return self.executor.hold(),
@@ -461,6 +479,7 @@ impl<'k> Deployment<'k> {
         self.remember(obs, state);
         let resetter = policy.resetter();
         while let Some(answer) = policy.poll() {
+            self.status.policy = answer.counters;
             if answer.epoch != self.epoch {
                 self.status.refused += 1;
                 continue;
