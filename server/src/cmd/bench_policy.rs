@@ -46,6 +46,9 @@ pub struct BenchPolicyReport {
     /// The same with the state and prompt alone (no images): the per-request costs that do
     /// not grow with the payload.
     pub ours_state_only_p50_us: f64,
+    /// The same observation's bytes, encoded beforehand, through a raw websocket to the same
+    /// server and back, nothing built, encoded or decoded: what no client can go under.
+    pub transport_floor_p50_us: f64,
     pub python_state_only_p50_us: Option<f64>,
     pub speedup_state_only_p50: Option<f64>,
     pub ours: serde_json::Value,
@@ -64,6 +67,7 @@ impl std::fmt::Display for BenchPolicyReport {
             writeln!(f, "  python  p50 {p50:>8.0} µs  p99 {p99:>8.0} µs  (openpi-client)")?;
             writeln!(f, "  speedup p50 {s:.2}×")?;
         }
+        writeln!(f, "  transport floor (pre-encoded bytes, raw websocket): p50 {:.0} µs", self.transport_floor_p50_us)?;
         write!(f, "  state and prompt only: ours p50 {:.0} µs", self.ours_state_only_p50_us)?;
         if let (Some(p), Some(s)) = (self.python_state_only_p50_us, self.speedup_state_only_p50) {
             write!(f, ", python p50 {p:.0} µs, {s:.2}×")?;
@@ -149,6 +153,37 @@ fn percentile(sorted: &[f64], q: f64) -> f64 {
 }
 
 /// A deterministic pseudo-random byte pattern (what the image holds does not matter).
+/// The floor under any client: the same observation's bytes, encoded once beforehand, sent
+/// over a raw websocket and the reply read back undecoded (µs sorted).
+fn transport_floor(url: &str, requests: usize) -> anyhow::Result<Vec<f64>> {
+    use tungstenite::Message as Ws;
+    let mut obs = Message::new();
+    obs.insert("observation/image", NdArray::from_u8(vec![224, 224, 3], pattern(224 * 224 * 3, 1)));
+    obs.insert("observation/history_images", NdArray::from_u8(vec![5, 224, 224, 3], pattern(5 * 224 * 224 * 3, 2)));
+    obs.insert("observation/state", NdArray::from_f32(vec![ACTION_DIM], &[0.0; ACTION_DIM]));
+    obs.insert("prompt", "Search the table for the croissant.");
+    let bytes = tungstenite::Bytes::from(obs.to_msgpack());
+    let (mut ws, _) = tungstenite::connect(url).context("connecting for the transport floor")?;
+    ws.read().context("the metadata frame")?;
+    let mut times = Vec::with_capacity(requests);
+    for k in 0..requests + 20 {
+        let t = Instant::now();
+        ws.send(Ws::Binary(bytes.clone()))?;
+        loop {
+            if let Ws::Binary(_) = ws.read()? {
+                break;
+            }
+        }
+        if k >= 20 {
+            times.push(t.elapsed().as_secs_f64() * 1e6);
+        }
+    }
+    let _ = ws.close(None);
+    let _ = ws.flush();
+    times.sort_by(f64::total_cmp);
+    Ok(times)
+}
+
 fn pattern(n: usize, seed: u64) -> Vec<u8> {
     let mut x = seed;
     (0..n)
@@ -178,6 +213,7 @@ pub fn run(args: &BenchPolicyArgs) -> anyhow::Result<BenchPolicyReport> {
     // side builds its dict (ours copies the image bytes into the message; numpy references).
     let times = ours(&format!("ws://{addr}"), args.requests, true)?;
     let small = ours(&format!("ws://{addr}"), args.requests, false)?;
+    let floor = transport_floor(&format!("ws://{addr}"), args.requests)?;
 
     // Ours as deployed: the observation built from JPEG frames (decode + resize).
     let jpeg_times = jpeg_observation_times(50)?;
@@ -230,6 +266,7 @@ pub fn run(args: &BenchPolicyArgs) -> anyhow::Result<BenchPolicyReport> {
         python_overhead_p99_us: python_p99,
         ours_observation_from_jpeg_p50_us: jpeg_times,
         ours_state_only_p50_us: small_p50,
+        transport_floor_p50_us: percentile(&floor, 0.5),
         python_state_only_p50_us: python_small_p50,
         speedup_state_only_p50: python_small_p50.map(|p| p / small_p50),
         ours: serde_json::json!({
