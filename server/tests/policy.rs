@@ -77,7 +77,7 @@ fn an_exported_episode_served_over_the_openpi_protocol_solves_its_scene_again() 
     drop(server);
 
     // The Python peer, speaking openpi-client's encoding, replaying the same dataset episode.
-    let mut peer = asa_tests::interop_python()
+    let mut peer = asa_tests::openpi_python()
         .arg(asa_tests::repo_root().join("tests/python/openpi_peer.py"))
         .args(["serve", "--dataset"])
         .arg(&dataset)
@@ -90,6 +90,9 @@ fn an_exported_episode_served_over_the_openpi_protocol_solves_its_scene_again() 
     let mut peer_lines = BufReader::new(peer.0.stdout.take().expect("stdout"));
     peer_lines.read_line(&mut first).expect("port line");
     let port = first.trim().strip_prefix("PORT ").expect("`PORT n`").to_owned();
+    let mut codec = String::new();
+    peer_lines.read_line(&mut codec).expect("codec line");
+    assert_eq!(codec.trim(), "CODEC openpi_client.msgpack_numpy", "the real peer's encoding");
     let r = eval(&format!("ws://127.0.0.1:{port}"), "sim");
     assert_eq!(r["success_rate"], 1.0, "the replay through the Python peer: {r}");
     drop(peer);
@@ -116,6 +119,18 @@ fn an_exported_episode_served_over_the_openpi_protocol_solves_its_scene_again() 
     assert_eq!(r["trials"], 1, "{r}");
     assert_eq!(r["episodes"][0]["abort"], "episode time limit reached", "it ran to the limit, no fault: {r}");
     assert_eq!(r["policy"], spec);
+
+    // Every task with a policy, in the layout of the paper's Table 1 (the hold policy: it
+    // solves nothing; the table is the point).
+    let (_hold, hold_url, _hold_out) = common::policy_server(&["--hold"]);
+    let out = asa()
+        .args(["eval", "--policy", &hold_url, "--task", "all", "--trials", "1", "--max-time", "1", "--json"])
+        .output()
+        .expect("eval all");
+    let table = ok(out, "eval --task all");
+    let tasks: Vec<&str> = table["tasks"].as_array().expect("tasks").iter().filter_map(|t| t["task"].as_str()).collect();
+    assert_eq!(tasks, ["croissant_search", "can_disposal", "bottle_retrieval", "cylinder_hunt", "ring_peg"], "{table}");
+    assert!(table["mean_success_rate"].is_number() && table["mean_search_time_s"].is_number(), "{table}");
 
     // The client benchmark runs both sides (its figures are its business, not a test's).
     let b = ok(asa().args(["bench", "policy", "--requests", "20", "--json"]).output().expect("bench"), "bench policy");

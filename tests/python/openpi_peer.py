@@ -57,12 +57,25 @@ def _unpack_hook(obj):
     return obj
 
 
-def packb(obj):
-    return msgpack.packb(obj, default=_pack_default)
+try:
+    # The real peer's codec where openpi-client is installed (.venv-openpi: it pins numpy<2).
+    from openpi_client import msgpack_numpy as _openpi
 
+    CODEC = "openpi_client.msgpack_numpy"
 
-def unpackb(data):
-    return msgpack.unpackb(data, object_hook=_unpack_hook)
+    def packb(obj):
+        return _openpi.packb(obj)
+
+    def unpackb(data):
+        return _openpi.unpackb(data)
+except ImportError:
+    CODEC = "msgpack + the same hooks"
+
+    def packb(obj):
+        return msgpack.packb(obj, default=_pack_default)
+
+    def unpackb(data):
+        return msgpack.unpackb(data, object_hook=_unpack_hook)
 
 
 def describe(value):
@@ -155,6 +168,7 @@ async def serve():
                                                process_request=health_check) as server:
         port = server.sockets[0].getsockname()[1]
         print(f"PORT {port}", flush=True)
+        print(f"CODEC {CODEC}", flush=True)
         # Serve until the test closes our stdin (or exits).
         await asyncio.get_running_loop().run_in_executor(None, sys.stdin.read)
 

@@ -19,3 +19,15 @@ pub fn interop_python() -> Command {
     );
     Command::new(python)
 }
+
+/// The Python of `.venv-openpi`, which has openpi's own client package (it pins numpy<2, so it
+/// cannot share `.venv`). Missing: a setup failure, as for [`interop_python`].
+pub fn openpi_python() -> Command {
+    let python = repo_root().join(".venv-openpi/bin/python");
+    assert!(
+        python.exists(),
+        "{} is missing: run `scripts/setup.sh venv` (the README's test command does)",
+        python.display()
+    );
+    Command::new(python)
+}
