@@ -38,8 +38,9 @@ pub enum Command {
     /// Record synthetic demonstrations: the task's scripted expert drives the twin faster than
     /// real time, recorded as blind-protocol episodes exactly like teleop ones.
     Collect(cmd::collect::CollectArgs),
-    /// Run seeded evaluation episodes with the scripted expert or a policy (openpi websocket
-    /// server); prints success rate and search time per config.
+    /// Run seeded evaluation episodes with the scripted expert or a policy (an openpi websocket
+    /// server, or an ONNX model in this process); prints success rate and search time per
+    /// config, or the paper's Table 1 for `--task all`.
     Eval(cmd::eval::EvalArgs),
     /// Policy hosting: `serve` a reference policy (an exported episode's actions) over the
     /// openpi websocket protocol.
