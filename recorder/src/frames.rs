@@ -24,12 +24,11 @@ use asa_robot::control::chassis::PlanarPose;
 use asa_robot::monte02::JOINT_NAMES;
 use asa_robot::msg::{self, JointState, Odometry, TfMessage};
 use asa_robot::robot::NUM_JOINTS;
-use mcap::records::Record;
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 use serde::Serialize;
 
-use crate::metadata::{EpisodeMetadata, METADATA_NAME};
-use crate::scan::{Flow, scan};
+use crate::metadata::EpisodeMetadata;
+use crate::scan::scan_episode;
 use crate::topics::Topic;
 
 /// Where the grips sit in the 29-D vector.
@@ -221,76 +220,53 @@ pub fn training_frames(path: &Path, subtasks: &[String], opts: &FrameOptions) ->
     if !(opts.fps.is_finite() && opts.fps > 0.0) {
         return Err(FramesError::BadRate(opts.fps));
     }
-    let mut channels: BTreeMap<u16, Topic> = BTreeMap::new();
     let mut joints: Vec<Sample<[f64; NUM_JOINTS]>> = Vec::new();
     let mut odom: Vec<Sample<PlanarPose>> = Vec::new();
     let mut tcps: Vec<Sample<[Isometry3<f64>; 2]>> = Vec::new();
     let mut camera: [Vec<u64>; 3] = Default::default();
     let mut grip_commands: Vec<Sample<[f64; 2]>> = Vec::new();
-    let mut meta: Option<EpisodeMetadata> = None;
     let index: BTreeMap<&str, usize> = JOINT_NAMES.iter().enumerate().map(|(i, n)| (*n, i)).collect();
-    let end = scan(path, |record| {
-        match record {
-            Record::Channel(c) => {
-                if let Some(t) = Topic::from_name(&c.topic) {
-                    channels.insert(c.id, t);
+    let (end, meta) = scan_episode(path, |topic, t, data| match topic {
+        Topic::JointStates => {
+            if let Ok(js) = msg::decode::<JointState>(data) {
+                let mut q = [0.0; NUM_JOINTS];
+                for (name, p) in js.name.iter().zip(&js.position) {
+                    if let Some(&i) = index.get(name.as_str()) {
+                        q[i] = *p;
+                    }
                 }
+                joints.push(Sample { t, v: q });
             }
-            Record::Metadata(m) if m.name == METADATA_NAME => {
-                if let Ok(parsed) = EpisodeMetadata::from_record(&m) {
-                    meta = Some(parsed);
-                }
-            }
-            Record::Message { header, data } => {
-                let t = header.publish_time;
-                match channels.get(&header.channel_id) {
-                    Some(Topic::JointStates) => {
-                        if let Ok(js) = msg::decode::<JointState>(&data) {
-                            let mut q = [0.0; NUM_JOINTS];
-                            for (name, p) in js.name.iter().zip(&js.position) {
-                                if let Some(&i) = index.get(name.as_str()) {
-                                    q[i] = *p;
-                                }
-                            }
-                            joints.push(Sample { t, v: q });
-                        }
-                    }
-                    Some(Topic::JointCommand) => {
-                        if let Ok(js) = msg::decode::<JointState>(&data) {
-                            let width =
-                                |n: &str| js.name.iter().position(|x| x == n).and_then(|i| js.position.get(i).copied());
-                            if let (Some(l), Some(r)) = (width("joint_l_gripper"), width("joint_r_gripper")) {
-                                grip_commands.push(Sample { t, v: [l, r] });
-                            }
-                        }
-                    }
-                    Some(Topic::Odom) => {
-                        if let Ok(o) = msg::decode::<Odometry>(&data) {
-                            let p = &o.pose.pose;
-                            let q = &p.orientation;
-                            let yaw = (2.0 * (q.w * q.z + q.x * q.y)).atan2(1.0 - 2.0 * (q.y * q.y + q.z * q.z));
-                            odom.push(Sample { t, v: PlanarPose { x: p.position.x, y: p.position.y, theta: yaw } });
-                        }
-                    }
-                    Some(Topic::Tf) => {
-                        if let Ok(tf) = msg::decode::<TfMessage>(&data) {
-                            let find = |child: &str| tf.transforms.iter().find(|x| x.child_frame_id == child);
-                            if let (Some(l), Some(r)) = (find("link_l_tcp"), find("link_r_tcp")) {
-                                tcps.push(Sample { t, v: [iso(&l.transform), iso(&r.transform)] });
-                            }
-                        }
-                    }
-                    Some(topic) => {
-                        if let Some(k) = Topic::CAMERAS.iter().position(|c| c == topic) {
-                            camera[k].push(t);
-                        }
-                    }
-                    _ => {}
-                }
-            }
-            _ => {}
         }
-        Ok(Flow::Continue)
+        Topic::JointCommand => {
+            if let Ok(js) = msg::decode::<JointState>(data) {
+                let width = |n: &str| js.name.iter().position(|x| x == n).and_then(|i| js.position.get(i).copied());
+                if let (Some(l), Some(r)) = (width("joint_l_gripper"), width("joint_r_gripper")) {
+                    grip_commands.push(Sample { t, v: [l, r] });
+                }
+            }
+        }
+        Topic::Odom => {
+            if let Ok(o) = msg::decode::<Odometry>(data) {
+                let p = &o.pose.pose;
+                let q = &p.orientation;
+                let yaw = (2.0 * (q.w * q.z + q.x * q.y)).atan2(1.0 - 2.0 * (q.y * q.y + q.z * q.z));
+                odom.push(Sample { t, v: PlanarPose { x: p.position.x, y: p.position.y, theta: yaw } });
+            }
+        }
+        Topic::Tf => {
+            if let Ok(tf) = msg::decode::<TfMessage>(data) {
+                let find = |child: &str| tf.transforms.iter().find(|x| x.child_frame_id == child);
+                if let (Some(l), Some(r)) = (find("link_l_tcp"), find("link_r_tcp")) {
+                    tcps.push(Sample { t, v: [iso(&l.transform), iso(&r.transform)] });
+                }
+            }
+        }
+        topic => {
+            if let Some(k) = Topic::CAMERAS.iter().position(|c| *c == topic) {
+                camera[k].push(t);
+            }
+        }
     })?;
     let meta = meta.ok_or_else(|| FramesError::NotAnEpisode(path.to_path_buf()))?;
     let no = |topic| FramesError::NoSamples { path: path.to_path_buf(), topic };

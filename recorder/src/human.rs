@@ -7,7 +7,6 @@
 //! before it; a frame without both hands tracked, or with a hand short of valid joints, is
 //! dropped and says why.
 
-use std::collections::BTreeMap;
 use std::path::Path;
 
 use asa_robot::action_space::human::{
@@ -15,14 +14,13 @@ use asa_robot::action_space::human::{
 };
 use asa_robot::action_space::{ACTION_DIM, EgocentricAction};
 use asa_robot::msg::{self, Pose};
-use mcap::records::Record;
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 use serde::Serialize;
 
 use crate::error::Result;
 use crate::frames::{FrameOptions, FramesError, episode_bounds, subtasks_and_labels};
-use crate::metadata::{EpisodeMetadata, METADATA_NAME};
-use crate::scan::{Flow, scan};
+use crate::metadata::EpisodeMetadata;
+use crate::scan::scan_episode;
 use crate::topics::{PoseArray, PoseStamped, Topic, joint_tracked};
 
 /// A hand captured longer than this before a head pose is not tracked at that pose (the
@@ -81,39 +79,21 @@ struct OperatorStreams {
 }
 
 fn read_operator(path: &Path) -> Result<OperatorStreams> {
-    let mut channels: BTreeMap<u16, Topic> = BTreeMap::new();
     let mut heads: Vec<(u64, Isometry3<f64>)> = Vec::new();
     let mut hands: [Vec<HandSample>; 2] = [Vec::new(), Vec::new()];
-    let mut metadata = None;
-    let end = scan(path, |record| {
-        match record {
-            Record::Channel(c) => {
-                if let Some(t) = Topic::from_name(&c.topic) {
-                    channels.insert(c.id, t);
-                }
+    let (end, metadata) = scan_episode(path, |topic, t, data| match topic {
+        Topic::OperatorHead => {
+            if let Some(p) = msg::decode::<PoseStamped>(data).ok().and_then(|m| isometry(&m.pose)) {
+                heads.push((t, p));
             }
-            Record::Metadata(m) if m.name == METADATA_NAME => {
-                if let Ok(parsed) = EpisodeMetadata::from_record(&m) {
-                    metadata = Some(parsed);
-                }
-            }
-            Record::Message { header, data } => match channels.get(&header.channel_id) {
-                Some(Topic::OperatorHead) => {
-                    if let Some(p) = msg::decode::<PoseStamped>(&data).ok().and_then(|m| isometry(&m.pose)) {
-                        heads.push((header.publish_time, p));
-                    }
-                }
-                Some(t @ (Topic::OperatorLeftHand | Topic::OperatorRightHand)) => {
-                    let side = usize::from(*t == Topic::OperatorRightHand);
-                    if let Ok(m) = msg::decode::<PoseArray>(&data) {
-                        hands[side].push((header.publish_time, hand(&m)));
-                    }
-                }
-                _ => {}
-            },
-            _ => {}
         }
-        Ok(Flow::Continue)
+        Topic::OperatorLeftHand | Topic::OperatorRightHand => {
+            let side = usize::from(topic == Topic::OperatorRightHand);
+            if let Ok(m) = msg::decode::<PoseArray>(data) {
+                hands[side].push((t, hand(&m)));
+            }
+        }
+        _ => {}
     })?;
     for s in &mut hands {
         s.sort_by_key(|h| h.0);

@@ -16,6 +16,8 @@ use mcap::records::Record;
 use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOptions};
 
 use crate::error::{RecorderError, Result};
+use crate::metadata::{EpisodeMetadata, METADATA_NAME};
+use crate::topics::Topic;
 
 /// Largest record (or decompressed chunk) the scan accepts: far above our 1 MiB chunks and
 /// any JPEG, far below what would hurt the machine.
@@ -41,6 +43,38 @@ pub struct ScanEnd {
 pub enum Flow {
     Continue,
     Stop,
+}
+
+/// [`scan`] for an ASA episode: channels resolved to topics, the episode metadata kept, and
+/// `visit` called with each message of a known topic (its topic, publish time and payload).
+pub fn scan_episode(
+    path: &Path,
+    mut visit: impl FnMut(Topic, u64, &[u8]),
+) -> Result<(ScanEnd, Option<EpisodeMetadata>)> {
+    let mut channels: std::collections::BTreeMap<u16, Topic> = Default::default();
+    let mut meta = None;
+    let end = scan(path, |record| {
+        match record {
+            Record::Channel(c) => {
+                if let Some(t) = Topic::from_name(&c.topic) {
+                    channels.insert(c.id, t);
+                }
+            }
+            Record::Metadata(m) if m.name == METADATA_NAME => {
+                if let Ok(parsed) = EpisodeMetadata::from_record(&m) {
+                    meta = Some(parsed);
+                }
+            }
+            Record::Message { header, data } => {
+                if let Some(&t) = channels.get(&header.channel_id) {
+                    visit(t, header.publish_time, &data);
+                }
+            }
+            _ => {}
+        }
+        Ok(Flow::Continue)
+    })?;
+    Ok((end, meta))
 }
 
 /// Calls `visit` with every record of the data section in file order (chunk contents

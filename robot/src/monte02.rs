@@ -39,6 +39,23 @@ const HEAD_PITCH_OFFSET: f64 = 0.10;
 /// z_fixed of the paper: the head frame's height above the floor with the waist at zero (m).
 pub const HEAD_HEIGHT: f64 = WAIST_HEIGHT + NECK_HEIGHT + HEAD_PITCH_OFFSET;
 
+/// Where the joint groups sit in joint vectors (`JOINT_NAMES` order): the code that builds
+/// commands indexes by these rather than by name on its hot paths.
+pub const WAIST_JOINTS: std::ops::Range<usize> = 2..5;
+/// `joint_h1_head_yaw`, `joint_h2_head_pitch`.
+pub const HEAD_YAW_JOINT: usize = 19;
+pub const HEAD_PITCH_JOINT: usize = 20;
+/// `joint_l_gripper`, `joint_r_gripper` (widths, m).
+pub const GRIPPER_JOINTS: [usize; 2] = [21, 22];
+
+/// One arm's seven joints in joint vectors.
+pub fn arm_joints(side: crate::kinematics::Side) -> std::ops::Range<usize> {
+    match side {
+        crate::kinematics::Side::Left => 5..12,
+        crate::kinematics::Side::Right => 12..19,
+    }
+}
+
 /// The 23 independent joints in the canonical order used by joint vectors and joint states.
 pub const JOINT_NAMES: [&str; 23] = [
     "joint_chassis_left_wheel",

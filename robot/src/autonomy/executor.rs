@@ -17,17 +17,10 @@ use crate::ik::{self, IkParams};
 use crate::kinematics::{Monte02, Side};
 use crate::robot::{Action, ChassisTwist, NUM_JOINTS, Observation};
 
-const WAIST: std::ops::Range<usize> = 2..5;
-const HEAD_YAW: usize = 19;
-const HEAD_PITCH: usize = 20;
-const GRIPPERS: [usize; 2] = [21, 22];
-
-fn arm(side: Side) -> std::ops::Range<usize> {
-    match side {
-        Side::Left => 5..12,
-        Side::Right => 12..19,
-    }
-}
+use crate::monte02::{
+    GRIPPER_JOINTS as GRIPPERS, HEAD_PITCH_JOINT as HEAD_PITCH, HEAD_YAW_JOINT as HEAD_YAW, WAIST_JOINTS as WAIST,
+    arm_joints as arm,
+};
 
 /// The executor's settings; defaults are the paper's.
 #[derive(Debug, Clone, PartialEq)]

@@ -9,16 +9,9 @@ use nalgebra::{Isometry3, SVector};
 
 use super::mapping::TeleopTargets;
 
-const HEAD_YAW: usize = 19;
-const HEAD_PITCH: usize = 20;
-const GRIPPERS: [usize; 2] = [21, 22];
-
-fn arm_range(side: Side) -> std::ops::Range<usize> {
-    match side {
-        Side::Left => 5..12,
-        Side::Right => 12..19,
-    }
-}
+use asa_robot::monte02::{
+    GRIPPER_JOINTS as GRIPPERS, HEAD_PITCH_JOINT as HEAD_PITCH, HEAD_YAW_JOINT as HEAD_YAW, arm_joints as arm_range,
+};
 
 /// How the last IK solve went, for the status page.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

@@ -10,6 +10,7 @@
 use asa_robot::control::chassis::{ChassisController, ChassisParams, ChassisStage, PlanarPose};
 use asa_robot::ik::{self, IkParams};
 use asa_robot::kinematics::{Monte02, Side};
+use asa_robot::monte02::arm_joints as arm_range;
 use asa_robot::robot::{Action, ChassisTwist, NUM_JOINTS, Robot};
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, SVector, Translation3, UnitQuaternion, Vector3};
 
@@ -56,13 +57,6 @@ pub struct Io<'a> {
     /// Sim times of sub-task completions.
     pub subtask_times: Vec<f64>,
     ik: IkParams,
-}
-
-fn arm_range(side: Side) -> std::ops::Range<usize> {
-    match side {
-        Side::Left => 5..12,
-        Side::Right => 12..19,
-    }
 }
 
 impl<'a> Io<'a> {
