@@ -227,19 +227,31 @@ pub fn run_scripted(
     }
     let kit = ExpertKit::load()?;
     let mut robot = LockstepSim::new(task, Default::default()).map_err(|e| ExpertError::Setup(e.to_string()))?;
-    let configs = chosen_configs(task, &opts.configs)?;
-    let total = opts.trials_per_config * configs.len();
+    let trials = trials(task, opts)?;
+    let total = trials.len();
     let mut episodes = Vec::with_capacity(total);
-    for (ci, config) in configs.iter().enumerate() {
-        for trial in 0..opts.trials_per_config {
-            let seed = opts.first_seed + (ci * opts.trials_per_config + trial) as u64;
-            robot.reset(config, seed).map_err(|e| ExpertError::Setup(e.to_string()))?;
-            let r = expert::run_episode(&mut robot, &kit, config, seed, opts.max_time, None)?;
-            progress(&r, episodes.len() + 1, total);
-            episodes.push(r);
-        }
+    for (config, seed) in &trials {
+        let (config, seed) = (config.as_str(), *seed);
+        robot.reset(config, seed).map_err(|e| ExpertError::Setup(e.to_string()))?;
+        let r = expert::run_episode(&mut robot, &kit, config, seed, opts.max_time, None)?;
+        progress(&r, episodes.len() + 1, total);
+        episodes.push(r);
     }
     Ok(report(task, "scripted".into(), episodes))
+}
+
+/// The trials to run, (config, seed) in order: `trials_per_config` of each chosen config,
+/// seeds counting up from `first_seed` across them.
+fn trials(task: &asa_robot::tasks::Task, opts: &EvalOptions) -> Result<Vec<(String, u64)>, ExpertError> {
+    let configs = chosen_configs(task, &opts.configs)?;
+    Ok(configs
+        .iter()
+        .enumerate()
+        .flat_map(|(ci, c)| {
+            (0..opts.trials_per_config)
+                .map(move |t| (c.clone(), opts.first_seed + (ci * opts.trials_per_config + t) as u64))
+        })
+        .collect())
 }
 
 /// The configs to run: those named (each must be the task's), or all of them.
@@ -366,26 +378,24 @@ pub fn run_policy(
     let kit = ExpertKit::load()?;
     let lockstep = LockstepOptions { camera_fps: popts.camera_fps, ..Default::default() };
     let mut robot = LockstepSim::new(task, lockstep).map_err(|e| ExpertError::Setup(e.to_string()))?;
-    let configs = chosen_configs(task, &opts.configs)?;
-    let total = opts.trials_per_config * configs.len();
+    let trials = trials(task, opts)?;
+    let total = trials.len();
     let mut episodes = Vec::with_capacity(total);
-    for (ci, config) in configs.iter().enumerate() {
-        for trial in 0..opts.trials_per_config {
-            let seed = opts.first_seed + (ci * opts.trials_per_config + trial) as u64;
-            robot.reset(config, seed).map_err(|e| ExpertError::Setup(e.to_string()))?;
-            let (r, status) = run_policy_episode(
-                &mut robot,
-                &kit,
-                config,
-                seed,
-                opts.max_time,
-                &mut planner,
-                &popts.deploy,
-                popts.perturb,
-            )?;
-            progress(&r, &status, episodes.len() + 1, total);
-            episodes.push(r);
-        }
+    for (config, seed) in &trials {
+        let (config, seed) = (config.as_str(), *seed);
+        robot.reset(config, seed).map_err(|e| ExpertError::Setup(e.to_string()))?;
+        let (r, status) = run_policy_episode(
+            &mut robot,
+            &kit,
+            config,
+            seed,
+            opts.max_time,
+            &mut planner,
+            &popts.deploy,
+            popts.perturb,
+        )?;
+        progress(&r, &status, episodes.len() + 1, total);
+        episodes.push(r);
     }
     Ok(report(task, planner.describe(), episodes))
 }

@@ -554,6 +554,11 @@ mod tests {
         }
     }
 
+    /// The request's current state as an action: a plan of it keeps the robot where it is.
+    fn current_state(r: &PlanRequest<'_>) -> EgocentricAction {
+        EgocentricAction(std::array::from_fn(|i| f64::from(r.proprio.last().expect("state")[i])))
+    }
+
     /// Plans "stay where you are" with the scores it is given, one per plan; records requests.
     struct Scripted {
         scores: Vec<Option<f32>>,
@@ -569,7 +574,7 @@ mod tests {
             if self.fail_at == Some(k) {
                 return Err("server error".into());
             }
-            let state = EgocentricAction(std::array::from_fn(|i| f64::from(r.proprio.last().expect("state")[i])));
+            let state = current_state(r);
             Ok(Plan { actions: vec![state; 30], cognitive: self.scores.get(k).copied().flatten(), infer_ms: Some(1.0) })
         }
         fn reset(&mut self) {
@@ -650,7 +655,7 @@ mod tests {
     impl Policy for Gated {
         fn plan(&mut self, r: &PlanRequest<'_>) -> Result<Plan, String> {
             self.gate.recv().map_err(|_| "gate closed".to_owned())?;
-            let state = EgocentricAction(std::array::from_fn(|i| f64::from(r.proprio.last().expect("state")[i])));
+            let state = current_state(r);
             let _ = self.done.send(r.step);
             Ok(Plan { actions: vec![state; 30], cognitive: Some(0.0), infer_ms: None })
         }
