@@ -1,5 +1,4 @@
-//! `asa bench record`: our writer against the `mcap` crate's writer and the Python `mcap`
-//! writer, same messages, same chunking and compression, same directory, same run (DESIGN.md
+//! `asa bench record`: our episode writer against the Python `mcap` writer, same messages, same chunking and compression, same directory, same run (DESIGN.md
 //! targets; peer method in benchmark-baselines.md).
 //!
 //! Workload: `cameras` JPEG-sized frames (`frame_bytes`, valid CDR `CompressedImage`
@@ -17,17 +16,15 @@
 //! / (first message → finish returned). `finish_ms` = `finish()` after the queue drained
 //! (final metadata, summary, indexes, fsync, rename).
 //!
-//! The crate peer is the same [`EpisodeWriter`] with [`WriterBackend::Crate`]: the same
-//! producer loop, back-pressure, queue, writer thread, metadata, attachment, flush interval,
-//! finish, fsync and rename, and only the record writer is the `mcap` crate's `Writer`
-//! instead of ours (`crate_mb_s`, `ours_vs_crate`). The Python peer
+//! Ours is the whole recorder path: that producer, the queue, the writer thread and the
+//! `mcap` crate's `Writer` (chunks built in memory, written whole), metadata, attachment,
+//! flush interval, finish, fsync and rename. The Python peer
 //! (`tests/python/bench_mcap_writer.py`) times the same span around its `Writer`, fsync
 //! included. Each side runs `runs` times (the order reversed every other round, since the
 //! machine may be shared) and the report gives medians, with every run in `all_runs`.
 //!
 //! Compression defaults to none for all sides: the bytes are ~99 % JPEG, which neither lz4
 //! nor zstd shrinks, so compression only spends CPU (see [`EpisodeWriterOptions::compression`]).
-//! With compression both Rust sides go through the crate (ours has no compressed chunks).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -38,7 +35,7 @@ use serde::Serialize;
 use crate::error::{RecorderError, Result};
 use crate::metadata::{EpisodeMetadata, Outcome};
 use crate::topics::Topic;
-use crate::writer::{EpisodeWriter, EpisodeWriterOptions, WriterBackend};
+use crate::writer::{EpisodeWriter, EpisodeWriterOptions};
 use asa_robot::rng::SplitMix64;
 
 /// Messages the benchmark producer lets queue before it waits: at 30 Hz the real queue is
@@ -59,9 +56,9 @@ pub struct BenchRecordOptions {
     pub frame_bytes: usize,
     /// Bytes per state message (default 600).
     pub state_bytes: usize,
-    /// Chunk size for both writers (default 1 MiB).
+    /// Chunk size for both sides (default 1 MiB).
     pub chunk_size: u64,
-    /// `None`, `Some(Lz4)` or `Some(Zstd)` for both writers (default none).
+    /// `None`, `Some(Lz4)` or `Some(Zstd)` for both sides (default none).
     pub compression: Option<mcap::Compression>,
     /// Where both files go (default: a temp dir under `/dev/shm` if it exists, else the
     /// system temp dir). Both files are removed afterwards.
@@ -102,7 +99,7 @@ impl Default for BenchRecordOptions {
 /// The result. Serializes with the keys `asa bench record --json` promises
 /// (`dropped, finish_ms, enqueue_p99_us, ours_mb_s, python_mcap_mb_s, speedup`) plus extras.
 /// Every figure of a side is its median over the runs (`all_runs` has each run's speeds);
-/// `dropped` and `crate_dropped` are totals over the runs, `file_bytes` of the first run.
+/// `dropped` is the total over the runs, `file_bytes` of the first run.
 #[derive(Debug, Clone, Serialize)]
 pub struct BenchRecordReport {
     /// Messages ours dropped, all runs together (must be 0).
@@ -123,16 +120,6 @@ pub struct BenchRecordReport {
     pub compression: String,
     pub dir: PathBuf,
     pub runs: usize,
-    /// The `mcap` crate's writer behind the same `EpisodeWriter` ([`WriterBackend::Crate`]).
-    pub crate_mb_s: f64,
-    pub crate_s: f64,
-    pub crate_finish_ms: f64,
-    pub crate_drain_ms: f64,
-    pub crate_dropped: u64,
-    pub crate_file_bytes: u64,
-    pub crate_enqueue_p99_us: f64,
-    /// `ours_mb_s / crate_mb_s`.
-    pub ours_vs_crate: f64,
     /// `ours_mb_s / python_mcap_mb_s` (the same as `speedup`).
     pub ours_vs_python: Option<f64>,
     pub settings: BenchRecordSettings,
@@ -143,8 +130,6 @@ pub struct BenchRecordReport {
 #[derive(Debug, Clone, Serialize)]
 pub struct BenchRecordSettings {
     pub ours: SideSettings,
-    #[serde(rename = "crate")]
-    pub crate_writer: SideSettings,
     pub python: SideSettings,
 }
 
@@ -163,7 +148,6 @@ pub struct SideSettings {
 pub struct BenchRecordRun {
     pub order: Vec<String>,
     pub ours_mb_s: f64,
-    pub crate_mb_s: f64,
     pub python_mcap_mb_s: Option<f64>,
 }
 
@@ -180,11 +164,6 @@ impl std::fmt::Display for BenchRecordReport {
             self.runs
         )?;
         writeln!(f, "  ours          {:>8.0} MB/s  ({:.2} s)", self.ours_mb_s, self.ours_s)?;
-        writeln!(
-            f,
-            "  mcap crate    {:>8.0} MB/s  ({:.2} s)  ours/crate {:.2}x",
-            self.crate_mb_s, self.crate_s, self.ours_vs_crate
-        )?;
         match (self.python_mcap_mb_s, self.speedup) {
             (Some(p), Some(s)) => writeln!(
                 f,
@@ -195,27 +174,16 @@ impl std::fmt::Display for BenchRecordReport {
         }
         for (i, r) in self.all_runs.iter().enumerate() {
             let py = r.python_mcap_mb_s.map(|p| format!("  python {p:.0}")).unwrap_or_default();
-            writeln!(
-                f,
-                "    run {}: ours {:.0}  crate {:.0}{py}  MB/s  (order {})",
-                i + 1,
-                r.ours_mb_s,
-                r.crate_mb_s,
-                r.order.join(", ")
-            )?;
+            writeln!(f, "    run {}: ours {:.0}{py}  MB/s  (order {})", i + 1, r.ours_mb_s, r.order.join(", "))?;
         }
-        let mut sides = vec![("ours", &self.settings.ours), ("crate", &self.settings.crate_writer)];
+        let mut sides = vec![("ours", &self.settings.ours)];
         if self.python_mcap_mb_s.is_some() {
             sides.push(("python", &self.settings.python));
         }
         for (name, s) in sides {
             writeln!(f, "  {name:<6} {}; write buffer {}; at finish: {}", s.writer, s.write_buffer, s.fsync)?;
         }
-        writeln!(
-            f,
-            "  dropped {} (crate {})  finish {:.1} ms, crate {:.1} ms  (drain {:.1} ms, crate {:.1} ms)",
-            self.dropped, self.crate_dropped, self.finish_ms, self.crate_finish_ms, self.drain_ms, self.crate_drain_ms
-        )?;
+        writeln!(f, "  dropped {}  finish {:.1} ms  (drain {:.1} ms)", self.dropped, self.finish_ms, self.drain_ms)?;
         write!(
             f,
             "  enqueue p50 {:.2} µs  p99 {:.2} µs  max {:.1} µs",
@@ -284,8 +252,6 @@ fn bench_dir(opts: &BenchRecordOptions) -> Result<tempfile_lite::TempDir> {
     tempfile_lite::TempDir::new_in(&base).map_err(|e| RecorderError::io(&base, e))
 }
 
-/// The `mcap` crate's writer behind our [`EpisodeWriter`]'s own queue, thread and finish.
-const CRATE_SIDE: &str = "crate";
 const OURS_SIDE: &str = "ours";
 const PYTHON_SIDE: &str = "python";
 
@@ -302,7 +268,7 @@ struct Side {
     enqueue_max_us: f64,
 }
 
-/// The workload, built once and shared by every run of every Rust side.
+/// The workload, built once and shared by every run of ours.
 struct Load {
     ticks: u64,
     period_ns: u64,
@@ -328,22 +294,21 @@ impl Load {
     }
 }
 
-/// The writer options both Rust sides use; only the record writer differs.
-fn writer_options(opts: &BenchRecordOptions, backend: WriterBackend) -> EpisodeWriterOptions {
+/// The writer options of ours: the benchmark's chunking and compression, no byte cap on
+/// the queue (the producer's back-pressure bounds it).
+fn writer_options(opts: &BenchRecordOptions) -> EpisodeWriterOptions {
     EpisodeWriterOptions {
         queue_capacity: opts.queue_capacity,
         queue_max_bytes: usize::MAX / 2,
         chunk_size: opts.chunk_size,
         compression: opts.compression,
-        backend,
         ..Default::default()
     }
 }
 
-/// One run of an [`EpisodeWriter`] with `backend`: the same producer loop, back-pressure,
-/// messages and finish for ours and for the crate.
-fn run_writer(opts: &BenchRecordOptions, load: &Load, dir: &Path, name: &str, backend: WriterBackend) -> Result<Side> {
-    let wopts = writer_options(opts, backend);
+/// One run of our [`EpisodeWriter`]: the producer loop, back-pressure, messages and finish.
+fn run_writer(opts: &BenchRecordOptions, load: &Load, dir: &Path, name: &str) -> Result<Side> {
+    let wopts = writer_options(opts);
     let mut meta = EpisodeMetadata::new("bench", "record");
     let partial = dir.join(format!("{name}.mcap.partial"));
     let writer = EpisodeWriter::create_at(&partial, &meta, &wopts)?;
@@ -418,7 +383,6 @@ fn median(v: impl IntoIterator<Item = f64>) -> f64 {
 fn settings(opts: &BenchRecordOptions) -> BenchRecordSettings {
     let w = EpisodeWriterOptions::default();
     let compression = compression_name(opts.compression).to_string();
-    let own = opts.compression.is_none();
     let fsync = if w.sync_on_finish {
         "sync_all of the file, rename, sync_all of its folder".to_string()
     } else {
@@ -426,28 +390,13 @@ fn settings(opts: &BenchRecordOptions) -> BenchRecordSettings {
     };
     BenchRecordSettings {
         ours: SideSettings {
-            writer: if own {
-                "EpisodeWriter, backend Own: our McapOut (mcap_out.rs, chunk.rs, encode.rs)".into()
-            } else {
-                "EpisodeWriter, backend Own: compressed chunks go through the mcap crate Writer".into()
-            },
-            chunk_size: opts.chunk_size,
-            compression: compression.clone(),
-            fsync: fsync.clone(),
-            write_buffer: if own {
-                "none (one writev per chunk)".into()
-            } else {
-                format!("BufWriter {} B", w.buffer_size)
-            },
-        },
-        crate_writer: SideSettings {
-            writer: "EpisodeWriter, backend Crate: the mcap crate's Writer (profile ros2, chunk CRCs, no \
-                     data-section CRC)"
+            writer: "EpisodeWriter: queue, writer thread, the mcap crate's Writer (profile ros2, chunks built \
+                     in memory and written whole, chunk CRCs, no data-section CRC)"
                 .into(),
             chunk_size: opts.chunk_size,
             compression: compression.clone(),
             fsync,
-            write_buffer: format!("BufWriter {} B", w.buffer_size),
+            write_buffer: format!("BufWriter {} B between chunks", w.buffer_size),
         },
         python: SideSettings {
             writer: "mcap (PyPI) Writer, tests/python/bench_mcap_writer.py".into(),
@@ -459,7 +408,7 @@ fn settings(opts: &BenchRecordOptions) -> BenchRecordSettings {
     }
 }
 
-/// Runs the benchmark: `opts.runs` rounds of ours, the crate and the Python peer, the order
+/// Runs the benchmark: `opts.runs` rounds of ours and the Python peer, the order
 /// reversed every other round; the report gives each side's median.
 pub fn run(opts: &BenchRecordOptions) -> Result<BenchRecordReport> {
     let dir = bench_dir(opts)?;
@@ -467,11 +416,10 @@ pub fn run(opts: &BenchRecordOptions) -> Result<BenchRecordReport> {
     let (messages, payload_bytes) = load.totals(opts);
     let runs = opts.runs.max(1);
     let mut ours: Vec<Side> = Vec::with_capacity(runs);
-    let mut krate: Vec<Side> = Vec::with_capacity(runs);
     let mut python: Vec<(f64, f64)> = Vec::with_capacity(runs);
     let mut all_runs = Vec::with_capacity(runs);
     for i in 0..runs {
-        let mut order = vec![OURS_SIDE, CRATE_SIDE];
+        let mut order = vec![OURS_SIDE];
         if !opts.skip_python {
             order.push(PYTHON_SIDE);
         }
@@ -481,20 +429,14 @@ pub fn run(opts: &BenchRecordOptions) -> Result<BenchRecordReport> {
         let mut run = BenchRecordRun {
             order: order.iter().map(|s| s.to_string()).collect(),
             ours_mb_s: 0.0,
-            crate_mb_s: 0.0,
             python_mcap_mb_s: None,
         };
         for side in order {
             match side {
                 OURS_SIDE => {
-                    let r = run_writer(opts, &load, dir.path(), &format!("ours-{i}"), WriterBackend::Own)?;
+                    let r = run_writer(opts, &load, dir.path(), &format!("ours-{i}"))?;
                     run.ours_mb_s = r.mb_s;
                     ours.push(r);
-                }
-                CRATE_SIDE => {
-                    let r = run_writer(opts, &load, dir.path(), &format!("crate-{i}"), WriterBackend::Crate)?;
-                    run.crate_mb_s = r.mb_s;
-                    krate.push(r);
                 }
                 _ => {
                     let r = run_python(opts, dir.path(), load.ticks, load.cameras)?;
@@ -507,7 +449,6 @@ pub fn run(opts: &BenchRecordOptions) -> Result<BenchRecordReport> {
     }
     let med = |v: &[Side], f: fn(&Side) -> f64| median(v.iter().map(f));
     let ours_mb_s = med(&ours, |s| s.mb_s);
-    let crate_mb_s = med(&krate, |s| s.mb_s);
     let (python_mcap_mb_s, python_s) = if python.is_empty() {
         (None, None)
     } else {
@@ -531,14 +472,6 @@ pub fn run(opts: &BenchRecordOptions) -> Result<BenchRecordReport> {
         compression: compression_name(opts.compression).into(),
         dir: dir.path().to_path_buf(),
         runs,
-        crate_mb_s,
-        crate_s: med(&krate, |s| s.s),
-        crate_finish_ms: med(&krate, |s| s.finish_ms),
-        crate_drain_ms: med(&krate, |s| s.drain_ms),
-        crate_dropped: krate.iter().map(|s| s.dropped).sum(),
-        crate_file_bytes: krate.first().map(|s| s.file_bytes).unwrap_or(0),
-        crate_enqueue_p99_us: med(&krate, |s| s.enqueue_p99_us),
-        ours_vs_crate: if crate_mb_s > 0.0 { ours_mb_s / crate_mb_s } else { 0.0 },
         ours_vs_python: python_mcap_mb_s.map(|p| ours_mb_s / p),
         settings: settings(opts),
         all_runs,
@@ -626,28 +559,25 @@ mod tests {
         };
         let r = run(&opts).unwrap();
         assert_eq!(r.dropped, 0);
-        assert_eq!(r.crate_dropped, 0);
         assert_eq!(r.messages, 60 * 4);
         assert_eq!(r.payload_bytes, 60 * (3 * 60_000 + 600));
-        assert!(r.ours_mb_s > 0.0 && r.crate_mb_s > 0.0 && r.ours_vs_crate > 0.0);
-        // The same messages through both record writers come out at nearly the same size.
-        assert!(r.file_bytes.abs_diff(r.crate_file_bytes) < r.file_bytes / 100, "{r:?}");
+        assert!(r.ours_mb_s > 0.0);
+        // Payload plus per-message and per-chunk overhead, the attachment-free header.
+        assert!(r.file_bytes > r.payload_bytes && r.file_bytes < r.payload_bytes + r.payload_bytes / 50, "{r:?}");
         assert_eq!(r.all_runs.len(), 2);
-        assert_eq!(r.all_runs[0].order, ["ours", "crate"]);
-        assert_eq!(r.all_runs[1].order, ["crate", "ours"]);
+        assert!(r.all_runs.iter().all(|run| run.order == ["ours"]));
         let v = serde_json::to_value(&r).unwrap();
         for k in ["dropped", "finish_ms", "enqueue_p99_us", "ours_mb_s", "python_mcap_mb_s", "speedup"] {
             assert!(v.get(k).is_some(), "{k}");
         }
-        for k in ["crate_mb_s", "ours_vs_crate", "ours_vs_python", "runs", "all_runs"] {
+        for k in ["ours_vs_python", "runs", "all_runs"] {
             assert!(v.get(k).is_some(), "{k}");
         }
-        for side in ["ours", "crate", "python"] {
+        for side in ["ours", "python"] {
             assert_eq!(v["settings"][side]["chunk_size"], 1 << 20, "{side}");
             assert_eq!(v["settings"][side]["compression"], "none", "{side}");
         }
         assert!(r.to_string().contains("speedup") || r.to_string().contains("skipped"));
-        assert!(r.to_string().contains("ours/crate"));
     }
 
     #[test]

@@ -10,17 +10,13 @@
 //!   label, delete under `--data DIR`; [`layout`]: where files go.
 //! - [`randomize`]: permuted-block draws of task configs; [`bench`]: `asa bench record`.
 
-mod backend;
 pub mod bench;
-mod chunk;
-mod encode;
 mod error;
 pub mod frames;
 pub mod human;
 pub mod index;
 pub mod inspect;
 pub mod layout;
-mod mcap_out;
 pub mod metadata;
 pub mod randomize;
 pub mod recorded;

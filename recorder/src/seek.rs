@@ -505,7 +505,7 @@ fn decompress(record: &[u8]) -> std::result::Result<Vec<u8>, String> {
 mod tests {
     use super::*;
     use crate::metadata::EpisodeMetadata;
-    use crate::writer::{EpisodeWriter, EpisodeWriterOptions, WriterBackend};
+    use crate::writer::{EpisodeWriter, EpisodeWriterOptions};
 
     /// 300 messages on two topics, every 4th a 5 KB "frame", in small chunks.
     fn write(path: &Path, opts: &EpisodeWriterOptions) {
@@ -540,13 +540,12 @@ mod tests {
     }
 
     #[test]
-    fn every_writer_and_compression_reads_back_by_index() {
+    fn every_compression_reads_back_by_index() {
         let dir = tempfile::tempdir().expect("tmp");
         let base =
             EpisodeWriterOptions { chunk_size: 16 << 10, urdf: None, sync_on_finish: false, ..Default::default() };
         let cases = [
-            ("own", EpisodeWriterOptions { backend: WriterBackend::Own, ..base.clone() }),
-            ("crate", EpisodeWriterOptions { backend: WriterBackend::Crate, ..base.clone() }),
+            ("none", base.clone()),
             ("zstd", EpisodeWriterOptions { compression: Some(mcap::Compression::Zstd), ..base.clone() }),
             ("lz4", EpisodeWriterOptions { compression: Some(mcap::Compression::Lz4), ..base.clone() }),
         ];

@@ -15,7 +15,7 @@
 
 use std::collections::BTreeMap;
 use std::fs::File;
-use std::io::{Seek, Write};
+use std::io::{BufWriter, Seek, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU8, AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{self, Receiver, SyncSender, TryRecvError, TrySendError};
@@ -26,7 +26,6 @@ use std::time::{Duration, Instant};
 use asa_robot::msg::RosMessage;
 use serde::Serialize;
 
-use crate::backend::{Backend, BackendOptions};
 use crate::error::{RecorderError, Result};
 use crate::layout;
 use crate::metadata::{EpisodeEvent, EpisodeMetadata, Outcome};
@@ -70,28 +69,12 @@ pub struct EpisodeWriterOptions {
     /// File attached as `robot_description` (default: the Monte02 URDF); `None` attaches
     /// nothing. A missing file is logged and skipped, not an error: the data matters more.
     pub urdf: Option<PathBuf>,
-    /// Write buffer between the `mcap` crate's writer and the file (default 32 KiB), used only
-    /// with compression; uncompressed chunks are written whole, one vectored write each.
+    /// Write buffer between the `mcap` writer and the file (default 32 KiB). Each chunk is
+    /// built whole in memory and written at once, so this only batches the small records
+    /// between chunks (message indexes, metadata).
     pub buffer_size: usize,
     /// fsync at finish (default true), so a finished file survives a power cut.
     pub sync_on_finish: bool,
-    /// Which MCAP record writer writes the file (default [`WriterBackend::Own`]). Only
-    /// `asa bench record` sets [`WriterBackend::Crate`], to time the `mcap` crate's writer
-    /// behind this same queue, thread and finish.
-    pub backend: WriterBackend,
-}
-
-/// The MCAP record writer behind an [`EpisodeWriter`].
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub enum WriterBackend {
-    /// Our own writer (`McapOut`: one CRC pass, one vectored write per chunk) for uncompressed
-    /// chunks; compressed chunks always go through the `mcap` crate's `Writer`.
-    #[default]
-    Own,
-    /// The `mcap` crate's `Writer` for every chunk, compressed or not (same options as for
-    /// compressed chunks: profile `ros2`, chunk CRCs, no data-section CRC, a
-    /// [`EpisodeWriterOptions::buffer_size`] `BufWriter`).
-    Crate,
 }
 
 impl Default for EpisodeWriterOptions {
@@ -105,7 +88,6 @@ impl Default for EpisodeWriterOptions {
             urdf: Some(asa_robot::model::monte02_urdf_path()),
             buffer_size: 32 << 10,
             sync_on_finish: true,
-            backend: WriterBackend::Own,
         }
     }
 }
@@ -319,16 +301,21 @@ impl EpisodeWriter {
         let shown = paths.as_ref().map(|p| p.partial.clone()).unwrap_or_else(|| PathBuf::from("<sink>"));
         let err = |e| RecorderError::mcap(&shown, e);
         let library = format!("asa-recorder {}", env!("CARGO_PKG_VERSION"));
-        let bopts = BackendOptions {
-            library: &library,
-            chunk_size: opts.chunk_size,
-            compression: opts.compression,
-            buffer_size: opts.buffer_size,
-            backend: opts.backend,
-        };
-        let mut w = Backend::new(sink, &bopts).map_err(err)?;
-        // Nothing is logged yet, so nothing can come back to recycle.
-        let mut keep = |_: Vec<u8>| {};
+        let mut w = mcap::WriteOptions::new()
+            .profile("ros2")
+            .library(library)
+            .chunk_size(Some(opts.chunk_size))
+            .compression(opts.compression)
+            // Each chunk is built in memory and written whole when it closes: a crash leaves
+            // complete chunks and at most one torn write at the end, never a chunk header
+            // whose lengths were to be patched in later (the seeking mode's placeholder).
+            .disable_seeking(true)
+            // Chunk CRCs protect every message and are what recovery checks; a data-section
+            // CRC cannot be checked on a partial file and costs a second pass over every byte
+            // (the Python writer leaves it off by default too).
+            .calculate_data_section_crc(false)
+            .create(BufWriter::with_capacity(opts.buffer_size, sink))
+            .map_err(err)?;
         let mut schema_ids: BTreeMap<&str, u16> = BTreeMap::new();
         for t in Topic::ALL {
             let def = t.def();
@@ -340,31 +327,28 @@ impl EpisodeWriter {
                     id
                 }
             };
-            w.add_channel(t.channel_id(), schema_id, t.name(), "cdr").map_err(err)?;
+            w.add_channel_with_id(t.channel_id(), schema_id, t.name(), "cdr", &BTreeMap::new()).map_err(err)?;
         }
         let mut first = meta.clone();
         first.complete = false;
-        w.write_metadata(&first.to_record(), &mut keep).map_err(err)?;
+        w.write_metadata(&first.to_record()).map_err(err)?;
         if let Some(urdf) = &opts.urdf {
             match std::fs::read(urdf) {
                 Ok(data) => {
                     let now = layout::now_ns();
-                    w.attach(
-                        &mcap::Attachment {
-                            log_time: now,
-                            create_time: now,
-                            name: "robot_description".into(),
-                            media_type: "application/xml".into(),
-                            data: data.into(),
-                        },
-                        &mut keep,
-                    )
+                    w.attach(&mcap::Attachment {
+                        log_time: now,
+                        create_time: now,
+                        name: "robot_description".into(),
+                        media_type: "application/xml".into(),
+                        data: data.into(),
+                    })
                     .map_err(err)?;
                 }
                 Err(e) => tracing::warn!(path = %urdf.display(), error = %e, "URDF not attached"),
             }
         }
-        w.flush(&mut keep).map_err(err)?;
+        w.flush().map_err(err)?;
 
         let shared = Arc::new(Shared {
             path: paths.as_ref().map(|p| p.partial.clone()),
@@ -567,7 +551,7 @@ impl PendingFinish {
 
 struct WriterThread<S: EpisodeSink> {
     /// `None` once the writer has failed and was torn down.
-    w: Option<Backend<S>>,
+    w: Option<McapWriter<S>>,
     shared: Arc<Shared>,
     paths: Option<FilePaths>,
     sync: bool,
@@ -633,8 +617,9 @@ impl<S: EpisodeSink> WriterThread<S> {
         };
         self.seq[i] = self.seq[i].wrapping_add(1);
         let len = m.data.len() as u64;
-        let recycle = &self.recycle;
-        match w.write_message(&header, m.data, &mut |b| recycle_buffer(recycle, b)) {
+        let written = w.write_to_known_channel(&header, &m.data);
+        recycle_buffer(&self.recycle, m.data);
+        match written {
             Ok(()) => {
                 self.shared.written_messages.fetch_add(1, Ordering::Relaxed);
                 self.shared.written_bytes.fetch_add(len, Ordering::Relaxed);
@@ -645,8 +630,7 @@ impl<S: EpisodeSink> WriterThread<S> {
 
     fn flush(&mut self) {
         if let Some(w) = self.w.as_mut() {
-            let recycle = &self.recycle;
-            if let Err(e) = w.flush(&mut |b| recycle_buffer(recycle, b)) {
+            if let Err(e) = w.flush() {
                 self.fail(format!("flushing: {}", chain(&e)));
             }
         }
@@ -657,7 +641,7 @@ impl<S: EpisodeSink> WriterThread<S> {
     fn fail(&mut self, reason: String) {
         self.shared.fail(reason);
         if let Some(w) = self.w.take() {
-            let _ = w.into_sink();
+            let _ = into_sink(w);
         }
     }
 
@@ -665,7 +649,7 @@ impl<S: EpisodeSink> WriterThread<S> {
     fn abandon(&mut self) {
         self.flush();
         if let Some(w) = self.w.take() {
-            let _ = w.into_sink();
+            let _ = into_sink(w);
         }
         tracing::warn!(path = ?self.shared.path, "episode writer dropped without finish; partial file left for recovery");
     }
@@ -699,11 +683,9 @@ impl<S: EpisodeSink> WriterThread<S> {
         };
         meta.complete = true;
         meta.error = None;
-        let recycle = &self.recycle;
-        let mut recycle = |b| recycle_buffer(recycle, b);
-        w.write_metadata(&meta.to_record(), &mut recycle).map_err(|e| format!("writing metadata: {}", chain(&e)))?;
-        w.finish(&mut recycle).map_err(|e| format!("writing summary: {}", chain(&e)))?;
-        let mut sink = w.into_sink().map_err(|e| format!("flushing: {e}"))?;
+        w.write_metadata(&meta.to_record()).map_err(|e| format!("writing metadata: {}", chain(&e)))?;
+        w.finish().map_err(|e| format!("writing summary: {}", chain(&e)))?;
+        let mut sink = into_sink(w).map_err(|e| format!("flushing: {e}"))?;
         if self.sync {
             sink.sync().map_err(|e| format!("fsync: {e}"))?;
         }
@@ -729,6 +711,15 @@ impl<S: EpisodeSink> WriterThread<S> {
         }
         Ok(Some(target))
     }
+}
+
+/// The `mcap` crate's writer as the episode writer thread owns it.
+type McapWriter<S> = mcap::Writer<BufWriter<S>>;
+
+/// The sink, with what was buffered for it written, and no footer written (a partial file,
+/// for recovery): the writer's `Drop` would try to finish on a sink that may just have failed.
+fn into_sink<S: Write + Seek>(w: McapWriter<S>) -> std::io::Result<S> {
+    w.into_inner().into_inner().map_err(|e| e.into_error())
 }
 
 /// Hands a written payload's buffer back to the control loop (large ones only: small
@@ -760,45 +751,85 @@ fn chain(e: &dyn std::error::Error) -> String {
 mod tests {
     use super::*;
 
-    /// Both backends write the same messages to a file the `mcap` crate reads back, with
-    /// uncompressed chunks; only the library that wrote them differs.
-    #[test]
-    fn own_and_crate_backends_write_the_same_messages() {
-        let dir = tempfile::tempdir().unwrap();
-        let mut read = Vec::new();
-        for (name, backend) in [("own", WriterBackend::Own), ("crate", WriterBackend::Crate)] {
-            let opts = EpisodeWriterOptions {
-                chunk_size: 8 << 10,
-                urdf: None,
-                sync_on_finish: false,
-                backend,
-                ..Default::default()
-            };
-            let meta = EpisodeMetadata::new("t", "c");
-            let w = EpisodeWriter::create_at(&dir.path().join(format!("{name}.mcap.partial")), &meta, &opts).unwrap();
-            for i in 0..200u64 {
-                let data = vec![i as u8; if i % 4 == 0 { 5000 } else { 100 }];
-                let topic = if i % 4 == 0 { Topic::CAMERAS[0] } else { Topic::JointStates };
-                while !w.log(topic, 1000 + i, 900 + i, data.clone()) {
-                    std::thread::yield_now();
-                }
-            }
-            let done = w.finish(meta).unwrap();
-            assert_eq!(done.messages, 200);
-            let bytes = std::fs::read(done.path.unwrap()).unwrap();
-            let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
-            assert!(summary.chunk_indexes.len() > 3, "{name}");
-            assert!(summary.chunk_indexes.iter().all(|c| c.compression.is_empty()), "{name}");
-            let msgs: Vec<(u16, u32, u64, u64, Vec<u8>)> = mcap::MessageStream::new(&bytes)
-                .unwrap()
-                .map(|m| {
-                    let m = m.unwrap();
-                    (m.channel.id, m.sequence, m.log_time, m.publish_time, m.data.into_owned())
-                })
-                .collect();
-            read.push(msgs);
+    use std::io::{Cursor, SeekFrom};
+
+    /// A sink whose bytes the test can read while the writer owns it: what a crash would
+    /// leave on disk at that moment.
+    #[derive(Clone, Default)]
+    struct Shared(Arc<Mutex<Cursor<Vec<u8>>>>);
+
+    impl Shared {
+        fn bytes(&self) -> Vec<u8> {
+            self.0.lock().unwrap().get_ref().clone()
         }
-        assert_eq!(read[0].len(), 200);
-        assert_eq!(read[0], read[1]);
+    }
+    impl Write for Shared {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            self.0.lock().unwrap().write(buf)
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+    impl Seek for Shared {
+        fn seek(&mut self, pos: SeekFrom) -> std::io::Result<u64> {
+            self.0.lock().unwrap().seek(pos)
+        }
+    }
+    impl EpisodeSink for Shared {}
+
+    fn messages_in(bytes: &[u8]) -> usize {
+        // No footer yet: the stream ends in an error after the last whole record.
+        mcap::MessageStream::new(bytes).unwrap().map_while(|m| m.ok()).count()
+    }
+
+    fn wait_written(w: &EpisodeWriter, n: u64) {
+        let t0 = Instant::now();
+        while w.status().written_messages < n {
+            assert!(t0.elapsed() < Duration::from_secs(10), "writer thread stalled");
+            std::thread::sleep(Duration::from_millis(1));
+        }
+    }
+
+    /// The open chunk is built in memory and reaches the file only whole, when it closes: the
+    /// bytes on disk at any moment are complete records (what recovery relies on), never a
+    /// chunk header whose lengths were still to be patched in.
+    #[test]
+    fn an_open_chunk_reaches_the_file_only_whole() {
+        let sink = Shared::default();
+        let opts = EpisodeWriterOptions {
+            flush_interval: Duration::from_secs(3600),
+            chunk_size: 1 << 20,
+            urdf: None,
+            sync_on_finish: false,
+            buffer_size: 0,
+            ..Default::default()
+        };
+        let meta = EpisodeMetadata::new("t", "c");
+        let w = EpisodeWriter::with_sink(sink.clone(), &meta, &opts).unwrap();
+        let header_only = sink.bytes();
+        for i in 0..50u64 {
+            assert!(w.log(Topic::JointStates, 1000 + i, 1000 + i, vec![i as u8; 300]));
+        }
+        wait_written(&w, 50);
+        assert_eq!(sink.bytes(), header_only, "an open chunk was written before it closed");
+        w.phase_boundary();
+        let t0 = Instant::now();
+        while messages_in(&sink.bytes()) < 50 {
+            assert!(t0.elapsed() < Duration::from_secs(10), "the flush never reached the sink");
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        // A chunk closed by size goes out whole too, with the next one still in memory.
+        for i in 50..2000u64 {
+            assert!(w.log(Topic::CAMERAS[0], 1000 + i, 1000 + i, vec![i as u8; 4000]));
+            wait_written(&w, i + 1);
+        }
+        let on_disk = messages_in(&sink.bytes());
+        assert!(on_disk > 50 && on_disk < 2000, "{on_disk}");
+        let done = w.finish(meta).unwrap();
+        assert_eq!(done.messages, 2000);
+        let summary = mcap::Summary::read(&sink.bytes()).unwrap().unwrap();
+        assert!(summary.chunk_indexes.iter().all(|c| c.compression.is_empty()));
+        assert_eq!(messages_in(&sink.bytes()), 2000);
     }
 }

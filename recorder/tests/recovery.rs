@@ -8,20 +8,8 @@ mod common;
 use std::path::Path;
 
 use asa_recorder::{EpisodeWriter, RecorderError, inspect, layout, recover_all, recover_file};
+use asa_robot::rng::SplitMix64 as Rng;
 use common::*;
-
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0
-    }
-    fn below(&mut self, n: u64) -> u64 {
-        self.next() % n.max(1)
-    }
-}
 
 #[test]
 fn a_dropped_writer_leaves_a_partial_that_startup_recovery_completes() {
@@ -66,7 +54,7 @@ fn reference(dir: &Path) -> (Vec<Seen>, Vec<u8>) {
 fn truncation_at_random_points_recovers_exactly_the_messages_before_the_cut() {
     let dir = tempfile::tempdir().unwrap();
     let (all, bytes) = reference(dir.path());
-    let mut rng = Rng(0xDEADBEEF);
+    let mut rng = Rng::new(0xDEADBEEF);
     let work = dir.path().join("work");
     std::fs::create_dir_all(&work).unwrap();
     let mut max_recovered = 0;
@@ -123,7 +111,7 @@ fn the_loss_is_bounded_by_the_open_chunk() {
         })
         .collect();
     assert!(chunks.len() > 5);
-    let mut rng = Rng(7);
+    let mut rng = Rng::new(7);
     for case in 0..60 {
         let cut = 100 + rng.below(bytes.len() as u64 - 100) as usize;
         let src = dir.path().join(format!("b{case}.mcap.partial"));
@@ -149,15 +137,15 @@ fn garbage_empty_and_bit_flipped_files_give_errors_never_panics() {
     assert!(matches!(recover_file(&empty), Err(RecorderError::NotMcap { .. })));
     assert!(matches!(inspect(&work.join("missing.mcap")), Err(RecorderError::Io { .. })));
 
-    let mut rng = Rng(0x5EED);
+    let mut rng = Rng::new(0x5EED);
     for case in 0..200 {
         let data: Vec<u8> = match case % 4 {
             // pure garbage
-            0 => (0..rng.below(5000)).map(|_| rng.next() as u8).collect(),
+            0 => (0..rng.below(5000)).map(|_| rng.next_u64() as u8).collect(),
             // valid magic, then garbage
             1 => {
                 let mut v = bytes[..8].to_vec();
-                v.extend((0..rng.below(5000)).map(|_| rng.next() as u8));
+                v.extend((0..rng.below(5000)).map(|_| rng.next_u64() as u8));
                 v
             }
             // bit flips
@@ -172,7 +160,7 @@ fn garbage_empty_and_bit_flipped_files_give_errors_never_panics() {
             // truncation plus a garbage tail (a torn write)
             _ => {
                 let mut v = bytes[..rng.below(bytes.len() as u64) as usize].to_vec();
-                v.extend((0..rng.below(300)).map(|_| rng.next() as u8));
+                v.extend((0..rng.below(300)).map(|_| rng.next_u64() as u8));
                 v
             }
         };

@@ -20,9 +20,8 @@ pub enum Which {
         #[arg(long)]
         json: bool,
     },
-    /// Episode recording: three 640×480 JPEG cameras + state at 30 Hz, ours against the `mcap`
-    /// crate's writer (behind the same episode writer) and the Python `mcap` writer, in the
-    /// same directory; medians of `--runs` rounds.
+    /// Episode recording: three 640×480 JPEG cameras + state at 30 Hz, our episode writer
+    /// against the Python `mcap` writer, in the same directory; medians of `--runs` rounds.
     Record {
         /// Episode time to write (s).
         #[arg(long, default_value_t = 600.0)]
