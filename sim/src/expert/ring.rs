@@ -1,8 +1,9 @@
 //! Ring Peg: bring the peg closer when it is far, then put the ring onto it.
 //!
-//! The ring is picked up by its tab with the right arm. A near peg is within reach: the ring
-//! goes straight onto it. A far peg (seen down the long table) is brought within reach by
-//! driving the chassis along the table with the ring in hand; then the ring goes on.
+//! A near peg is within reach: the ring, picked up by its tab with the right arm, goes
+//! straight onto it. A far peg (seen down the long table) is retrieved first, as the
+//! protocol says: the robot drives along the table to it, takes it by its post, carries it
+//! back, and sets it down within reach beside the ring; then the ring goes on.
 
 use std::f64::consts::FRAC_PI_2;
 
@@ -12,6 +13,7 @@ use asa_robot::rng::SplitMix64;
 use nalgebra::{Point3, UnitQuaternion, Vector3};
 
 use super::io::{Abort, Io, Step, at, top_down};
+use crate::predicates::Sighting;
 
 /// This task's expert is written.
 pub const READY: bool = true;
@@ -24,6 +26,13 @@ const TAB: [f64; 3] = [0.0, -0.066, 0.02];
 const NEAR: f64 = crate::predicates::PEG_REACH;
 /// Where the peg should end up in the base frame after bringing it closer.
 const PEG_IN_REACH: [f64; 2] = [0.6, -0.2];
+/// Where the right jaws take the peg (the peg's frame): round its post, 3 cm below the post's
+/// top, with the hand clear above it. Not by the handle: a top-down hand over the handle
+/// lands on the post (the hand is 18 cm wide along the jaws and ends 4.3 cm above the
+/// fingertips), and a side approach meets the base; the post also carries the peg level.
+const GRIP_AT: [f64; 3] = [0.0, 0.0, 0.06];
+/// The jaws' opening round the post (24 mm across).
+const GRIP_OPEN: f64 = 0.06;
 /// The post's top above the peg's origin.
 const POST_TOP: f64 = 0.09;
 
@@ -43,25 +52,77 @@ pub fn run(io: &mut Io, _rng: &mut SplitMix64) -> Step {
     let c = io.chassis_pose();
     let far = ((peg[0] - c.x).powi(2) + (peg[1] - c.y).powi(2)).sqrt() >= NEAR - 0.05;
 
-    pick_ring(io, ring, ring_q)?;
-    let peg = if far {
-        // Bring the peg within reach: drive along the table with the ring held up.
-        let carry = Vector3::new(0.42, -0.3, 1.0);
-        let rot = io.tcp(SIDE).rotation;
-        io.move_tcp(SIDE, at(carry, rot), 0.25)?;
-        trace(io, "carry");
-        let goal = PlanarPose { x: peg[0] - PEG_IN_REACH[0], y: peg[1] - PEG_IN_REACH[1], theta: 0.0 };
-        io.drive_to(goal, 30.0)?;
-        io.wait(0.5)?;
-        trace(io, "driven");
-        // Look at it again from here for its position.
-        let b = io.world_to_base(peg);
-        io.look(b.y.atan2(b.x), pitch0)?;
-        io.sight("peg").ok_or_else(|| Abort::Failed("lost sight of the peg after driving".into()))?.origin
+    let (ring, ring_q, peg) = if far {
+        let peg = bring_peg(io, &peg_seen, pitch0)?;
+        // Look where the ring and the peg now are, and sight them afresh.
+        io.look(0.0, pitch0)?;
+        let ring = io.sight("ring").map(|s| (s.origin, s.orientation)).unwrap_or((ring, ring_q));
+        (ring.0, ring.1, io.sight("peg").map(|s| s.origin).unwrap_or(peg))
     } else {
-        peg
+        (ring, ring_q, peg)
     };
+    pick_ring(io, ring, ring_q)?;
     place_ring(io, peg)
+}
+
+/// Sub-task 1 for a far peg: drive to it, take it by its post, carry it back to where the
+/// robot started and set it down at [`PEG_IN_REACH`]. Returns where it was set down (world).
+fn bring_peg(io: &mut Io, seen: &Sighting, pitch0: f64) -> Step<[f64; 3]> {
+    let start = io.chassis_pose();
+    let peg = seen.origin;
+    let goal = PlanarPose { x: peg[0] - PEG_IN_REACH[0], y: peg[1] - PEG_IN_REACH[1], theta: start.theta };
+    io.drive_to(goal, 30.0)?;
+    io.wait(0.5)?;
+    trace(io, "at the peg");
+    // Look at it again from here for its pose.
+    let b = io.world_to_base(peg);
+    io.look(b.y.atan2(b.x), pitch0)?;
+    let seen = io.sight("peg").ok_or_else(|| Abort::Failed("lost sight of the peg after driving".into()))?;
+    let rot = quat(seen.orientation);
+    let grip_at = Vector3::from(seen.origin) + rot * Vector3::from(GRIP_AT);
+    let grip_at = [grip_at.x, grip_at.y, grip_at.z];
+    io.grip(SIDE, GRIP_OPEN, 0.3)?;
+    let p = io.world_to_base(grip_at);
+    io.reach(SIDE, at(p + Vector3::new(0.0, 0.0, 0.1), down()), 1.2)?;
+    line(io, grip_at, 0.1, 0.1)?;
+    let grip_at = compensated(io, grip_at);
+    line(io, grip_at, 0.1, 0.1)?;
+    line(io, grip_at, 0.0, 0.08)?;
+    trace_tcp(io, "over the post", grip_at);
+    io.grip(SIDE, 0.0, 0.8)?;
+    trace_tcp(io, "gripped", grip_at);
+    line(io, grip_at, 0.04, 0.06)?;
+    // Where the peg sits relative to the TCP, from a sighting of it in the hand.
+    let offset = match io.sight("peg") {
+        Some(s) => Vector3::from(s.origin) - tcp_world(io),
+        None => Vector3::from(seen.origin) - tcp_world(io),
+    };
+    // Carry it high (clear of the table while the chassis turns) back to the start.
+    let rot = io.tcp(SIDE).rotation;
+    io.move_tcp(SIDE, at(Vector3::new(0.42, -0.3, 1.0), rot), 0.2)?;
+    io.drive_to(start, 30.0)?;
+    io.wait(0.5)?;
+    trace(io, "back");
+    // Set it down within reach: the base's bottom just above the table, then let go.
+    let base = io.base_in_world();
+    let place = (base * Point3::new(PEG_IN_REACH[0], PEG_IN_REACH[1], peg[2])).coords;
+    let tcp_for = |z: f64| {
+        let v = Vector3::new(place.x, place.y, z) - offset;
+        [v.x, v.y, v.z]
+    };
+    let above = tcp_for(peg[2] + 0.05);
+    let p = io.world_to_base(above);
+    io.reach(SIDE, at(p, down()), 1.0)?;
+    line(io, tcp_for(peg[2] + 0.004), 0.0, 0.05)?;
+    io.grip(SIDE, GRIP_OPEN, 0.6)?;
+    line(io, tcp_for(peg[2] + 0.12), 0.0, 0.1)?;
+    io.arm_home(SIDE)?;
+    trace(io, "set down");
+    Ok([place.x, place.y, peg[2]])
+}
+
+fn quat(q: [f64; 4]) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]))
 }
 
 fn down() -> UnitQuaternion<f64> {
@@ -75,7 +136,7 @@ fn line(io: &mut Io, world: [f64; 3], dz: f64, speed: f64) -> Step {
 }
 
 fn pick_ring(io: &mut Io, ring: [f64; 3], q: [f64; 4]) -> Step {
-    let rot = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]));
+    let rot = quat(q);
     let tab = Vector3::from(ring) + rot * Vector3::from(TAB);
     let tab = [tab.x, tab.y, tab.z];
     io.grip(SIDE, 0.09, 0.3)?;
@@ -139,10 +200,19 @@ fn place_ring(io: &mut Io, peg: [f64; 3]) -> Step {
     io.wait(1.0)
 }
 
+fn trace_tcp(io: &mut Io, what: &str, target: [f64; 3]) {
+    if std::env::var_os("ASA_EXPERT_TRACE").is_some() {
+        let real = (io.base_in_world() * Point3::from(io.tcp_measured(SIDE).translation.vector)).coords;
+        let grip = io.observation().map(|o| o.joint_positions[crate::world::RIGHT_GRIPPER]).unwrap_or(f64::NAN);
+        eprintln!("ring_peg {what}: target {target:?} tcp {real:?} jaws {grip:.4}");
+    }
+}
+
 fn trace(io: &Io, what: &str) {
     if std::env::var_os("ASA_EXPERT_TRACE").is_some() {
         let ring = io.last_seen("ring").map(|(t, s)| (t, s.origin));
-        eprintln!("ring_peg {what}: ring last seen {ring:?} chassis {:?}", io.chassis_pose());
+        let peg = io.last_seen("peg").map(|(t, s)| (t, s.origin));
+        eprintln!("ring_peg {what}: ring last seen {ring:?} peg {peg:?} chassis {:?}", io.chassis_pose());
     }
 }
 
@@ -152,7 +222,7 @@ mod tests {
     fn the_ring_expert_solves_a_seeded_episode_of_each_config() {
         for r in crate::expert::seeded_episode_per_config("ring_peg", 3) {
             assert!(r.success, "{r:?}");
-            // A far peg is brought within reach first (the drive); a near one already is.
+            // A far peg is brought within reach first (the retrieval); a near one already is.
             assert_eq!(r.search_time_s < 1.0, r.config == "near", "{r:?}");
         }
     }
