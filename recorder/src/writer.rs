@@ -629,10 +629,10 @@ impl<S: EpisodeSink> WriterThread<S> {
     }
 
     fn flush(&mut self) {
-        if let Some(w) = self.w.as_mut() {
-            if let Err(e) = w.flush() {
-                self.fail(format!("flushing: {}", chain(&e)));
-            }
+        if let Some(w) = self.w.as_mut()
+            && let Err(e) = w.flush()
+        {
+            self.fail(format!("flushing: {}", chain(&e)));
         }
     }
 

@@ -45,11 +45,15 @@ pub enum Command {
     /// Export episodes as a LeRobot v3.0 dataset in the paper's 29-D egocentric action space
     /// (parquet frames, H.264 head-camera video, LeRobot's metadata); reruns append.
     Export(cmd::export::ExportArgs),
+    /// Train a small policy in this process from an `asa export` dataset (head frames,
+    /// proprioceptive history, sub-task; an action chunk and a cognitive score), written as a
+    /// policy folder for `--policy model:DIR`.
+    Train(cmd::train::TrainArgs),
     /// Record synthetic demonstrations: the task's scripted expert drives the twin faster than
     /// real time, recorded as blind-protocol episodes exactly like teleop ones.
     Collect(cmd::collect::CollectArgs),
     /// Run seeded evaluation episodes with the scripted expert or a policy (an openpi websocket
-    /// server, or an ONNX model in this process); prints success rate and search time per
+    /// server, or an ONNX model or a policy from `asa train` in this process); prints success rate and search time per
     /// config, or the paper's Table 1 for `--task all`.
     Eval(cmd::eval::EvalArgs),
     /// Policy hosting: `serve` a reference policy (an exported episode's actions) over the
@@ -66,9 +70,10 @@ pub enum Command {
 #[derive(Debug, Args)]
 pub struct ServeArgs {
     /// Host a policy for autonomous mode: an openpi websocket server (`ws://HOST:PORT`, e.g.
-    /// `asa policy serve`) or an ONNX model run in this process (`onnx:PATH`, with its sidecar
-    /// PATH.json); the experimenter starts it with `POST /api/autonomy/start`.
-    #[arg(long, value_name = "ws://HOST:PORT|onnx:PATH")]
+    /// `asa policy serve`), an ONNX model run in this process (`onnx:PATH`, with its sidecar
+    /// PATH.json) or a policy trained by `asa train` run in this process (`model:DIR`); the
+    /// experimenter starts it with `POST /api/autonomy/start`.
+    #[arg(long, value_name = "ws://HOST:PORT|onnx:PATH|model:DIR")]
     pub policy: Option<String>,
     /// A JSON file renaming that policy's observation keys.
     #[arg(long, value_name = "FILE", requires = "policy")]
@@ -213,6 +218,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Review(r) => cmd::review::run(&r),
         Command::Export(e) => cmd::export::run(&e),
         Command::Collect(c) => cmd::collect::run(&c),
+        Command::Train(t) => cmd::train::run(&t),
         Command::Eval(e) => cmd::eval::run(&e),
         Command::Policy(p) => cmd::policy::run(&p),
         Command::Bench(b) => cmd::bench::run(&b),

@@ -14,6 +14,7 @@ pub mod replay;
 pub mod review;
 pub mod sim;
 pub mod tasks;
+pub mod train;
 
 /// Prints a report as one JSON object or as its human-readable form.
 pub fn print<T: serde::Serialize + std::fmt::Display>(value: &T, json: bool) -> anyhow::Result<()> {

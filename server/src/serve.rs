@@ -269,8 +269,14 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
             tracing::info!(%spec, "hosting an in-process ONNX policy for autonomous mode (POST /api/autonomy/start)");
             Some(autonomy::Autonomy::new(Box::new(model), task.subtasks.clone())?)
         }
+        Some(spec) if spec.starts_with("model:") => {
+            let model = asa_train::ModelPolicy::load(std::path::Path::new(&spec["model:".len()..]))?;
+            tracing::info!(%spec, "hosting an in-process trained policy for autonomous mode (POST /api/autonomy/start)");
+            Some(autonomy::Autonomy::new(Box::new(model), task.subtasks.clone())?)
+        }
         Some(other) => anyhow::bail!(
-            "--policy {other}: expected ws://HOST:PORT (an openpi websocket policy server) or onnx:PATH (an ONNX model)"
+            "--policy {other}: expected ws://HOST:PORT (an openpi websocket policy server), onnx:PATH (an ONNX \
+             model) or model:DIR (a policy trained by asa train)"
         ),
     };
     let autonomy_hosted = autonomy.is_some();

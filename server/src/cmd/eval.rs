@@ -31,8 +31,9 @@ pub struct EvalArgs {
     #[arg(long, default_value = asa_robot::tasks::DEFAULT_TASK)]
     pub task: String,
     /// Which policy drives the robot: `scripted` (the task's expert), `ws://HOST:PORT` (an
-    /// openpi websocket policy server, e.g. `asa policy serve`) or `onnx:PATH` (an ONNX model
-    /// run in this process, with its sidecar PATH.json; see `asa_policy::onnx`).
+    /// openpi websocket policy server, e.g. `asa policy serve`), `onnx:PATH` (an ONNX model
+    /// run in this process, with its sidecar PATH.json; see `asa_policy::onnx`) or
+    /// `model:DIR` (a policy folder written by `asa train`, run in this process).
     #[arg(long, default_value = "scripted")]
     pub policy: String,
     /// Trials per randomization config.
@@ -73,7 +74,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<ExitCode> {
     anyhow::ensure!(args.trials > 0, "--trials must be at least 1");
     let mut policy: Option<Host> = if args.policy == "scripted" {
         None
-    } else if args.policy.starts_with("ws://") || args.policy.starts_with("onnx:") {
+    } else if ["ws://", "onnx:", "model:"].iter().any(|p| args.policy.starts_with(p)) {
         anyhow::ensure!(args.reply_timeout > 0.0, "--reply-timeout must be positive");
         let keys = match &args.policy_keys {
             Some(f) => ObservationKeys::from_json_file(f).map_err(anyhow::Error::msg)?,
@@ -83,9 +84,12 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<ExitCode> {
             reply_timeout: std::time::Duration::from_secs_f64(args.reply_timeout),
             ..Default::default()
         };
-        let hosted: Box<dyn Policy + Send> = match args.policy.strip_prefix("onnx:") {
-            Some(path) => Box::new(OnnxPolicy::load(std::path::Path::new(path)).map_err(anyhow::Error::msg)?),
-            None => Box::new(RemotePolicy::new(&args.policy, client, keys)?),
+        let hosted: Box<dyn Policy + Send> = if let Some(path) = args.policy.strip_prefix("onnx:") {
+            Box::new(OnnxPolicy::load(std::path::Path::new(path)).map_err(anyhow::Error::msg)?)
+        } else if let Some(dir) = args.policy.strip_prefix("model:") {
+            Box::new(asa_train::ModelPolicy::load(std::path::Path::new(dir))?)
+        } else {
+            Box::new(RemotePolicy::new(&args.policy, client, keys)?)
         };
         Some(if args.clock == "wall" { Host::Wall(BackgroundPolicy::spawn(hosted)) } else { Host::Sim(hosted) })
     } else {

@@ -1,0 +1,120 @@
+//! `asa train`: a small policy trained in this process from an `asa export` dataset (see
+//! `asa_train`), written as a policy folder that `--policy model:DIR` hosts.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context;
+use asa_train::{Memory, ModelConfig, TrainOptions, TrainProgress};
+
+/// Options of `asa train`.
+#[derive(Debug, clap::Args)]
+pub struct TrainArgs {
+    /// The dataset: a folder written by `asa export`.
+    #[arg(long, value_name = "DIR")]
+    pub dataset: PathBuf,
+    /// The policy folder to write (`model.safetensors`, `config.json`); an earlier policy
+    /// there is replaced.
+    #[arg(long, value_name = "POLICY_DIR")]
+    pub out: PathBuf,
+    /// Train on this task's episodes only, or `all`.
+    #[arg(long, default_value = "all")]
+    pub task: String,
+    /// The paper's memory variant: none, visual (history frames), proprio (history states),
+    /// dual (both).
+    #[arg(long, default_value = "dual", value_parser = parse_memory)]
+    pub memory: Memory,
+    /// Optimizer steps.
+    #[arg(long, default_value_t = 3000)]
+    pub steps: usize,
+    /// Samples per step.
+    #[arg(long, default_value_t = 32)]
+    pub batch_size: usize,
+    /// AdamW's peak learning rate (cosine-decayed to a tenth).
+    #[arg(long, default_value_t = 1e-3)]
+    pub lr: f64,
+    /// Seeds the weights, the validation split and the batches: a seed gives the same policy.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Steps between validation losses and checkpoints.
+    #[arg(long, default_value_t = 100)]
+    pub eval_every: usize,
+    /// Side of the square frames the network sees (px; the dataset's are area-downsampled).
+    #[arg(long, default_value_t = 64)]
+    pub image_size: u32,
+    /// Worker threads for training.
+    #[arg(long, default_value_t = 2)]
+    pub threads: usize,
+    /// Print the training record as JSON at the end.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn parse_memory(s: &str) -> Result<Memory, String> {
+    s.parse()
+}
+
+pub fn run(args: &TrainArgs) -> anyhow::Result<ExitCode> {
+    let opts = TrainOptions {
+        dataset: args.dataset.clone(),
+        out: args.out.clone(),
+        tasks: (args.task != "all").then(|| vec![args.task.clone()]),
+        model: ModelConfig { memory: args.memory, image_size: args.image_size, ..Default::default() },
+        steps: args.steps,
+        batch_size: args.batch_size,
+        learning_rate: args.lr,
+        seed: args.seed,
+        eval_every: args.eval_every,
+        threads: args.threads,
+        ..Default::default()
+    };
+    let bar = indicatif::ProgressBar::new(0);
+    let style = |t: &str| {
+        indicatif::ProgressStyle::with_template(t)
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> ")
+    };
+    bar.set_style(style("load  [{bar:30}] {pos}/{len} episodes ({elapsed})"));
+    let mut last_val = f32::NAN;
+    let report = asa_train::train(&opts, &mut |p| match p {
+        TrainProgress::Loading { done, total } => {
+            bar.set_length(total as u64);
+            bar.set_position(done as u64);
+        }
+        TrainProgress::Ready { train_episodes, val_episodes, train_samples } => {
+            bar.println(format!(
+                "{train_episodes} training episodes ({train_samples} samples), {val_episodes} held out for validation"
+            ));
+            bar.set_style(style("train [{bar:30}] {pos}/{len} steps {msg} ({elapsed}, eta {eta})"));
+            bar.set_length(opts.steps as u64);
+            bar.set_position(0);
+        }
+        TrainProgress::Step { step, loss, val, .. } => {
+            if let Some(v) = val {
+                last_val = v;
+            }
+            bar.set_position(step as u64);
+            bar.set_message(format!("loss {loss:.4} val {last_val:.4}"));
+        }
+    })
+    .with_context(|| format!("training on {}", args.dataset.display()))?;
+    bar.finish_and_clear();
+    let t = &report.config.training;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report.config)?);
+    } else {
+        let first = t.val_loss.first().map(|v| v.1).unwrap_or(f32::NAN);
+        let best = t.val_loss.iter().map(|v| v.1).fold(f32::INFINITY, f32::min);
+        println!(
+            "{}: {} memory, {} steps in {:.0} s; validation loss {first:.4} → best {best:.4} (step {}); tasks {}",
+            report.out.display(),
+            args.memory.name(),
+            t.steps,
+            t.seconds,
+            t.best_step,
+            t.tasks.join(", ")
+        );
+        println!("  evaluate it: asa eval --task {} --policy model:{}", args.task, report.out.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,315 @@
+//! The training set: an `asa export` dataset's episodes in memory — each frame's 29-D state and
+//! action, cognitive label and sub-task, and its head frame decoded from the dataset's video
+//! (by `ffmpeg`, the tool the export wrote it with) and area-downsampled to the network's size
+//! — and the samples the network learns from, built the way a deployment builds a plan
+//! request (history since the sub-task started, one per second, the oldest repeated).
+
+use std::io::Read;
+use std::path::Path;
+use std::process::{Command, Stdio};
+
+use asa_export::read::{self, EpisodeVideo};
+use asa_export::video::resize_area;
+use asa_robot::action_space::ACTION_DIM;
+
+use crate::TrainError;
+use crate::config::{ModelConfig, Normalization};
+
+/// One episode as the trainer holds it.
+#[derive(Debug, Clone)]
+pub struct Episode {
+    pub index: usize,
+    pub task: String,
+    pub states: Vec<[f32; ACTION_DIM]>,
+    pub actions: Vec<[f32; ACTION_DIM]>,
+    pub labels: Vec<f32>,
+    pub subtasks: Vec<usize>,
+    /// The frames, `image_size`² × 3 bytes each (RGB, row-major), one per row.
+    pub frames: Vec<u8>,
+    /// Where each frame's sub-task started (the first frame of its sub-task).
+    pub subtask_start: Vec<usize>,
+}
+
+impl Episode {
+    /// Frames (rows) in the episode.
+    pub fn len(&self) -> usize {
+        self.states.len()
+    }
+
+    /// Whether it has no frames.
+    pub fn is_empty(&self) -> bool {
+        self.states.is_empty()
+    }
+}
+
+/// What to load.
+#[derive(Debug, Clone)]
+pub struct LoadOptions {
+    /// Only these tasks' episodes (default: all).
+    pub tasks: Option<Vec<String>>,
+    /// Side of the frames kept in memory (the network's input size).
+    pub image_size: u32,
+}
+
+/// A loaded dataset: its episodes and the frame size and rate they were exported at.
+#[derive(Debug, Clone)]
+pub struct Dataset {
+    pub episodes: Vec<Episode>,
+    pub source_image_size: u32,
+    pub fps: u32,
+    pub image_size: u32,
+}
+
+/// Loads `dir`'s episodes (those of `opts.tasks`), calling `progress(done, total)` after each.
+pub fn load(dir: &Path, opts: &LoadOptions, progress: &mut dyn FnMut(usize, usize)) -> Result<Dataset, TrainError> {
+    let (fps, source) = read::frame_settings(dir)?;
+    let videos = read::head_videos(dir)?;
+    let wanted: Vec<(usize, String)> = read::list(dir)?
+        .into_iter()
+        .filter(|(_, task, _, _)| opts.tasks.as_ref().is_none_or(|t| t.contains(task)))
+        .map(|(i, task, _, _)| (i, task))
+        .collect();
+    if wanted.is_empty() {
+        let which = opts.tasks.as_ref().map(|t| t.join(", ")).unwrap_or_else(|| "any task".into());
+        return Err(TrainError::Data(format!("{} has no episodes of {which}", dir.display())));
+    }
+    let mut episodes = Vec::with_capacity(wanted.len());
+    for (k, (index, task)) in wanted.iter().enumerate() {
+        let e = read::episode(dir, *index)?;
+        let video = videos
+            .get(index)
+            .ok_or_else(|| TrainError::Data(format!("episode {index} has no head video in meta/episodes")))?;
+        let frames = episode_frames(video, fps, source, opts.image_size, e.actions.len())?;
+        let subtasks = e.subtask_indices();
+        let subtask_start = starts(&subtasks);
+        episodes.push(Episode {
+            index: *index,
+            task: task.clone(),
+            states: e.states,
+            actions: e.actions,
+            labels: e.cognitive_labels,
+            subtasks,
+            frames,
+            subtask_start,
+        });
+        progress(k + 1, wanted.len());
+    }
+    Ok(Dataset { episodes, source_image_size: source, fps, image_size: opts.image_size })
+}
+
+/// For each frame, the first frame of its sub-task.
+fn starts(subtasks: &[usize]) -> Vec<usize> {
+    let mut out = Vec::with_capacity(subtasks.len());
+    let mut start = 0;
+    for (i, s) in subtasks.iter().enumerate() {
+        if i > 0 && *s != subtasks[i - 1] {
+            start = i;
+        }
+        out.push(start);
+    }
+    out
+}
+
+/// An episode's `n` head frames: its span of the mp4 decoded at the dataset's size by
+/// `ffmpeg`, each area-downsampled to `size`.
+fn episode_frames(v: &EpisodeVideo, fps: u32, source: u32, size: u32, n: usize) -> Result<Vec<u8>, TrainError> {
+    let first = (v.from_s * f64::from(fps)).round() as usize;
+    let src_bytes = (source * source * 3) as usize;
+    let dst_bytes = (size * size * 3) as usize;
+    let mut child = Command::new("ffmpeg")
+        .args(["-hide_banner", "-loglevel", "error", "-nostdin", "-threads", "1", "-i"])
+        .arg(&v.path)
+        .args(["-f", "rawvideo", "-pix_fmt", "rgb24", "-"])
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .map_err(|e| TrainError::Data(format!("cannot run ffmpeg to read {} ({e}); install it", v.path.display())))?;
+    let mut out = Vec::with_capacity(n * dst_bytes);
+    let mut frame = vec![0u8; src_bytes];
+    let mut small = Vec::with_capacity(dst_bytes);
+    let mut stdout = child.stdout.take().ok_or_else(|| TrainError::Data("ffmpeg has no stdout".into()))?;
+    let mut index = 0usize;
+    while index < first + n {
+        match stdout.read_exact(&mut frame) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => break,
+            Err(e) => return Err(TrainError::io(&v.path, e)),
+        }
+        if index >= first {
+            resize_area(&frame, source, source, size, size, &mut small);
+            out.extend_from_slice(&small);
+        }
+        index += 1;
+    }
+    drop(stdout);
+    let _ = child.kill();
+    let status = child.wait().map_err(|e| TrainError::io(&v.path, e))?;
+    let got = out.len() / dst_bytes;
+    if got < n {
+        let mut err = String::new();
+        if let Some(mut s) = child.stderr.take() {
+            let _ = s.read_to_string(&mut err);
+        }
+        return Err(TrainError::Data(format!(
+            "{}: {got} frames from {first} on, the episode has {n} ({status}{}{})",
+            v.path.display(),
+            if err.is_empty() { "" } else { ": " },
+            err.trim()
+        )));
+    }
+    Ok(out)
+}
+
+/// A sample's place: episode and frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SampleRef {
+    pub episode: usize,
+    pub frame: usize,
+}
+
+/// Every frame of `episodes` as a sample.
+pub fn samples(episodes: &[Episode]) -> Vec<SampleRef> {
+    episodes
+        .iter()
+        .enumerate()
+        .flat_map(|(e, ep)| (0..ep.len()).map(move |frame| SampleRef { episode: e, frame }))
+        .collect()
+}
+
+/// The frames of a sample's history (oldest first, the current one last): one every
+/// `stride` frames, `count` in all, none before the sub-task started — there the oldest
+/// available one is repeated, as a deployment's memory is cleared at a sub-task switch.
+pub fn history(frame: usize, start: usize, count: usize, stride: usize) -> Vec<usize> {
+    let mut v: Vec<usize> = (0..count).map(|k| frame.saturating_sub(k * stride)).filter(|&f| f >= start).collect();
+    let oldest = v.last().copied().unwrap_or(frame);
+    v.resize(count, oldest);
+    v.reverse();
+    v
+}
+
+/// Normalizations fitted on training episodes: the state, and an action minus the state it
+/// was taken from (over every action of every chunk).
+pub fn fit_normalization(episodes: &[Episode], chunk: usize) -> (Normalization, Normalization) {
+    let state =
+        Normalization::fit(episodes.iter().flat_map(|e| e.states.iter().map(|s| s.as_slice())), ACTION_DIM, 1e-3);
+    let mut deltas: Vec<[f32; ACTION_DIM]> = Vec::new();
+    for e in episodes {
+        for t in 0..e.len() {
+            for k in 0..chunk {
+                let a = &e.actions[(t + k).min(e.len() - 1)];
+                deltas.push(std::array::from_fn(|i| a[i] - e.states[t][i]));
+            }
+        }
+    }
+    let delta = Normalization::fit(deltas.iter().map(|d| d.as_slice()), ACTION_DIM, 1e-3);
+    (state, delta)
+}
+
+/// A batch in the network's layout, as flat row-major buffers.
+#[derive(Debug, Clone, Default)]
+pub struct Batch {
+    pub size: usize,
+    /// `[size, 3 * frames, S, S]`, in [-0.5, 0.5].
+    pub images: Vec<f32>,
+    /// `[size, states * 29]`, normalized.
+    pub states: Vec<f32>,
+    /// `[size]`.
+    pub subtasks: Vec<i64>,
+    /// `[size, chunk * 29]`: actions minus the current state, normalized.
+    pub targets: Vec<f32>,
+    /// `[size, 1]`: the cognitive label at the sample's frame.
+    pub labels: Vec<f32>,
+}
+
+/// Builds the network inputs and targets for `refs`.
+pub fn batch(
+    episodes: &[Episode],
+    refs: &[SampleRef],
+    model: &ModelConfig,
+    state_norm: &Normalization,
+    delta_norm: &Normalization,
+) -> Batch {
+    let s = model.image_size as usize;
+    let px = s * s;
+    let mut b = Batch { size: refs.len(), ..Default::default() };
+    b.images.reserve(refs.len() * model.frames() * 3 * px);
+    for r in refs {
+        let e = &episodes[r.episode];
+        let start = e.subtask_start[r.frame];
+        for f in history(r.frame, start, model.frames(), model.history_stride) {
+            push_image(&mut b.images, &e.frames[f * px * 3..(f + 1) * px * 3]);
+        }
+        for f in history(r.frame, start, model.states(), model.history_stride) {
+            let mut x = e.states[f];
+            state_norm.apply(&mut x);
+            b.states.extend_from_slice(&x);
+        }
+        b.subtasks.push(e.subtasks[r.frame].min(model.max_subtasks - 1) as i64);
+        let now = e.states[r.frame];
+        for k in 0..model.chunk {
+            let a = &e.actions[(r.frame + k).min(e.len() - 1)];
+            let mut d: [f32; ACTION_DIM] = std::array::from_fn(|i| a[i] - now[i]);
+            delta_norm.apply(&mut d);
+            b.targets.extend_from_slice(&d);
+        }
+        b.labels.push(e.labels[r.frame]);
+    }
+    b
+}
+
+/// One HWC RGB frame appended as CHW planes in [-0.5, 0.5].
+pub fn push_image(out: &mut Vec<f32>, rgb: &[u8]) {
+    for c in 0..3 {
+        out.extend(rgb.chunks_exact(3).map(|p| f32::from(p[c]) / 255.0 - 0.5));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn history_is_strided_clamped_to_the_subtask_and_padded_with_the_oldest() {
+        assert_eq!(history(100, 0, 3, 30), vec![40, 70, 100]);
+        assert_eq!(history(100, 50, 4, 30), vec![70, 70, 70, 100]);
+        assert_eq!(history(5, 5, 3, 30), vec![5, 5, 5]);
+        assert_eq!(history(7, 0, 1, 30), vec![7]);
+    }
+
+    #[test]
+    fn subtask_starts_follow_the_switches() {
+        assert_eq!(starts(&[0, 0, 1, 1, 1, 2]), vec![0, 0, 2, 2, 2, 5]);
+    }
+
+    fn episode(n: usize, size: usize) -> Episode {
+        Episode {
+            index: 0,
+            task: "t".into(),
+            states: (0..n).map(|i| [i as f32; ACTION_DIM]).collect(),
+            actions: (0..n).map(|i| [i as f32 + 1.0; ACTION_DIM]).collect(),
+            labels: (0..n).map(|i| if i + 1 == n { 1.0 } else { 0.0 }).collect(),
+            subtasks: vec![0; n],
+            frames: (0..n * size * size * 3).map(|i| (i / (size * size * 3)) as u8).collect(),
+            subtask_start: vec![0; n],
+        }
+    }
+
+    #[test]
+    fn a_batch_has_the_network_layout_and_chunks_stop_at_the_episode_end() {
+        let eps = vec![episode(10, 16)];
+        let model = ModelConfig { image_size: 16, history: 2, history_stride: 3, chunk: 4, ..Default::default() };
+        let id = Normalization::identity(ACTION_DIM);
+        let b = batch(&eps, &[SampleRef { episode: 0, frame: 8 }], &model, &id, &id);
+        assert_eq!(b.images.len(), 3 * 3 * 16 * 16);
+        // Frames 2, 5, 8 (their bytes are their index), oldest first.
+        assert_eq!(b.images[0], 2.0 / 255.0 - 0.5);
+        assert_eq!(b.images[2 * 3 * 256], 8.0 / 255.0 - 0.5);
+        assert_eq!(b.states.len(), 3 * ACTION_DIM);
+        assert_eq!(b.states[0], 2.0);
+        // Actions 9, 10 minus state 8, then the last action (10) repeated.
+        let firsts: Vec<f32> = b.targets.chunks(ACTION_DIM).map(|c| c[0]).collect();
+        assert_eq!(firsts, vec![1.0, 2.0, 2.0, 2.0]);
+        assert_eq!(b.labels, vec![0.0]);
+    }
+}

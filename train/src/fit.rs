@@ -1,0 +1,304 @@
+//! `asa train`: fits a [`PolicyNet`] to a dataset's episodes with AdamW — the action chunk by
+//! the paper's per-component squared error, the cognitive label by its focal loss — holding
+//! some episodes out for a validation loss, and keeps the weights of the best validation loss
+//! as the policy folder's `model.safetensors` (with `config.json`), rewritten at every
+//! improvement so an interrupted run leaves its best policy so far.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use asa_robot::rng::SplitMix64;
+use burn::module::Module;
+use burn::optim::{AdamWConfig, GradientsParams};
+use burn::store::{ModuleSnapshot, SafetensorsStore};
+use burn::tensor::{Device, Int, Tensor, TensorData};
+
+use crate::TrainError;
+use crate::config::{CONFIG_FORMAT, ModelConfig, PolicyConfig, TrainingRecord, WEIGHTS_FILE};
+use crate::data::{self, Batch, Dataset, Episode, LoadOptions, SampleRef};
+use crate::net::{PolicyNet, action_loss, focal_loss};
+
+/// `asa train`'s settings; defaults are what trains croissant_search on two cores.
+#[derive(Debug, Clone)]
+pub struct TrainOptions {
+    pub dataset: PathBuf,
+    pub out: PathBuf,
+    /// Only these tasks' episodes (default: every task in the dataset).
+    pub tasks: Option<Vec<String>>,
+    pub model: ModelConfig,
+    /// Optimizer steps (default 3000).
+    pub steps: usize,
+    /// Samples per step (default 32).
+    pub batch_size: usize,
+    /// AdamW's peak learning rate (default 1e-3), decayed by a cosine to a tenth of it.
+    pub learning_rate: f64,
+    /// Seeds the weights, the episode split and the batches (default 0).
+    pub seed: u64,
+    /// Share of episodes held out for validation (default 0.15; at least one).
+    pub val_fraction: f64,
+    /// Steps between validation losses (and checkpoints; default 100).
+    pub eval_every: usize,
+    /// Worker threads for the tensor kernels (default 2).
+    pub threads: usize,
+    /// Focal loss α (weight of the positive label) and γ; defaults 0.25 and 2, Lin et al.'s.
+    /// With the last 3 s of each sub-task labelled, about a third of the frames are positive,
+    /// and a false positive (switching sub-tasks early) costs a deployment more than a late
+    /// switch, so positives are not up-weighted.
+    pub focal_alpha: f32,
+    pub focal_gamma: f32,
+    /// λ_t, the cognitive loss's weight against the action loss (default 1).
+    pub cognitive_weight: f32,
+    /// Fail instead of overwriting a policy already in `out` (default false: overwrite).
+    pub keep_existing: bool,
+}
+
+impl Default for TrainOptions {
+    fn default() -> Self {
+        Self {
+            dataset: PathBuf::new(),
+            out: PathBuf::new(),
+            tasks: None,
+            model: ModelConfig::default(),
+            steps: 3000,
+            batch_size: 32,
+            learning_rate: 1e-3,
+            seed: 0,
+            val_fraction: 0.15,
+            eval_every: 100,
+            threads: 2,
+            focal_alpha: 0.25,
+            focal_gamma: 2.0,
+            cognitive_weight: 1.0,
+            keep_existing: false,
+        }
+    }
+}
+
+/// What a run reports as it goes.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TrainProgress {
+    /// Episodes loaded (frames decoded) of all.
+    Loading { done: usize, total: usize },
+    /// The split and sample counts, once loaded.
+    Ready { train_episodes: usize, val_episodes: usize, train_samples: usize },
+    /// An optimizer step: its loss, and the validation loss where one was computed.
+    Step { step: usize, steps: usize, loss: f32, val: Option<f32> },
+}
+
+/// A finished run.
+#[derive(Debug, Clone)]
+pub struct TrainReport {
+    pub config: PolicyConfig,
+    pub out: PathBuf,
+}
+
+/// Trains a policy (see the module docs).
+pub fn train(opts: &TrainOptions, progress: &mut (dyn FnMut(TrainProgress) + Send)) -> Result<TrainReport, TrainError> {
+    opts.model.check()?;
+    if opts.steps == 0 || opts.batch_size == 0 || opts.eval_every == 0 || opts.threads == 0 {
+        return Err(TrainError::Config("steps, batch size, eval interval and threads must be positive".into()));
+    }
+    if opts.keep_existing && opts.out.join(WEIGHTS_FILE).exists() {
+        return Err(TrainError::Config(format!("{} already holds a policy", opts.out.display())));
+    }
+    std::fs::create_dir_all(&opts.out).map_err(|e| TrainError::io(&opts.out, e))?;
+    let load = LoadOptions { tasks: opts.tasks.clone(), image_size: opts.model.image_size };
+    let dataset =
+        data::load(&opts.dataset, &load, &mut |done, total| progress(TrainProgress::Loading { done, total }))?;
+    let (train_eps, val_eps) = split(&dataset, opts.val_fraction, opts.seed)?;
+    let (state, delta) = data::fit_normalization(&train_eps, opts.model.chunk);
+    let train_refs = data::samples(&train_eps);
+    let val_refs = spread(data::samples(&val_eps), 512);
+    progress(TrainProgress::Ready {
+        train_episodes: train_eps.len(),
+        val_episodes: val_eps.len(),
+        train_samples: train_refs.len(),
+    });
+    let mut tasks: Vec<String> = dataset.episodes.iter().map(|e| e.task.clone()).collect();
+    tasks.sort();
+    tasks.dedup();
+    let mut config = PolicyConfig {
+        format_version: CONFIG_FORMAT,
+        model: opts.model.clone(),
+        source_image_size: dataset.source_image_size,
+        fps: dataset.fps,
+        state,
+        delta,
+        focal_alpha: opts.focal_alpha,
+        focal_gamma: opts.focal_gamma,
+        cognitive_weight: opts.cognitive_weight,
+        training: TrainingRecord {
+            dataset: opts.dataset.display().to_string(),
+            tasks,
+            train_episodes: train_eps.len(),
+            val_episodes: val_eps.len(),
+            train_samples: train_refs.len(),
+            steps: opts.steps,
+            batch_size: opts.batch_size,
+            learning_rate: opts.learning_rate,
+            seed: opts.seed,
+            threads: opts.threads,
+            seconds: 0.0,
+            train_loss: Vec::new(),
+            val_loss: Vec::new(),
+            best_step: 0,
+        },
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.threads)
+        .build()
+        .map_err(|e| TrainError::Config(format!("worker threads: {e}")))?;
+    pool.install(|| fit(opts, &train_eps, &train_refs, &val_eps, &val_refs, &mut config, progress))?;
+    Ok(TrainReport { config, out: opts.out.clone() })
+}
+
+/// The optimization loop, inside the run's thread pool.
+fn fit(
+    opts: &TrainOptions,
+    train_eps: &[Episode],
+    train_refs: &[SampleRef],
+    val_eps: &[Episode],
+    val_refs: &[SampleRef],
+    config: &mut PolicyConfig,
+    progress: &mut (dyn FnMut(TrainProgress) + Send),
+) -> Result<(), TrainError> {
+    let t0 = Instant::now();
+    let base = Device::flex();
+    let device = base.clone().autodiff();
+    device.seed(opts.seed);
+    let mut net = PolicyNet::new(&opts.model, &device);
+    let mut optim = AdamWConfig::new().init();
+    let mut rng = SplitMix64::new(opts.seed ^ 0x7261_696e);
+    let mut best = f32::INFINITY;
+    let (mut window, mut window_n) = (0f64, 0usize);
+    for step in 1..=opts.steps {
+        let refs: Vec<SampleRef> =
+            (0..opts.batch_size).map(|_| train_refs[rng.below(train_refs.len() as u64) as usize]).collect();
+        let b = data::batch(train_eps, &refs, &opts.model, &config.state, &config.delta);
+        let (loss, _) = losses(&net, &b, config, &device);
+        let value: f32 = loss.clone().into_scalar();
+        if !value.is_finite() {
+            return Err(TrainError::Diverged { step, loss: value });
+        }
+        let grads = GradientsParams::from_grads(loss.backward(), &net);
+        net = optim.step(learning_rate(opts, step), net, grads);
+        window += f64::from(value);
+        window_n += 1;
+        let val = if step % opts.eval_every == 0 || step == opts.steps {
+            let inner = net.valid();
+            let v = validate(&inner, val_eps, val_refs, config, &base);
+            config.training.train_loss.push((step, (window / window_n as f64) as f32));
+            config.training.val_loss.push((step, v));
+            (window, window_n) = (0.0, 0);
+            config.training.seconds = t0.elapsed().as_secs_f64();
+            if v < best {
+                best = v;
+                config.training.best_step = step;
+                save(&inner, &opts.out)?;
+            }
+            config.save(&opts.out)?;
+            Some(v)
+        } else {
+            None
+        };
+        progress(TrainProgress::Step { step, steps: opts.steps, loss: value, val });
+    }
+    Ok(())
+}
+
+/// The cosine schedule from the peak to a tenth of it.
+fn learning_rate(opts: &TrainOptions, step: usize) -> f64 {
+    let x = step as f64 / opts.steps as f64;
+    opts.learning_rate * (0.1 + 0.9 * 0.5 * (1.0 + (std::f64::consts::PI * x).cos()))
+}
+
+/// The loss of a batch: action loss + λ_t · focal loss (and the two parts).
+fn losses(net: &PolicyNet, b: &Batch, c: &PolicyConfig, device: &Device) -> (Tensor<1>, (Tensor<1>, Tensor<1>)) {
+    let m = &c.model;
+    let s = m.image_size as usize;
+    let images = Tensor::<4>::from_data(TensorData::new(b.images.clone(), [b.size, 3 * m.frames(), s, s]), device);
+    let states = Tensor::<2>::from_data(TensorData::new(b.states.clone(), [b.size, m.states() * 29]), device);
+    let subtasks = Tensor::<1, Int>::from_data(TensorData::new(b.subtasks.clone(), [b.size]), device);
+    let targets = Tensor::<2>::from_data(TensorData::new(b.targets.clone(), [b.size, m.chunk * 29]), device);
+    let labels = Tensor::<2>::from_data(TensorData::new(b.labels.clone(), [b.size, 1]), device);
+    let (pred, logit) = net.forward(images, states, subtasks);
+    let a = action_loss(pred, targets);
+    let f = focal_loss(logit, labels, c.focal_alpha, c.focal_gamma);
+    (a.clone() + f.clone().mul_scalar(c.cognitive_weight), (a, f))
+}
+
+/// The mean loss over the validation samples (batches of 64, no gradients).
+fn validate(net: &PolicyNet, eps: &[Episode], refs: &[SampleRef], c: &PolicyConfig, device: &Device) -> f32 {
+    let (mut sum, mut n) = (0f64, 0usize);
+    for chunk in refs.chunks(64) {
+        let b = data::batch(eps, chunk, &c.model, &c.state, &c.delta);
+        let (loss, _) = losses(net, &b, c, device);
+        let v: f32 = loss.into_scalar();
+        sum += f64::from(v) * chunk.len() as f64;
+        n += chunk.len();
+    }
+    if n == 0 { f32::NAN } else { (sum / n as f64) as f32 }
+}
+
+/// Writes the weights to `dir/model.safetensors` through a temp file, so a reader never sees
+/// half of them.
+fn save(net: &PolicyNet, dir: &Path) -> Result<(), TrainError> {
+    let path = dir.join(WEIGHTS_FILE);
+    let tmp = dir.join(format!("{WEIGHTS_FILE}.tmp"));
+    let _ = std::fs::remove_file(&tmp);
+    let mut store = SafetensorsStore::from_file(&tmp);
+    net.save_into(&mut store).map_err(|e| TrainError::Weights(format!("{}: {e}", tmp.display())))?;
+    std::fs::rename(&tmp, &path).map_err(|e| TrainError::io(&path, e))
+}
+
+/// Episodes split into training and validation, by a shuffle seeded with `seed`.
+fn split(d: &Dataset, fraction: f64, seed: u64) -> Result<(Vec<Episode>, Vec<Episode>), TrainError> {
+    let n = d.episodes.len();
+    if n < 2 {
+        return Err(TrainError::Data(format!(
+            "{n} episode(s): training needs at least 2, one of them held out for the validation loss"
+        )));
+    }
+    let val = ((n as f64 * fraction).round() as usize).clamp(1, n - 1);
+    let mut order: Vec<usize> = (0..n).collect();
+    let mut rng = SplitMix64::new(seed ^ 0x7370_6c69);
+    for i in (1..n).rev() {
+        order.swap(i, rng.below(i as u64 + 1) as usize);
+    }
+    let (v, t) = order.split_at(val);
+    let pick = |ix: &[usize]| {
+        let mut ix = ix.to_vec();
+        ix.sort_unstable();
+        ix.into_iter().map(|i| d.episodes[i].clone()).collect::<Vec<_>>()
+    };
+    Ok((pick(t), pick(v)))
+}
+
+/// At most `max` of `refs`, evenly spaced (all of them when there are fewer).
+fn spread(refs: Vec<SampleRef>, max: usize) -> Vec<SampleRef> {
+    if refs.len() <= max {
+        return refs;
+    }
+    (0..max).map(|i| refs[i * refs.len() / max]).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_schedule_decays_from_the_peak_to_a_tenth() {
+        let o = TrainOptions { steps: 100, learning_rate: 1.0, ..Default::default() };
+        assert!((learning_rate(&o, 0) - 1.0).abs() < 1e-9);
+        assert!((learning_rate(&o, 100) - 0.1).abs() < 1e-9);
+        assert!(learning_rate(&o, 50) < learning_rate(&o, 25));
+    }
+
+    #[test]
+    fn spread_keeps_at_most_max_evenly() {
+        let refs: Vec<SampleRef> = (0..10).map(|frame| SampleRef { episode: 0, frame }).collect();
+        assert_eq!(spread(refs.clone(), 20).len(), 10);
+        let s = spread(refs, 5);
+        assert_eq!(s.iter().map(|r| r.frame).collect::<Vec<_>>(), vec![0, 2, 4, 6, 8]);
+    }
+}

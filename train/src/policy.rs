@@ -1,0 +1,167 @@
+//! [`ModelPolicy`]: a policy folder written by `asa train`, hosted in this process
+//! (`--policy model:DIR`). Each plan builds the network's inputs from the plan request the
+//! way training built them from the dataset — head frames decoded at the dataset's size and
+//! area-downsampled, the histories padded with their oldest entry — runs the network on one
+//! thread and turns its output back into a chunk of 29-D actions (predicted deltas plus the
+//! current state) and a cognitive score (the sigmoid of its logit).
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use asa_export::video::resize_area;
+use asa_policy::deploy::FrameCache;
+use asa_robot::action_space::{ACTION_DIM, EgocentricAction};
+use asa_robot::autonomy::deploy::{Plan, PlanRequest, Policy};
+use burn::store::{ModuleSnapshot, SafetensorsStore};
+use burn::tensor::{Device, Int, Tensor, TensorData};
+
+use crate::TrainError;
+use crate::config::{PolicyConfig, WEIGHTS_FILE};
+use crate::data::push_image;
+use crate::net::PolicyNet;
+
+/// A trained policy, loaded for inference.
+pub struct ModelPolicy {
+    net: PolicyNet,
+    /// How it was built and trained.
+    pub config: PolicyConfig,
+    device: Device,
+    pool: rayon::ThreadPool,
+    cache: FrameCache,
+    dir: PathBuf,
+}
+
+impl ModelPolicy {
+    /// Loads `dir/config.json` and `dir/model.safetensors`; an error says which is missing or
+    /// does not fit.
+    pub fn load(dir: &Path) -> Result<Self, TrainError> {
+        let config = PolicyConfig::load(dir)?;
+        let weights = dir.join(WEIGHTS_FILE);
+        if !weights.is_file() {
+            return Err(TrainError::Weights(format!("{}: no such file (train one with asa train)", weights.display())));
+        }
+        let device = Device::flex();
+        let mut net = PolicyNet::new(&config.model, &device);
+        let mut store = SafetensorsStore::from_file(&weights);
+        let applied =
+            net.load_from(&mut store).map_err(|e| TrainError::Weights(format!("{}: {e}", weights.display())))?;
+        if !applied.missing.is_empty() || !applied.errors.is_empty() {
+            return Err(TrainError::Weights(format!(
+                "{}: does not fit config.json (missing {:?}, errors {:?})",
+                weights.display(),
+                applied.missing,
+                applied.errors
+            )));
+        }
+        // One inference thread: the control loop and the cameras have the others.
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .map_err(|e| TrainError::Config(format!("inference thread: {e}")))?;
+        Ok(Self { net, config, device, pool, cache: FrameCache::default(), dir: dir.to_path_buf() })
+    }
+
+    /// One inference from decoded inputs: `frames` the head frames at the network's size
+    /// (oldest first, the current one last, each S×S×3 RGB), `states` the 29-D states (oldest
+    /// first, current last; at least one), `subtask` the sub-task index. The chunk (absolute
+    /// 29-D actions) and the cognitive score in [0, 1].
+    pub fn infer(
+        &self,
+        frames: &[&[u8]],
+        states: &[[f32; ACTION_DIM]],
+        subtask: usize,
+    ) -> Result<(Vec<[f32; ACTION_DIM]>, f32), String> {
+        let m = &self.config.model;
+        let s = m.image_size as usize;
+        let current = *states.last().ok_or("no proprioceptive state")?;
+        let mut images = Vec::with_capacity(m.frames() * 3 * s * s);
+        let gray = vec![128u8; s * s * 3];
+        let picked = pad_oldest(frames, m.frames());
+        for f in picked {
+            let f: &[u8] = f.copied().unwrap_or(gray.as_slice());
+            if f.len() != s * s * 3 {
+                return Err(format!("a frame of {} bytes, not {s}×{s}×3", f.len()));
+            }
+            push_image(&mut images, f);
+        }
+        let mut flat = Vec::with_capacity(m.states() * ACTION_DIM);
+        for st in pad_oldest(states, m.states()) {
+            let mut x = *st.unwrap_or(&current);
+            self.config.state.apply(&mut x);
+            flat.extend_from_slice(&x);
+        }
+        let sub = subtask.min(m.max_subtasks - 1) as i64;
+        let d = &self.device;
+        let (pred, logit) = self.pool.install(|| {
+            let images = Tensor::<4>::from_data(TensorData::new(images, [1, 3 * m.frames(), s, s]), d);
+            let states = Tensor::<2>::from_data(TensorData::new(flat, [1, m.states() * ACTION_DIM]), d);
+            let subtasks = Tensor::<1, Int>::from_data(TensorData::new(vec![sub], [1]), d);
+            self.net.forward(images, states, subtasks)
+        });
+        let mut out: Vec<f32> = pred.into_data().try_to_vec::<f32>().map_err(|e| format!("actions: {e:?}"))?;
+        let logit: f32 = logit.into_scalar();
+        self.config.delta.invert(&mut out);
+        let mut actions = Vec::with_capacity(m.chunk);
+        for (k, c) in out.chunks_exact(ACTION_DIM).enumerate() {
+            let a: [f32; ACTION_DIM] = std::array::from_fn(|i| c[i] + current[i]);
+            if let Some(i) = a.iter().position(|x| !x.is_finite()) {
+                return Err(format!("actions[{k}][{i}] is {}", a[i]));
+            }
+            actions.push(a);
+        }
+        if !logit.is_finite() {
+            return Err(format!("the cognitive logit is {logit}"));
+        }
+        Ok((actions, 1.0 / (1.0 + (-logit).exp())))
+    }
+
+    /// A request's head frame decoded at the dataset's size and downsampled to the network's.
+    fn frame(&mut self, f: &asa_robot::robot::CameraFrame) -> Result<Vec<u8>, String> {
+        let src = self.config.source_image_size;
+        let rgb = self.cache.get(f, src)?;
+        let s = self.config.model.image_size;
+        let mut out = Vec::with_capacity((s * s * 3) as usize);
+        resize_area(&rgb, src, src, s, s, &mut out);
+        Ok(out)
+    }
+}
+
+/// The last `n` of `items` (oldest first), with the oldest repeated in front where there are
+/// fewer; all `None` when there are none.
+fn pad_oldest<T>(items: &[T], n: usize) -> Vec<Option<&T>> {
+    let kept = &items[items.len().saturating_sub(n)..];
+    let pad = n - kept.len();
+    std::iter::repeat_n(kept.first(), pad).chain(kept.iter().map(Some)).collect()
+}
+
+impl Policy for ModelPolicy {
+    fn plan(&mut self, r: &PlanRequest<'_>) -> Result<Plan, String> {
+        let n = self.config.model.frames();
+        let from = r.frames.len().saturating_sub(n);
+        let decoded: Vec<Vec<u8>> = r.frames[from..].iter().map(|f| self.frame(f)).collect::<Result<_, _>>()?;
+        let views: Vec<&[u8]> = decoded.iter().map(|v| v.as_slice()).collect();
+        let t = Instant::now();
+        let (actions, score) = self.infer(&views, &r.proprio, r.subtask_index)?;
+        let infer_ms = t.elapsed().as_secs_f64() * 1e3;
+        let actions = actions.iter().map(|a| EgocentricAction(std::array::from_fn(|i| f64::from(a[i])))).collect();
+        Ok(Plan { actions, cognitive: Some(score), infer_ms: Some(infer_ms) })
+    }
+
+    fn describe(&self) -> String {
+        format!("model:{} ({} memory)", self.dir.display(), self.config.model.memory.name())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn histories_keep_the_last_and_pad_with_the_oldest() {
+        let v = [1, 2, 3];
+        assert_eq!(pad_oldest(&v, 2), vec![Some(&2), Some(&3)]);
+        assert_eq!(pad_oldest(&v, 5), vec![Some(&1), Some(&1), Some(&1), Some(&2), Some(&3)]);
+        let none: [i32; 0] = [];
+        assert_eq!(pad_oldest(&none, 2), vec![None, None]);
+    }
+}
