@@ -177,14 +177,18 @@ pub fn samples(episodes: &[Episode]) -> Vec<SampleRef> {
         .collect()
 }
 
-/// The frames of a sample's history (oldest first, the current one last): one every
-/// `stride` frames, `count` in all, none before the sub-task started — there the oldest
-/// available one is repeated, as a deployment's memory is cleared at a sub-task switch.
+/// The frames of a sample's history (oldest first, the current one last), `count` in all,
+/// as a deployment keeps them: one at the sub-task's first frame and one every `stride`
+/// frames after it, the newest `count - 1` of those before now, then the present; where there
+/// are fewer, the oldest is repeated (memory is cleared at a sub-task switch).
 pub fn history(frame: usize, start: usize, count: usize, stride: usize) -> Vec<usize> {
-    let mut v: Vec<usize> = (0..count).map(|k| frame.saturating_sub(k * stride)).filter(|&f| f >= start).collect();
-    let oldest = v.last().copied().unwrap_or(frame);
-    v.resize(count, oldest);
-    v.reverse();
+    let past: Vec<usize> = (start..frame).step_by(stride.max(1)).collect();
+    let mut v: Vec<usize> = past[past.len().saturating_sub(count.saturating_sub(1))..].to_vec();
+    v.push(frame);
+    let pad = count.saturating_sub(v.len());
+    let oldest = v[0];
+    v.splice(0..0, std::iter::repeat_n(oldest, pad));
+    v.truncate(count.max(1));
     v
 }
 
@@ -271,8 +275,9 @@ mod tests {
 
     #[test]
     fn history_is_strided_clamped_to_the_subtask_and_padded_with_the_oldest() {
-        assert_eq!(history(100, 0, 3, 30), vec![40, 70, 100]);
-        assert_eq!(history(100, 50, 4, 30), vec![70, 70, 70, 100]);
+        assert_eq!(history(100, 0, 3, 30), vec![60, 90, 100]);
+        assert_eq!(history(100, 50, 4, 30), vec![50, 50, 80, 100]);
+        assert_eq!(history(90, 0, 3, 30), vec![30, 60, 90]);
         assert_eq!(history(5, 5, 3, 30), vec![5, 5, 5]);
         assert_eq!(history(7, 0, 1, 30), vec![7]);
     }
@@ -302,11 +307,12 @@ mod tests {
         let id = Normalization::identity(ACTION_DIM);
         let b = batch(&eps, &[SampleRef { episode: 0, frame: 8 }], &model, &id, &id);
         assert_eq!(b.images.len(), 3 * 3 * 16 * 16);
-        // Frames 2, 5, 8 (their bytes are their index), oldest first.
-        assert_eq!(b.images[0], 2.0 / 255.0 - 0.5);
+        // Frames 3, 6 (kept from the sub-task's start every 3), then 8, the present; their
+        // bytes are their index.
+        assert_eq!(b.images[0], 3.0 / 255.0 - 0.5);
         assert_eq!(b.images[2 * 3 * 256], 8.0 / 255.0 - 0.5);
         assert_eq!(b.states.len(), 3 * ACTION_DIM);
-        assert_eq!(b.states[0], 2.0);
+        assert_eq!(b.states[0], 3.0);
         // Actions 9, 10 minus state 8, then the last action (10) repeated.
         let firsts: Vec<f32> = b.targets.chunks(ACTION_DIM).map(|c| c[0]).collect();
         assert_eq!(firsts, vec![1.0, 2.0, 2.0, 2.0]);
