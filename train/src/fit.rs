@@ -48,8 +48,6 @@ pub struct TrainOptions {
     pub focal_gamma: f32,
     /// λ_t, the cognitive loss's weight against the action loss (default 1).
     pub cognitive_weight: f32,
-    /// Fail instead of overwriting a policy already in `out` (default false: overwrite).
-    pub keep_existing: bool,
 }
 
 impl Default for TrainOptions {
@@ -69,7 +67,6 @@ impl Default for TrainOptions {
             focal_alpha: 0.25,
             focal_gamma: 2.0,
             cognitive_weight: 1.0,
-            keep_existing: false,
         }
     }
 }
@@ -97,9 +94,6 @@ pub fn train(opts: &TrainOptions, progress: &mut (dyn FnMut(TrainProgress) + Sen
     opts.model.check()?;
     if opts.steps == 0 || opts.batch_size == 0 || opts.eval_every == 0 || opts.threads == 0 {
         return Err(TrainError::Config("steps, batch size, eval interval and threads must be positive".into()));
-    }
-    if opts.keep_existing && opts.out.join(WEIGHTS_FILE).exists() {
-        return Err(TrainError::Config(format!("{} already holds a policy", opts.out.display())));
     }
     std::fs::create_dir_all(&opts.out).map_err(|e| TrainError::io(&opts.out, e))?;
     let load = LoadOptions { tasks: opts.tasks.clone(), image_size: opts.model.image_size };
@@ -175,7 +169,7 @@ fn fit(
         let refs: Vec<SampleRef> =
             (0..opts.batch_size).map(|_| train_refs[rng.below(train_refs.len() as u64) as usize]).collect();
         let b = data::batch(train_eps, &refs, &opts.model, &config.state, &config.delta);
-        let (loss, _) = losses(&net, &b, config, &device);
+        let loss = batch_loss(&net, &b, config, &device);
         let value: f32 = loss.clone().into_scalar();
         if !value.is_finite() {
             return Err(TrainError::Diverged { step, loss: value });
@@ -212,8 +206,8 @@ fn learning_rate(opts: &TrainOptions, step: usize) -> f64 {
     opts.learning_rate * (0.1 + 0.9 * 0.5 * (1.0 + (std::f64::consts::PI * x).cos()))
 }
 
-/// The loss of a batch: action loss + λ_t · focal loss (and the two parts).
-fn losses(net: &PolicyNet, b: &Batch, c: &PolicyConfig, device: &Device) -> (Tensor<1>, (Tensor<1>, Tensor<1>)) {
+/// The loss of a batch: action loss + λ_t · focal loss.
+fn batch_loss(net: &PolicyNet, b: &Batch, c: &PolicyConfig, device: &Device) -> Tensor<1> {
     let m = &c.model;
     let s = m.image_size as usize;
     let images = Tensor::<4>::from_data(TensorData::new(b.images.clone(), [b.size, 3 * m.frames(), s, s]), device);
@@ -224,7 +218,7 @@ fn losses(net: &PolicyNet, b: &Batch, c: &PolicyConfig, device: &Device) -> (Ten
     let (pred, logit) = net.forward(images, states, subtasks);
     let a = action_loss(pred, targets);
     let f = focal_loss(logit, labels, c.focal_alpha, c.focal_gamma);
-    (a.clone() + f.clone().mul_scalar(c.cognitive_weight), (a, f))
+    a + f.mul_scalar(c.cognitive_weight)
 }
 
 /// The mean loss over the validation samples (batches of 64, no gradients).
@@ -232,7 +226,7 @@ fn validate(net: &PolicyNet, eps: &[Episode], refs: &[SampleRef], c: &PolicyConf
     let (mut sum, mut n) = (0f64, 0usize);
     for chunk in refs.chunks(64) {
         let b = data::batch(eps, chunk, &c.model, &c.state, &c.delta);
-        let (loss, _) = losses(net, &b, c, device);
+        let loss = batch_loss(net, &b, c, device);
         let v: f32 = loss.into_scalar();
         sum += f64::from(v) * chunk.len() as f64;
         n += chunk.len();

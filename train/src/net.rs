@@ -82,15 +82,14 @@ pub fn action_loss(pred: Tensor<2>, target: Tensor<2>) -> Tensor<1> {
     let [b, kd] = pred.dims();
     let k = kd / ACTION_DIM;
     let sq = (pred - target).powi_scalar(2).reshape([b, k, ACTION_DIM]);
-    let mut total = sq.clone().slice([0..b, 0..k, 0..1]).sum().mul_scalar(0.0).reshape([1]);
-    for ranges in COMPONENTS {
+    let parts = COMPONENTS.iter().flat_map(|ranges| {
         let dims: usize = ranges.iter().map(|(a, z)| z - a).sum();
-        for &(a, z) in ranges {
-            let part = sq.clone().slice([0..b, 0..k, a..z]).sum().reshape([1]);
-            total = total + part.div_scalar((b * k * dims) as f32);
-        }
-    }
-    total
+        ranges.iter().map(move |&(a, z)| (a, z, (b * k * dims) as f32))
+    });
+    parts
+        .map(|(a, z, n)| sq.clone().slice([0..b, 0..k, a..z]).sum().reshape([1]).div_scalar(n))
+        .reduce(|x, y| x + y)
+        .unwrap_or_else(|| sq.mean().reshape([1]))
 }
 
 /// The five action components' dimensions in the 29-D layout (`ACTION_NAMES`).
