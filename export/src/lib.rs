@@ -255,7 +255,7 @@ pub fn export(
         frames_per_s: 0.0,
     };
     // First every input is read and checked: a bad file stops the run before anything is written.
-    let frame_opts = FrameOptions { fps: f64::from(opts.fps), ..Default::default() };
+    let frame_opts = FrameOptions::at_rate(f64::from(opts.fps));
     let mut todo: Vec<EpisodeFrames> = Vec::new();
     let mut files: Vec<PathBuf> = files.iter().map(|f| f.canonicalize().unwrap_or_else(|_| f.clone())).collect();
     files.sort();

@@ -12,7 +12,9 @@
 //!   frame's state (where the robot went), the last frame's its own.
 //! - Sub-task boundaries are the recorded marks and the end event: with N sub-tasks an episode
 //!   has N − 1 marks (the last sub-task ends with the episode) or N (the last mark ends it).
-//!   The final [`FrameOptions::label_frames`] frames of each sub-task get cognitive label 1.
+//!   The final [`FrameOptions::label_frames`] frames of each sub-task get cognitive label 1,
+//!   at most [`FrameOptions::label_share`] of a short one; the final sub-task runs to the
+//!   episode's end.
 //!   Marks that do not fit (count, order, outside the episode) make the episode an error,
 //!   never a guess.
 
@@ -35,25 +37,42 @@ use crate::topics::Topic;
 const GRIP_LEFT: usize = 27;
 const GRIP_RIGHT: usize = 28;
 
-/// How frames are made. Defaults: 30 Hz and the paper's 90-frame completion window.
+/// How frames are made. Defaults: 30 Hz and the paper's 90-frame completion window, capped
+/// at a third of a sub-task.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FrameOptions {
     pub fps: f64,
     /// Frames at the end of each sub-task labelled 1 (90 for robot data at 30 Hz, 30 for
     /// 10 Hz human data).
     pub label_frames: usize,
+    /// The most of a sub-task's frames labelled 1 (default 1/3, rounded up). The paper's
+    /// operators took many seconds per sub-task; a scripted search can be done in 0.6 s,
+    /// and labelling all of it "done" would teach a policy that the initial view, before
+    /// anything was found, already ends the search.
+    pub label_share: f64,
 }
 
 impl Default for FrameOptions {
     fn default() -> Self {
-        Self { fps: 30.0, label_frames: 90 }
+        Self { fps: 30.0, label_frames: 90, label_share: 1.0 / 3.0 }
     }
 }
 
 impl FrameOptions {
     /// The paper's human data: 10 Hz, the last 30 frames of a sub-task labelled.
     pub fn human() -> Self {
-        Self { fps: 10.0, label_frames: 30 }
+        Self { fps: 10.0, label_frames: 30, ..Self::default() }
+    }
+
+    /// The paper's 3 s window at `fps`, capped as by default.
+    pub fn at_rate(fps: f64) -> Self {
+        Self { fps, label_frames: (3.0 * fps).round() as usize, ..Self::default() }
+    }
+
+    /// Frames labelled at the end of a sub-task of `len` frames.
+    fn window(&self, len: usize) -> usize {
+        let share = (self.label_share.clamp(0.0, 1.0) * len as f64).ceil() as usize;
+        self.label_frames.min(share)
     }
 }
 
@@ -192,15 +211,18 @@ pub(crate) fn episode_bounds(
 }
 
 /// Each grid time's sub-task (the first boundary after it) and cognitive label: 1 on the
-/// last `label_frames` times of each sub-task, and on every time after the last boundary
-/// (the task is complete).
-pub(crate) fn subtasks_and_labels(times: &[u64], bounds: &[u64], label_frames: usize) -> (Vec<usize>, Vec<f32>) {
+/// last [`FrameOptions::window`] times of each sub-task, where the final sub-task runs to the
+/// episode's end: every time after the last boundary (the task is complete) is labelled,
+/// and only as many before it as make up the window. A switch past the final sub-task stops
+/// the robot, so a window ending at a twin's success predicate — which holds while the
+/// object is still in the hand — would teach a policy to stop before it lets go.
+pub(crate) fn subtasks_and_labels(times: &[u64], bounds: &[u64], opts: &FrameOptions) -> (Vec<usize>, Vec<f32>) {
     let subtask_of = |t: u64| bounds.iter().position(|&b| t < b).unwrap_or(bounds.len().saturating_sub(1));
     let subtask: Vec<usize> = times.iter().map(|&t| subtask_of(t)).collect();
     let mut label = vec![0.0f32; times.len()];
-    for (k, &b) in bounds.iter().enumerate() {
-        let members: Vec<usize> = (0..times.len()).filter(|&i| subtask[i] == k && times[i] < b).collect();
-        for &i in members.iter().rev().take(label_frames) {
+    for k in 0..bounds.len() {
+        let members: Vec<usize> = (0..times.len()).filter(|&i| subtask[i] == k).collect();
+        for &i in members.iter().rev().take(opts.window(members.len())) {
             label[i] = 1.0;
         }
     }
@@ -324,7 +346,7 @@ pub fn training_frames(path: &Path, subtasks: &[String], opts: &FrameOptions) ->
     let episode = RobotEpisode::from_first(&first.0);
     let states: Vec<[f64; ACTION_DIM]> = samples.iter().map(|(s, _)| episode.action(s).0).collect();
 
-    let (subtask, label) = subtasks_and_labels(&times, &bounds, opts.label_frames);
+    let (subtask, label) = subtasks_and_labels(&times, &bounds, opts);
     // The action is the next frame's state, but for the grippers: the width commanded then
     // (the newest command at or before the next grid time). A closed grip on an object leaves
     // the measured width at the object's, which the gripper hysteresis would read as "hold";
@@ -383,6 +405,29 @@ mod tests {
         assert!(boundaries(&[60, 50], 0, 100, 3).unwrap_err().contains("out of order"));
         assert!(boundaries(&[150], 0, 100, 2).unwrap_err().contains("outside"));
         assert_eq!(boundaries(&[], 0, 100, 1), Ok(vec![100]));
+    }
+
+    /// A long first sub-task gets the full window; a short one at most its last third; the
+    /// final one is labelled from its mark to the episode's end, and before the mark only
+    /// what the window still lacks.
+    #[test]
+    fn labels_end_each_subtask_capped_for_short_ones_and_after_the_last_mark() {
+        let opts = FrameOptions { fps: 1.0, label_frames: 4, label_share: 1.0 / 3.0 };
+        let times: Vec<u64> = (0..30).collect();
+        let (sub, label) = subtasks_and_labels(&times, &[15, 27], &opts);
+        assert_eq!(sub[14], 0);
+        assert_eq!(sub[15], 1);
+        assert_eq!(sub[29], 1, "after the last mark: the final sub-task");
+        let ones = |r: std::ops::Range<usize>| r.filter(|&i| label[i] == 1.0).collect::<Vec<_>>();
+        assert_eq!(ones(0..15), [11, 12, 13, 14], "15 frames: the window of 4");
+        assert_eq!(ones(15..30), [26, 27, 28, 29], "3 after the mark, 1 before it");
+        let (_, label) = subtasks_and_labels(&times[..20], &[6, 20], &opts);
+        let ones: Vec<usize> = (0..6).filter(|&i| label[i] == 1.0).collect();
+        assert_eq!(ones, [4, 5], "6 frames: a third of them");
+        assert_eq!(label[6], 0.0, "the next sub-task starts unlabelled");
+        let (_, label) = subtasks_and_labels(&times, &[5, 10], &opts);
+        assert!(label[10..].iter().all(|&l| l == 1.0), "every frame after the last mark");
+        assert!(label[5..8].iter().all(|&l| l == 0.0), "none before it: 20 after it fill the window");
     }
 
     #[test]

@@ -217,7 +217,7 @@ pub fn operator_training_frames(
     let count = ((t_last - t0) as f64 / period_ns).floor() as usize + 1;
     let times: Vec<u64> = (0..count).map(|k| t0 + (k as f64 * period_ns).round() as u64).collect();
     let bounds = episode_bounds(path, &meta, t0, t_last, subtasks.len())?;
-    let (subtask, label) = subtasks_and_labels(&times, &bounds, opts.label_frames);
+    let (subtask, label) = subtasks_and_labels(&times, &bounds, opts);
     let episode = HumanEpisode::starting_at(&streams.heads[0].1, SourceFrames::webxr(), aperture);
     let states: Vec<std::result::Result<[f64; ACTION_DIM], String>> = times
         .iter()
@@ -349,7 +349,7 @@ mod tests {
         meta.timestamps.end_ns = Some(2_000_000_000);
         let path = w.finish(meta).expect("finish").path.expect("file");
         let subtasks = vec!["search".to_owned(), "pick".to_owned()];
-        let opts = FrameOptions { fps: 10.0, label_frames: 2 };
+        let opts = FrameOptions { fps: 10.0, label_frames: 2, label_share: 1.0 };
         let frames = operator_training_frames(&path, &subtasks, &opts, ApertureParams::default()).expect("frames");
         assert_eq!(frames.frames.len(), 10, "0 to 0.967 s at 10 Hz");
         let dropped: Vec<usize> = frames.frames.iter().filter(|f| f.state.is_none()).map(|f| f.frame_index).collect();
@@ -365,6 +365,6 @@ mod tests {
         let which: Vec<&str> = frames.frames.iter().map(|f| f.instruction.as_str()).collect();
         assert_eq!(which, ["search", "search", "search", "search", "search", "pick", "pick", "pick", "pick", "pick"]);
         // The paper's human rate and window are the defaults of FrameOptions::human.
-        assert_eq!(FrameOptions::human(), FrameOptions { fps: 10.0, label_frames: 30 });
+        assert_eq!(FrameOptions::human(), FrameOptions { fps: 10.0, label_frames: 30, label_share: 1.0 / 3.0 });
     }
 }

@@ -93,6 +93,10 @@ fn a_collected_episode_is_recorded_like_a_teleop_one() {
     let marks: Vec<u64> = marks.iter().filter_map(|m| m.as_u64()).collect();
     let before_first = f.iter().filter(|fr| fr.time_ns < marks[0]).count();
     let labelled_first = f.iter().filter(|fr| fr.time_ns < marks[0] && fr.cognitive_label == 1.0).count();
-    assert_eq!(labelled_first, before_first.min(90), "the first sub-task's last 90 frames");
+    assert_eq!(
+        labelled_first,
+        before_first.min(90).min(before_first.div_ceil(3)),
+        "the first sub-task's last 90 frames, at most a third of it"
+    );
     assert!(f.iter().any(|fr| fr.subtask_index == 1 && fr.cognitive_label == 0.0), "the second starts unlabelled");
 }

@@ -203,7 +203,34 @@ pub struct EvalReport {
     pub success_rate: f64,
     pub search_time_s: f64,
     pub per_config: BTreeMap<String, ConfigFigures>,
+    /// The policy's inference times over every trial's plans (a policy that reports them).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub inference: Option<InferenceFigures>,
     pub episodes: Vec<EpisodeResult>,
+}
+
+/// Inference times the policy reported, over all plans of a run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct InferenceFigures {
+    pub plans: u64,
+    pub mean_ms: f64,
+    pub worst_ms: f64,
+}
+
+impl InferenceFigures {
+    /// Folds one trial's figures in (`None` for a trial whose plans reported none).
+    fn add(acc: Option<Self>, s: &DeployStatus) -> Option<Self> {
+        let (Some(mean), Some(worst)) = (s.mean_infer_ms, s.worst_infer_ms) else { return acc };
+        let n = s.infer_reports;
+        Some(match acc {
+            None => Self { plans: n, mean_ms: mean, worst_ms: worst },
+            Some(a) => {
+                let plans = a.plans + n;
+                let mean_ms = (a.mean_ms * a.plans as f64 + mean * n as f64) / plans.max(1) as f64;
+                Self { plans, mean_ms, worst_ms: a.worst_ms.max(worst) }
+            }
+        })
+    }
 }
 
 fn figures(results: &[&EpisodeResult]) -> ConfigFigures {
@@ -382,6 +409,7 @@ pub fn run_policy(
     let trials = trials(task, opts)?;
     let total = trials.len();
     let mut episodes = Vec::with_capacity(total);
+    let mut inference = None;
     for (config, seed) in &trials {
         let (config, seed) = (config.as_str(), *seed);
         robot.reset(config, seed).map_err(|e| ExpertError::Setup(e.to_string()))?;
@@ -396,9 +424,10 @@ pub fn run_policy(
             popts.perturb,
         )?;
         progress(&r, &status, episodes.len() + 1, total);
+        inference = InferenceFigures::add(inference, &status);
         episodes.push(r);
     }
-    Ok(report(task, planner.describe(), episodes))
+    Ok(EvalReport { inference, ..report(task, planner.describe(), episodes) })
 }
 
 fn report(task: &asa_robot::tasks::Task, policy: String, episodes: Vec<EpisodeResult>) -> EvalReport {
@@ -417,6 +446,7 @@ fn report(task: &asa_robot::tasks::Task, policy: String, episodes: Vec<EpisodeRe
         success_rate: overall.success_rate,
         search_time_s: overall.search_time_s,
         per_config,
+        inference: None,
         episodes,
     }
 }
@@ -436,6 +466,9 @@ impl std::fmt::Display for EvalReport {
             self.success_rate * 100.0,
             self.search_time_s
         )?;
+        if let Some(i) = &self.inference {
+            writeln!(f, "  inference: {:.1} ms mean, {:.1} ms worst, over {} plans", i.mean_ms, i.worst_ms, i.plans)?;
+        }
         for e in self.episodes.iter().filter(|e| !e.success) {
             writeln!(f, "  failed: {} seed {}: {}", e.config, e.seed, e.abort.as_deref().unwrap_or("did not finish"))?;
         }

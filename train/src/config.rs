@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use crate::TrainError;
 
 /// Version of `config.json`.
-pub const CONFIG_FORMAT: u32 = 1;
+pub const CONFIG_FORMAT: u32 = 2;
 /// The weights' file in a policy folder.
 pub const WEIGHTS_FILE: &str = "model.safetensors";
 /// The configuration's file in a policy folder.
@@ -82,6 +82,9 @@ pub struct ModelConfig {
     pub history_stride: usize,
     /// Actions per chunk (default 30).
     pub chunk: usize,
+    /// Candidate chunks the network proposes (default 3; see `net`): enough for a
+    /// demonstration that branches two ways, with one to spare.
+    pub modes: usize,
     /// Sub-task indices the instruction embedding knows (default 8; a higher one is clamped).
     pub max_subtasks: usize,
     /// Width of the sub-task embedding (default 16).
@@ -100,6 +103,7 @@ impl Default for ModelConfig {
             history: 5,
             history_stride: 30,
             chunk: 30,
+            modes: 3,
             max_subtasks: 8,
             subtask_dim: 16,
             feature_dim: 128,
@@ -125,8 +129,8 @@ impl ModelConfig {
         if self.image_size < 16 || !self.image_size.is_multiple_of(8) {
             return bad("image_size must be a multiple of 8 and at least 16");
         }
-        if self.chunk == 0 || self.max_subtasks == 0 || self.history_stride == 0 {
-            return bad("chunk, max_subtasks and history_stride must be positive");
+        if self.chunk == 0 || self.modes == 0 || self.max_subtasks == 0 || self.history_stride == 0 {
+            return bad("chunk, modes, max_subtasks and history_stride must be positive");
         }
         if self.subtask_dim == 0 || self.feature_dim == 0 || self.hidden_dim == 0 {
             return bad("the layer widths must be positive");
@@ -199,6 +203,10 @@ pub struct TrainingRecord {
     pub learning_rate: f64,
     pub seed: u64,
     pub threads: usize,
+    /// Frames at the start of each sub-task also learnt as the previous sub-task's, done.
+    pub overrun: usize,
+    /// Frames before each switch labelled done (`None`: the dataset's labels).
+    pub cognitive_window: Option<usize>,
     pub seconds: f64,
     /// (step, training loss averaged since the previous entry).
     pub train_loss: Vec<(usize, f32)>,
@@ -226,6 +234,8 @@ pub struct PolicyConfig {
     pub focal_alpha: f32,
     pub focal_gamma: f32,
     pub cognitive_weight: f32,
+    /// ε, the share of the action loss the candidates that were not the closest get.
+    pub mode_relax: f32,
     pub training: TrainingRecord,
 }
 

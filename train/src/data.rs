@@ -111,15 +111,20 @@ fn starts(subtasks: &[usize]) -> Vec<usize> {
 }
 
 /// An episode's `n` head frames: its span of the mp4 decoded at the dataset's size by
-/// `ffmpeg`, each area-downsampled to `size`.
+/// `ffmpeg`, each area-downsampled to `size`. `ffmpeg` seeks to the span (half a frame
+/// early, so rounding cannot skip its first frame; its accurate seek decodes from the
+/// keyframe before and drops what precedes the target), so loading costs the episode's
+/// frames, not every frame before it in a file of many episodes.
 fn episode_frames(v: &EpisodeVideo, fps: u32, source: u32, size: u32, n: usize) -> Result<Vec<u8>, TrainError> {
-    let first = (v.from_s * f64::from(fps)).round() as usize;
+    let seek = (v.from_s - 0.5 / f64::from(fps)).max(0.0);
     let src_bytes = (source * source * 3) as usize;
     let dst_bytes = (size * size * 3) as usize;
     let mut child = Command::new("ffmpeg")
-        .args(["-hide_banner", "-loglevel", "error", "-nostdin", "-threads", "1", "-i"])
+        .args(["-hide_banner", "-loglevel", "error", "-nostdin", "-threads", "1", "-ss"])
+        .arg(format!("{seek:.6}"))
+        .arg("-i")
         .arg(&v.path)
-        .args(["-f", "rawvideo", "-pix_fmt", "rgb24", "-"])
+        .args(["-frames:v", &n.to_string(), "-f", "rawvideo", "-pix_fmt", "rgb24", "-"])
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -129,18 +134,14 @@ fn episode_frames(v: &EpisodeVideo, fps: u32, source: u32, size: u32, n: usize) 
     let mut frame = vec![0u8; src_bytes];
     let mut small = Vec::with_capacity(dst_bytes);
     let mut stdout = child.stdout.take().ok_or_else(|| TrainError::Data("ffmpeg has no stdout".into()))?;
-    let mut index = 0usize;
-    while index < first + n {
+    for _ in 0..n {
         match stdout.read_exact(&mut frame) {
             Ok(()) => {}
             Err(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => break,
             Err(e) => return Err(TrainError::io(&v.path, e)),
         }
-        if index >= first {
-            resize_area(&frame, source, source, size, size, &mut small);
-            out.extend_from_slice(&small);
-        }
-        index += 1;
+        resize_area(&frame, source, source, size, size, &mut small);
+        out.extend_from_slice(&small);
     }
     drop(stdout);
     let _ = child.kill();
@@ -152,8 +153,9 @@ fn episode_frames(v: &EpisodeVideo, fps: u32, source: u32, size: u32, n: usize) 
             let _ = s.read_to_string(&mut err);
         }
         return Err(TrainError::Data(format!(
-            "{}: {got} frames from {first} on, the episode has {n} ({status}{}{})",
+            "{}: {got} frames from {:.3} s on, the episode has {n} ({status}{}{})",
             v.path.display(),
+            v.from_s,
             if err.is_empty() { "" } else { ": " },
             err.trim()
         )));
@@ -161,20 +163,64 @@ fn episode_frames(v: &EpisodeVideo, fps: u32, source: u32, size: u32, n: usize) 
     Ok(out)
 }
 
-/// A sample's place: episode and frame.
+/// A sample's place: episode and frame, and whether it is an overrun sample.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct SampleRef {
     pub episode: usize,
     pub frame: usize,
+    /// The frame, from the first of a sub-task, taken as the previous sub-task's — its
+    /// instruction and memory — with the cognitive label 1. A deployment switches only
+    /// after several confident replies, so it goes on asking under the previous
+    /// instruction for a while after the demonstration moved on; these samples show what
+    /// was done then, and that the sub-task was done.
+    pub overrun: bool,
+    /// Frames by which the memory of a sample in a later sub-task starts after the
+    /// sub-task's first frame (the frames before it are not seen). A deployment's memory
+    /// starts at its switch, a few replies after the demonstration's boundary; a policy
+    /// whose memory always started at the boundary reads a late start as "the sub-task
+    /// has just begun" and moves as if it had (measured: a reach 40 % slower).
+    pub memory_shift: usize,
 }
 
-/// Every frame of `episodes` as a sample.
-pub fn samples(episodes: &[Episode]) -> Vec<SampleRef> {
-    episodes
-        .iter()
-        .enumerate()
-        .flat_map(|(e, ep)| (0..ep.len()).map(move |frame| SampleRef { episode: e, frame }))
-        .collect()
+/// Every frame of `episodes` as a sample, and the first `overrun` frames of each sub-task
+/// after the first once more as overrun samples.
+pub fn samples(episodes: &[Episode], overrun: usize) -> Vec<SampleRef> {
+    let mut out = Vec::new();
+    for (e, ep) in episodes.iter().enumerate() {
+        out.extend((0..ep.len()).map(|frame| SampleRef { episode: e, frame, overrun: false, memory_shift: 0 }));
+        out.extend(
+            (0..ep.len())
+                .filter(|&f| ep.subtask_start[f] > 0 && f - ep.subtask_start[f] < overrun)
+                .map(|frame| SampleRef { episode: e, frame, overrun: true, memory_shift: 0 }),
+        );
+    }
+    out
+}
+
+/// Labels every sub-task of `e` but the last 0, except its last `n` frames before the switch.
+pub fn relabel_before_switches(e: &mut Episode, n: usize) {
+    let Some(&last) = e.subtasks.iter().max() else { return };
+    let mut next = e.len();
+    for f in (0..e.len()).rev() {
+        if f + 1 < e.len() && e.subtask_start[f + 1] != e.subtask_start[f] {
+            next = f + 1;
+        }
+        if e.subtasks[f] != last {
+            e.labels[f] = if next - f <= n { 1.0 } else { 0.0 };
+        }
+    }
+}
+
+/// A sample's sub-task, the first frame of its memory, and its cognitive label.
+fn context(e: &Episode, r: &SampleRef) -> (usize, usize, f32) {
+    let start = e.subtask_start[r.frame];
+    if r.overrun && start > 0 {
+        (e.subtasks[start - 1], e.subtask_start[start - 1], 1.0)
+    } else if start > 0 {
+        (e.subtasks[r.frame], (start + r.memory_shift).min(r.frame), e.labels[r.frame])
+    } else {
+        (e.subtasks[r.frame], start, e.labels[r.frame])
+    }
 }
 
 /// The frames of a sample's history (oldest first, the current one last), `count` in all,
@@ -240,7 +286,7 @@ pub fn batch(
     b.images.reserve(refs.len() * model.frames() * 3 * px);
     for r in refs {
         let e = &episodes[r.episode];
-        let start = e.subtask_start[r.frame];
+        let (subtask, start, label) = context(e, r);
         for f in history(r.frame, start, model.frames(), model.history_stride) {
             push_image(&mut b.images, &e.frames[f * px * 3..(f + 1) * px * 3]);
         }
@@ -249,7 +295,7 @@ pub fn batch(
             state_norm.apply(&mut x);
             b.states.extend_from_slice(&x);
         }
-        b.subtasks.push(e.subtasks[r.frame].min(model.max_subtasks - 1) as i64);
+        b.subtasks.push(subtask.min(model.max_subtasks - 1) as i64);
         let now = e.states[r.frame];
         for k in 0..model.chunk {
             let a = &e.actions[(r.frame + k).min(e.len() - 1)];
@@ -257,7 +303,7 @@ pub fn batch(
             delta_norm.apply(&mut d);
             b.targets.extend_from_slice(&d);
         }
-        b.labels.push(e.labels[r.frame]);
+        b.labels.push(label);
     }
     b
 }
@@ -305,7 +351,7 @@ mod tests {
         let eps = vec![episode(10, 16)];
         let model = ModelConfig { image_size: 16, history: 2, history_stride: 3, chunk: 4, ..Default::default() };
         let id = Normalization::identity(ACTION_DIM);
-        let b = batch(&eps, &[SampleRef { episode: 0, frame: 8 }], &model, &id, &id);
+        let b = batch(&eps, &[SampleRef { episode: 0, frame: 8, overrun: false, memory_shift: 0 }], &model, &id, &id);
         assert_eq!(b.images.len(), 3 * 3 * 16 * 16);
         // Frames 3, 6 (kept from the sub-task's start every 3), then 8, the present; their
         // bytes are their index.
@@ -317,5 +363,43 @@ mod tests {
         let firsts: Vec<f32> = b.targets.chunks(ACTION_DIM).map(|c| c[0]).collect();
         assert_eq!(firsts, vec![1.0, 2.0, 2.0, 2.0]);
         assert_eq!(b.labels, vec![0.0]);
+    }
+
+    #[test]
+    fn relabelling_keeps_the_last_subtask_and_n_frames_before_each_switch() {
+        let mut e = episode(10, 4);
+        e.subtasks = vec![0, 0, 0, 0, 1, 1, 1, 2, 2, 2];
+        e.subtask_start = starts(&e.subtasks);
+        e.labels = vec![1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0, 1.0, 1.0];
+        let mut one = e.clone();
+        relabel_before_switches(&mut one, 1);
+        assert_eq!(one.labels, vec![0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 1.0, 1.0]);
+        relabel_before_switches(&mut e, 0);
+        assert_eq!(e.labels, vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0]);
+    }
+
+    /// Frames 6 and 7 start sub-task 1: as overrun samples they are sub-task 0's, with its
+    /// memory (from frame 0) and the label 1.
+    #[test]
+    fn overrun_samples_take_the_previous_subtask_and_are_done() {
+        let mut e = episode(10, 8);
+        e.subtasks = vec![0, 0, 0, 0, 0, 0, 1, 1, 1, 1];
+        e.subtask_start = starts(&e.subtasks);
+        let refs = samples(std::slice::from_ref(&e), 2);
+        let over: Vec<usize> = refs.iter().filter(|r| r.overrun).map(|r| r.frame).collect();
+        assert_eq!((refs.len(), over), (12, vec![6, 7]));
+        let model = ModelConfig { image_size: 8, history: 2, history_stride: 3, chunk: 1, ..Default::default() };
+        let id = Normalization::identity(ACTION_DIM);
+        let at = |frame, overrun, memory_shift| SampleRef { episode: 0, frame, overrun, memory_shift };
+        let r = [at(7, true, 0), at(7, false, 0), at(9, false, 2)];
+        let b = batch(std::slice::from_ref(&e), &r, &model, &id, &id);
+        assert_eq!(b.subtasks, vec![0, 1, 1]);
+        assert_eq!(b.labels, vec![1.0, 0.0, 0.0]);
+        // Memory: frames 3, 6 then 7 from sub-task 0's start; 6, 6, 7 from sub-task 1's;
+        // 8, 8, 9 when it starts 2 frames late.
+        let firsts = |k: usize| (0..3).map(|j| b.states[(k * 3 + j) * ACTION_DIM]).collect::<Vec<_>>();
+        assert_eq!(firsts(0), vec![3.0, 6.0, 7.0]);
+        assert_eq!(firsts(1), vec![6.0, 6.0, 7.0]);
+        assert_eq!(firsts(2), vec![8.0, 8.0, 9.0]);
     }
 }

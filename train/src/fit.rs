@@ -48,6 +48,21 @@ pub struct TrainOptions {
     pub focal_gamma: f32,
     /// λ_t, the cognitive loss's weight against the action loss (default 1).
     pub cognitive_weight: f32,
+    /// ε: the share of the action loss the candidate chunks that were not the closest get
+    /// (default 0.05).
+    pub mode_relax: f32,
+    /// Frames at the start of each sub-task also learnt as overrun samples of the previous
+    /// one (default 30: the three consecutive confident replies a switch waits for, 10
+    /// steps apart, and a reply's worth more); also the most by which a later sub-task's
+    /// memory is made to start late (uniformly from 0, drawn per sample).
+    pub overrun: usize,
+    /// Cognitive labels of every sub-task but the last: `None` keeps the dataset's;
+    /// `Some(n)` labels only the last `n` frames before each switch (default 0: none), so
+    /// that "done" is learnt from the overrun samples, the frames after the switch. A twin's
+    /// predicates mark a sub-task the instant its goal is reached, and the dataset's window
+    /// before that mark then covers frames where nothing has been found yet (a scan coming
+    /// back across an empty table). The last sub-task keeps the dataset's labels.
+    pub cognitive_window: Option<usize>,
 }
 
 impl Default for TrainOptions {
@@ -67,6 +82,9 @@ impl Default for TrainOptions {
             focal_alpha: 0.25,
             focal_gamma: 2.0,
             cognitive_weight: 1.0,
+            mode_relax: 0.05,
+            overrun: 30,
+            cognitive_window: Some(0),
         }
     }
 }
@@ -99,10 +117,15 @@ pub fn train(opts: &TrainOptions, progress: &mut (dyn FnMut(TrainProgress) + Sen
     let load = LoadOptions { tasks: opts.tasks.clone(), image_size: opts.model.image_size };
     let dataset =
         data::load(&opts.dataset, &load, &mut |done, total| progress(TrainProgress::Loading { done, total }))?;
-    let (train_eps, val_eps) = split(&dataset, opts.val_fraction, opts.seed)?;
+    let (mut train_eps, mut val_eps) = split(&dataset, opts.val_fraction, opts.seed)?;
+    if let Some(n) = opts.cognitive_window {
+        for e in train_eps.iter_mut().chain(val_eps.iter_mut()) {
+            data::relabel_before_switches(e, n);
+        }
+    }
     let (state, delta) = data::fit_normalization(&train_eps, opts.model.chunk);
-    let train_refs = data::samples(&train_eps);
-    let val_refs = spread(data::samples(&val_eps), 512);
+    let train_refs = data::samples(&train_eps, opts.overrun);
+    let val_refs = spread(data::samples(&val_eps, opts.overrun), 512);
     progress(TrainProgress::Ready {
         train_episodes: train_eps.len(),
         val_episodes: val_eps.len(),
@@ -121,6 +144,7 @@ pub fn train(opts: &TrainOptions, progress: &mut (dyn FnMut(TrainProgress) + Sen
         focal_alpha: opts.focal_alpha,
         focal_gamma: opts.focal_gamma,
         cognitive_weight: opts.cognitive_weight,
+        mode_relax: opts.mode_relax,
         training: TrainingRecord {
             dataset: opts.dataset.display().to_string(),
             tasks,
@@ -132,6 +156,8 @@ pub fn train(opts: &TrainOptions, progress: &mut (dyn FnMut(TrainProgress) + Sen
             learning_rate: opts.learning_rate,
             seed: opts.seed,
             threads: opts.threads,
+            overrun: opts.overrun,
+            cognitive_window: opts.cognitive_window,
             seconds: 0.0,
             train_loss: Vec::new(),
             val_loss: Vec::new(),
@@ -166,8 +192,12 @@ fn fit(
     let mut best = f32::INFINITY;
     let (mut window, mut window_n) = (0f64, 0usize);
     for step in 1..=opts.steps {
-        let refs: Vec<SampleRef> =
-            (0..opts.batch_size).map(|_| train_refs[rng.below(train_refs.len() as u64) as usize]).collect();
+        let refs: Vec<SampleRef> = (0..opts.batch_size)
+            .map(|_| {
+                let r = train_refs[rng.below(train_refs.len() as u64) as usize];
+                SampleRef { memory_shift: rng.below(opts.overrun as u64 + 1) as usize, ..r }
+            })
+            .collect();
         let b = data::batch(train_eps, &refs, &opts.model, &config.state, &config.delta);
         let loss = batch_loss(&net, &b, config, &device);
         let value: f32 = loss.clone().into_scalar();
@@ -206,7 +236,7 @@ fn learning_rate(opts: &TrainOptions, step: usize) -> f64 {
     opts.learning_rate * (0.1 + 0.9 * 0.5 * (1.0 + (std::f64::consts::PI * x).cos()))
 }
 
-/// The loss of a batch: action loss + λ_t · focal loss.
+/// The loss of a batch: action loss (with the candidates' choice) + λ_t · focal loss.
 fn batch_loss(net: &PolicyNet, b: &Batch, c: &PolicyConfig, device: &Device) -> Tensor<1> {
     let m = &c.model;
     let s = m.image_size as usize;
@@ -215,9 +245,9 @@ fn batch_loss(net: &PolicyNet, b: &Batch, c: &PolicyConfig, device: &Device) -> 
     let subtasks = Tensor::<1, Int>::from_data(TensorData::new(b.subtasks.clone(), [b.size]), device);
     let targets = Tensor::<2>::from_data(TensorData::new(b.targets.clone(), [b.size, m.chunk * 29]), device);
     let labels = Tensor::<2>::from_data(TensorData::new(b.labels.clone(), [b.size, 1]), device);
-    let (pred, logit) = net.forward(images, states, subtasks);
-    let a = action_loss(pred, targets);
-    let f = focal_loss(logit, labels, c.focal_alpha, c.focal_gamma);
+    let out = net.forward(images, states, subtasks);
+    let a = action_loss(&out, targets, c.mode_relax);
+    let f = focal_loss(out.cognitive, labels, c.focal_alpha, c.focal_gamma);
     a + f.mul_scalar(c.cognitive_weight)
 }
 
@@ -290,7 +320,8 @@ mod tests {
 
     #[test]
     fn spread_keeps_at_most_max_evenly() {
-        let refs: Vec<SampleRef> = (0..10).map(|frame| SampleRef { episode: 0, frame }).collect();
+        let refs: Vec<SampleRef> =
+            (0..10).map(|frame| SampleRef { episode: 0, frame, overrun: false, memory_shift: 0 }).collect();
         assert_eq!(spread(refs.clone(), 20).len(), 10);
         let s = spread(refs, 5);
         assert_eq!(s.iter().map(|r| r.frame).collect::<Vec<_>>(), vec![0, 2, 4, 6, 8]);

@@ -1,13 +1,21 @@
 //! The network: a small convolutional encoder over the stacked head frames, a linear encoder
 //! over the (history of) states, an embedding of the sub-task index, a two-layer trunk, and
-//! two heads — the action chunk and the cognitive logit (the paper's cognitive auxiliary
-//! head, here one linear layer on the shared trunk).
+//! three heads — [`ModelConfig::modes`] candidate action chunks with a logit each, and the
+//! cognitive logit (the paper's cognitive auxiliary head, here one linear layer on the
+//! shared trunk).
+//!
+//! Several candidate chunks, because demonstrations branch: from the same initial view an
+//! operator scans left first in one episode and right in the next, and one regressed chunk
+//! would average the two into not turning at all. The paper's flow-matching decoder samples
+//! one branch; here each candidate is fitted only where it is the closest to what was done
+//! (winner-takes-all, "multiple choice learning"), the logits learn which one that is, and a
+//! deployment executes the likeliest.
 
 use burn::module::Module;
 use burn::nn::conv::{Conv2d, Conv2dConfig};
 use burn::nn::{Embedding, EmbeddingConfig, Linear, LinearConfig, PaddingConfig2d};
-use burn::tensor::activation::{log_sigmoid, relu};
-use burn::tensor::{Device, Int, Tensor};
+use burn::tensor::activation::{log_sigmoid, log_softmax, relu};
+use burn::tensor::{Device, Int, Tensor, TensorData};
 
 use asa_robot::action_space::ACTION_DIM;
 
@@ -28,7 +36,18 @@ pub struct PolicyNet {
     trunk1: Linear,
     trunk2: Linear,
     actions: Linear,
+    modes: Linear,
     cognitive: Linear,
+}
+
+/// What the network says for a batch.
+pub struct Output {
+    /// The candidate chunks, normalized deltas: `[B, M·K·29]`, candidate-major.
+    pub actions: Tensor<2>,
+    /// Each candidate's logit: `[B, M]`.
+    pub modes: Tensor<2>,
+    /// The cognitive logit: `[B, 1]`.
+    pub cognitive: Tensor<2>,
 }
 
 impl PolicyNet {
@@ -51,14 +70,15 @@ impl PolicyNet {
             subtask: EmbeddingConfig::new(c.max_subtasks, c.subtask_dim).init(device),
             trunk1: LinearConfig::new(joined, c.hidden_dim).init(device),
             trunk2: LinearConfig::new(c.hidden_dim, c.hidden_dim).init(device),
-            actions: LinearConfig::new(c.hidden_dim, c.chunk * ACTION_DIM).init(device),
+            actions: LinearConfig::new(c.hidden_dim, c.modes * c.chunk * ACTION_DIM).init(device),
+            modes: LinearConfig::new(c.hidden_dim, c.modes).init(device),
             cognitive: LinearConfig::new(c.hidden_dim, 1).init(device),
         }
     }
 
-    /// `images` `[B, 3F, S, S]`, `states` `[B, 29H]`, `subtasks` `[B]` → the normalized
-    /// chunk `[B, K·29]` and the cognitive logit `[B, 1]`.
-    pub fn forward(&self, images: Tensor<4>, states: Tensor<2>, subtasks: Tensor<1, Int>) -> (Tensor<2>, Tensor<2>) {
+    /// `images` `[B, 3F, S, S]`, `states` `[B, 29H]`, `subtasks` `[B]` → the candidates,
+    /// their logits and the cognitive logit.
+    pub fn forward(&self, images: Tensor<4>, states: Tensor<2>, subtasks: Tensor<1, Int>) -> Output {
         let x = relu(self.conv1.forward(images));
         let x = relu(self.conv2.forward(x));
         let x = relu(self.conv3.forward(x));
@@ -70,26 +90,51 @@ impl PolicyNet {
         let e = e.reshape([n, width]);
         let h = relu(self.trunk1.forward(Tensor::cat(vec![x, p, e], 1)));
         let h = relu(self.trunk2.forward(h));
-        (self.actions.forward(h.clone()), self.cognitive.forward(h))
+        Output {
+            actions: self.actions.forward(h.clone()),
+            modes: self.modes.forward(h.clone()),
+            cognitive: self.cognitive.forward(h),
+        }
     }
 }
 
-/// The paper's action loss: the squared error of each of the five action components
+/// The paper's action loss — the squared error of each of the five action components
 /// (viewpoint position, viewpoint rotation, hand positions, hand rotations, grippers)
-/// averaged within the component, summed over the components with weight 1 each. `pred` and
-/// `target` are `[B, K·29]`.
-pub fn action_loss(pred: Tensor<2>, target: Tensor<2>) -> Tensor<1> {
-    let [b, kd] = pred.dims();
-    let k = kd / ACTION_DIM;
-    let sq = (pred - target).powi_scalar(2).reshape([b, k, ACTION_DIM]);
-    let parts = COMPONENTS.iter().flat_map(|ranges| {
+/// averaged within the component, summed over the components with weight 1 each — taken
+/// per candidate against `target` `[B, K·29]`, plus the candidates' cross-entropy. The
+/// candidate closest to the target gets weight `1 − ε`, the others share `ε` (so none is
+/// left untrained); the logits learn which was closest. With one candidate it is the plain
+/// per-component loss.
+pub fn action_loss(out: &Output, target: Tensor<2>, relax: f32) -> Tensor<1> {
+    let [b, mkd] = out.actions.dims();
+    let m = out.modes.dims()[1];
+    let k = mkd / (m * ACTION_DIM);
+    let device = out.actions.device();
+    let w = Tensor::<1>::from_data(TensorData::new(component_weights(k), [ACTION_DIM]), &device)
+        .reshape([1, 1, 1, ACTION_DIM])
+        .expand([b, m, k, ACTION_DIM]);
+    let target = target.reshape([b, 1, k, ACTION_DIM]).expand([b, m, k, ACTION_DIM]);
+    let per = ((out.actions.clone().reshape([b, m, k, ACTION_DIM]) - target).powi_scalar(2) * w)
+        .sum_dims(&[2, 3])
+        .reshape([b, m]);
+    let fixed = per.clone().detach();
+    let closest = fixed.clone().lower_equal(fixed.min_dim(1).expand([b, m])).float();
+    let weight = closest.clone().mul_scalar(1.0 - relax).add_scalar(relax / m as f32);
+    let regression = (per * weight).sum().reshape([1]).div_scalar(b as f32);
+    let choice = (closest * log_softmax(out.modes.clone(), 1)).sum().neg().reshape([1]).div_scalar(b as f32);
+    regression + choice
+}
+
+/// Each dimension's weight in a chunk of `k` actions: 1 over the elements of its component.
+fn component_weights(k: usize) -> Vec<f32> {
+    let mut w = vec![0f32; ACTION_DIM];
+    for ranges in COMPONENTS {
         let dims: usize = ranges.iter().map(|(a, z)| z - a).sum();
-        ranges.iter().map(move |&(a, z)| (a, z, (b * k * dims) as f32))
-    });
-    parts
-        .map(|(a, z, n)| sq.clone().slice([0..b, 0..k, a..z]).sum().reshape([1]).div_scalar(n))
-        .reduce(|x, y| x + y)
-        .unwrap_or_else(|| sq.mean().reshape([1]))
+        for &(a, z) in ranges {
+            w[a..z].fill(1.0 / (k * dims) as f32);
+        }
+    }
+    w
 }
 
 /// The five action components' dimensions in the 29-D layout (`ACTION_NAMES`).
@@ -110,4 +155,43 @@ pub fn focal_loss(logits: Tensor<2>, labels: Tensor<2>, alpha: f32, gamma: f32) 
     let alpha_t = y.mul_scalar(alpha) + not_y.mul_scalar(1.0 - alpha);
     let focus = pt.neg().add_scalar(1.0).powf_scalar(gamma);
     (alpha_t * focus * log_pt).neg().mean().reshape([1])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn output(actions: Vec<f32>, modes: Vec<f32>, m: usize) -> Output {
+        let d = Device::flex();
+        let b = modes.len() / m;
+        let n = actions.len() / b;
+        Output {
+            actions: Tensor::<2>::from_data(TensorData::new(actions, [b, n]), &d),
+            modes: Tensor::<2>::from_data(TensorData::new(modes, [b, m]), &d),
+            cognitive: Tensor::<2>::zeros([b, 1], &d),
+        }
+    }
+
+    /// One candidate: each component's mean squared error, summed. Two: the closest
+    /// candidate's error weighs 1 − ε, the other's ε/2 each, plus the choice's cross-entropy.
+    #[test]
+    fn the_action_loss_weighs_components_alike_and_fits_the_closest_candidate() {
+        let d = Device::flex();
+        let target = |v: Vec<f32>| Tensor::<2>::from_data(TensorData::new(v, [1, ACTION_DIM]), &d);
+        // An error of 1 in viewpoint.x only: that component (3 dims) has mean 1/3.
+        let mut a = vec![0f32; ACTION_DIM];
+        a[0] = 1.0;
+        let l: f32 = action_loss(&output(a.clone(), vec![0.0], 1), target(vec![0.0; ACTION_DIM]), 0.05).into_scalar();
+        assert!((l - 1.0 / 3.0).abs() < 1e-6, "{l}");
+        // Grippers (2 dims) off by 1 each: mean 1.
+        let mut g = vec![0f32; ACTION_DIM];
+        g[27] = 1.0;
+        g[28] = 1.0;
+        let l: f32 = action_loss(&output(g.clone(), vec![0.0], 1), target(vec![0.0; ACTION_DIM]), 0.05).into_scalar();
+        assert!((l - 1.0).abs() < 1e-6, "{l}");
+        // Two candidates, the second exact, equal logits: ε/2 · 1 + ln 2.
+        let both: Vec<f32> = g.iter().chain(&vec![0f32; ACTION_DIM]).copied().collect();
+        let l: f32 = action_loss(&output(both, vec![0.0, 0.0], 2), target(vec![0.0; ACTION_DIM]), 0.1).into_scalar();
+        assert!((l - (0.05 + std::f32::consts::LN_2)).abs() < 1e-5, "{l}");
+    }
 }

@@ -2,8 +2,8 @@
 //! (`--policy model:DIR`). Each plan builds the network's inputs from the plan request the
 //! way training built them from the dataset — head frames decoded at the dataset's size and
 //! area-downsampled, the histories padded with their oldest entry — runs the network on one
-//! thread and turns its output back into a chunk of 29-D actions (predicted deltas plus the
-//! current state) and a cognitive score (the sigmoid of its logit).
+//! thread and turns its output back into a chunk of 29-D actions (the likeliest candidate's
+//! predicted deltas plus the current state) and a cognitive score (the sigmoid of its logit).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -92,17 +92,46 @@ impl ModelPolicy {
         }
         let sub = subtask.min(m.max_subtasks - 1) as i64;
         let d = &self.device;
-        let (pred, logit) = self.pool.install(|| {
+        let out = self.pool.install(|| {
             let images = Tensor::<4>::from_data(TensorData::new(images, [1, 3 * m.frames(), s, s]), d);
             let states = Tensor::<2>::from_data(TensorData::new(flat, [1, m.states() * ACTION_DIM]), d);
             let subtasks = Tensor::<1, Int>::from_data(TensorData::new(vec![sub], [1]), d);
             self.net.forward(images, states, subtasks)
         });
-        let mut out: Vec<f32> = pred.into_data().try_to_vec::<f32>().map_err(|e| format!("actions: {e:?}"))?;
-        let logit: f32 = logit.into_scalar();
-        self.config.delta.invert(&mut out);
+        let all: Vec<f32> = out.actions.into_data().try_to_vec::<f32>().map_err(|e| format!("actions: {e:?}"))?;
+        let logits: Vec<f32> = out.modes.into_data().try_to_vec::<f32>().map_err(|e| format!("modes: {e:?}"))?;
+        let logit: f32 = out.cognitive.into_scalar();
+        // The likeliest candidate (the first of equals; a NaN logit is never the likeliest).
+        let best =
+            logits.iter().enumerate().fold(0, |b, (i, &x)| if x > logits[b] || logits[b].is_nan() { i } else { b });
+        let width = m.chunk * ACTION_DIM;
+        let mut chunk = all.get(best * width..(best + 1) * width).ok_or("the network gave too few actions")?.to_vec();
+        self.config.delta.invert(&mut chunk);
+        if tracing::enabled!(tracing::Level::DEBUG) {
+            let yaw = |a: &[f32]| a[4].atan2(a[3]);
+            let end: Vec<f32> = chunk[width - ACTION_DIM..].iter().zip(&current).map(|(d, c)| d + c).collect();
+            tracing::debug!(
+                subtask,
+                logits = ?logits,
+                best,
+                score = 1.0 / (1.0 + (-logit).exp()),
+                yaw_now = yaw(&current),
+                pitch_now = (-current[5]).atan2(current[3].hypot(current[4])),
+                pitch_end = (-end[5]).atan2(end[3].hypot(end[4])),
+                yaw_end = yaw(&end),
+                yaw_path = ?[0usize, 3, 6, 9].map(|k| {
+                    let d = &chunk[k * ACTION_DIM..(k + 1) * ACTION_DIM];
+                    (d[4] + current[4]).atan2(d[3] + current[3])
+                }),
+                right_now = ?&current[18..21],
+                right_end = ?&end[18..21],
+                left_end = ?&end[9..12],
+                grips_end = ?&end[27..29],
+                "plan"
+            );
+        }
         let mut actions = Vec::with_capacity(m.chunk);
-        for (k, c) in out.chunks_exact(ACTION_DIM).enumerate() {
+        for (k, c) in chunk.chunks_exact(ACTION_DIM).enumerate() {
             let a: [f32; ACTION_DIM] = std::array::from_fn(|i| c[i] + current[i]);
             if let Some(i) = a.iter().position(|x| !x.is_finite()) {
                 return Err(format!("actions[{k}][{i}] is {}", a[i]));

@@ -111,6 +111,11 @@ pub struct DeployStatus {
     /// Steps since the executing chunk's observation.
     pub chunk_age_steps: Option<u64>,
     pub last_infer_ms: Option<f64>,
+    /// Over the plans that reported an inference time: how many, their mean and the
+    /// slowest (ms) — what a benchmark of the policy's speed quotes.
+    pub infer_reports: u64,
+    pub mean_infer_ms: Option<f64>,
+    pub worst_infer_ms: Option<f64>,
     /// The policy connection's counters (late replies discarded, reconnects).
     pub policy: PolicyCounters,
     /// Every sub-task has been switched past: the policy says the task is done.
@@ -301,6 +306,9 @@ impl<'k> Deployment<'k> {
                 held_steps: 0,
                 chunk_age_steps: None,
                 last_infer_ms: None,
+                infer_reports: 0,
+                mean_infer_ms: None,
+                worst_infer_ms: None,
                 policy: PolicyCounters::default(),
                 finished: false,
                 fault: None,
@@ -397,6 +405,13 @@ impl<'k> Deployment<'k> {
         };
         self.status.plans += 1;
         self.status.last_infer_ms = plan.infer_ms;
+        if let Some(ms) = plan.infer_ms.filter(|ms| ms.is_finite()) {
+            let s = &mut self.status;
+            s.infer_reports += 1;
+            let mean = s.mean_infer_ms.unwrap_or(0.0);
+            s.mean_infer_ms = Some(mean + (ms - mean) / s.infer_reports as f64);
+            s.worst_infer_ms = Some(s.worst_infer_ms.map_or(ms, |w| w.max(ms)));
+        }
         self.status.cognitive = plan.cognitive;
         let cognitive = plan.cognitive;
         if let Err(e) = self.queue.push(plan.actions, observed_at, now) {

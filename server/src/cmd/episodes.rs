@@ -76,7 +76,7 @@ pub fn run(c: EpisodesCommand) -> anyhow::Result<ExitCode> {
             let catalog = asa_robot::tasks::TaskCatalog::builtin()?;
             let task = catalog.task(&meta.task)?;
             anyhow::ensure!(hz.is_finite() && hz > 0.0, "--grid must be a positive rate, not {hz}");
-            let opts = asa_recorder::frames::FrameOptions { fps: hz, label_frames: (3.0 * hz).round() as usize };
+            let opts = asa_recorder::frames::FrameOptions::at_rate(hz);
             let frames =
                 asa_recorder::human::operator_training_frames(&file, &task.subtasks, &opts, Default::default())
                     .with_context(|| format!("reading {}", file.display()))?;

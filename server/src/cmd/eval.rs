@@ -66,6 +66,12 @@ pub struct EvalArgs {
     /// how much the robot kept scanning meanwhile.
     #[arg(long, value_name = "disappear|relocate")]
     pub perturb: Option<asa_sim::eval::Perturbation>,
+    /// The head/chassis decomposition's threshold (rad): a viewpoint yawed further than this
+    /// from the chassis turns the chassis, nearer turns the head. The default is the
+    /// paper's; the scripted experts turn the head up to its 1.3 rad limit with the chassis
+    /// still, so a policy learnt from their episodes does as they did with 1.3.
+    #[arg(long, value_name = "RAD", default_value_t = asa_robot::control::head::HeadDecompositionParams::default().yaw_threshold)]
+    pub chassis_turn_above: f64,
     #[arg(long)]
     pub json: bool,
 }
@@ -105,7 +111,13 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<ExitCode> {
         args.perturb.is_none() || policy.is_some(),
         "--perturb needs a policy (--policy ws://…): the scripted expert does not look for a target it has found"
     );
-    let popts = PolicyEvalOptions { perturb: args.perturb, ..Default::default() };
+    anyhow::ensure!(
+        args.chassis_turn_above.is_finite() && args.chassis_turn_above > 0.0,
+        "--chassis-turn-above must be a positive angle in radians, not {}",
+        args.chassis_turn_above
+    );
+    let mut popts = PolicyEvalOptions { perturb: args.perturb, ..Default::default() };
+    popts.deploy.executor.decomposition.yaw_threshold = args.chassis_turn_above;
     let mut reports = Vec::new();
     for task in &tasks {
         let opts = EvalOptions {

@@ -45,6 +45,19 @@ pub struct TrainArgs {
     /// Worker threads for training.
     #[arg(long, default_value_t = 2)]
     pub threads: usize,
+    /// Candidate action chunks the network proposes (1: plain regression); a deployment
+    /// executes the likeliest.
+    #[arg(long, default_value_t = 3)]
+    pub modes: usize,
+    /// Frames at the start of each sub-task also learnt under the previous instruction,
+    /// labelled done (what a deployment sees while its switch waits for confident replies).
+    #[arg(long, default_value_t = 30)]
+    pub overrun: usize,
+    /// Frames before each sub-task switch labelled done, in place of the dataset's labels
+    /// (`dataset` keeps those); the last sub-task keeps its own. 0: "done" is learnt from the
+    /// frames after a switch alone, as a twin's predicates mark the instant a goal is reached.
+    #[arg(long, default_value = "0", value_parser = parse_window)]
+    pub cognitive_window: Window,
     /// Print the training record as JSON at the end.
     #[arg(long)]
     pub json: bool,
@@ -54,18 +67,36 @@ fn parse_memory(s: &str) -> Result<Memory, String> {
     s.parse()
 }
 
+/// `--cognitive-window`: `dataset` or a frame count.
+#[derive(Debug, Clone, Copy)]
+pub struct Window(Option<usize>);
+
+fn parse_window(s: &str) -> Result<Window, String> {
+    if s == "dataset" {
+        return Ok(Window(None));
+    }
+    s.parse().map(|n| Window(Some(n))).map_err(|_| format!("{s:?} is neither `dataset` nor a frame count"))
+}
+
 pub fn run(args: &TrainArgs) -> anyhow::Result<ExitCode> {
     let opts = TrainOptions {
         dataset: args.dataset.clone(),
         out: args.out.clone(),
         tasks: (args.task != "all").then(|| vec![args.task.clone()]),
-        model: ModelConfig { memory: args.memory, image_size: args.image_size, ..Default::default() },
+        model: ModelConfig {
+            memory: args.memory,
+            image_size: args.image_size,
+            modes: args.modes,
+            ..Default::default()
+        },
         steps: args.steps,
         batch_size: args.batch_size,
         learning_rate: args.lr,
         seed: args.seed,
         eval_every: args.eval_every,
         threads: args.threads,
+        overrun: args.overrun,
+        cognitive_window: args.cognitive_window.0,
         ..Default::default()
     };
     let bar = indicatif::ProgressBar::new(0);
