@@ -66,6 +66,30 @@ impl std::str::FromStr for Memory {
     }
 }
 
+/// What the network's chunk holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ActionTargets {
+    /// The actions themselves (poses in B). A small error stays small: the next plan aims
+    /// at the same place again. The default.
+    #[default]
+    Absolute,
+    /// Each action minus the current state. A bias in the predicted motion is added at
+    /// every plan, so a hand drifts (measured: 15 cm past the croissant in 10 plans).
+    Delta,
+}
+
+impl std::str::FromStr for ActionTargets {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "absolute" => Ok(Self::Absolute),
+            "delta" => Ok(Self::Delta),
+            _ => Err(format!("unknown action targets {s:?} (absolute, delta)")),
+        }
+    }
+}
+
 /// The network's shape. Defaults: the paper's inputs scaled down to what trains on two CPU
 /// cores in minutes.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -82,6 +106,8 @@ pub struct ModelConfig {
     pub history_stride: usize,
     /// Actions per chunk (default 30).
     pub chunk: usize,
+    /// What the chunk holds (default: absolute actions).
+    pub targets: ActionTargets,
     /// Candidate chunks the network proposes (default 3; see `net`): enough for a
     /// demonstration that branches two ways, with one to spare.
     pub modes: usize,
@@ -103,6 +129,7 @@ impl Default for ModelConfig {
             history: 5,
             history_stride: 30,
             chunk: 30,
+            targets: ActionTargets::Absolute,
             modes: 3,
             max_subtasks: 8,
             subtask_dim: 16,
@@ -228,8 +255,8 @@ pub struct PolicyConfig {
     pub fps: u32,
     /// The 29-D state's normalization.
     pub state: Normalization,
-    /// The normalization of an action minus the current state (what the network predicts).
-    pub delta: Normalization,
+    /// The normalization of what the network predicts ([`ModelConfig::targets`]).
+    pub target: Normalization,
     /// The focal loss's balance and focus (α, γ) and the weight of the cognitive loss.
     pub focal_alpha: f32,
     pub focal_gamma: f32,
@@ -254,7 +281,7 @@ impl PolicyConfig {
             )));
         }
         c.model.check()?;
-        if c.state.mean.len() != ACTION_DIM || c.delta.mean.len() != ACTION_DIM {
+        if c.state.mean.len() != ACTION_DIM || c.target.mean.len() != ACTION_DIM {
             return Err(TrainError::Config(format!("{}: normalization is not {ACTION_DIM}-D", path.display())));
         }
         Ok(c)

@@ -13,7 +13,7 @@ use asa_export::video::resize_area;
 use asa_robot::action_space::ACTION_DIM;
 
 use crate::TrainError;
-use crate::config::{ModelConfig, Normalization};
+use crate::config::{ActionTargets, ModelConfig, Normalization};
 
 /// One episode as the trainer holds it.
 #[derive(Debug, Clone)]
@@ -238,22 +238,30 @@ pub fn history(frame: usize, start: usize, count: usize, stride: usize) -> Vec<u
     v
 }
 
-/// Normalizations fitted on training episodes: the state, and an action minus the state it
-/// was taken from (over every action of every chunk).
-pub fn fit_normalization(episodes: &[Episode], chunk: usize) -> (Normalization, Normalization) {
+/// Normalizations fitted on training episodes: the state, and what the network predicts —
+/// an action, or an action minus the state it was taken from (over every action of every
+/// chunk).
+pub fn fit_normalization(episodes: &[Episode], model: &ModelConfig) -> (Normalization, Normalization) {
     let state =
         Normalization::fit(episodes.iter().flat_map(|e| e.states.iter().map(|s| s.as_slice())), ACTION_DIM, 1e-3);
-    let mut deltas: Vec<[f32; ACTION_DIM]> = Vec::new();
+    let mut targets: Vec<[f32; ACTION_DIM]> = Vec::new();
     for e in episodes {
         for t in 0..e.len() {
-            for k in 0..chunk {
-                let a = &e.actions[(t + k).min(e.len() - 1)];
-                deltas.push(std::array::from_fn(|i| a[i] - e.states[t][i]));
+            for k in 0..model.chunk {
+                targets.push(target(e, t, (t + k).min(e.len() - 1), model.targets));
             }
         }
     }
-    let delta = Normalization::fit(deltas.iter().map(|d| d.as_slice()), ACTION_DIM, 1e-3);
-    (state, delta)
+    let target = Normalization::fit(targets.iter().map(|d| d.as_slice()), ACTION_DIM, 1e-3);
+    (state, target)
+}
+
+/// What the network learns to predict for action `a` of a sample at frame `now`.
+fn target(e: &Episode, now: usize, a: usize, kind: ActionTargets) -> [f32; ACTION_DIM] {
+    match kind {
+        ActionTargets::Absolute => e.actions[a],
+        ActionTargets::Delta => std::array::from_fn(|i| e.actions[a][i] - e.states[now][i]),
+    }
 }
 
 /// A batch in the network's layout, as flat row-major buffers.
@@ -266,7 +274,7 @@ pub struct Batch {
     pub states: Vec<f32>,
     /// `[size]`.
     pub subtasks: Vec<i64>,
-    /// `[size, chunk * 29]`: actions minus the current state, normalized.
+    /// `[size, chunk * 29]`: the chunk's targets ([`ModelConfig::targets`]), normalized.
     pub targets: Vec<f32>,
     /// `[size, 1]`: the cognitive label at the sample's frame.
     pub labels: Vec<f32>,
@@ -278,7 +286,7 @@ pub fn batch(
     refs: &[SampleRef],
     model: &ModelConfig,
     state_norm: &Normalization,
-    delta_norm: &Normalization,
+    target_norm: &Normalization,
 ) -> Batch {
     let s = model.image_size as usize;
     let px = s * s;
@@ -296,11 +304,9 @@ pub fn batch(
             b.states.extend_from_slice(&x);
         }
         b.subtasks.push(subtask.min(model.max_subtasks - 1) as i64);
-        let now = e.states[r.frame];
         for k in 0..model.chunk {
-            let a = &e.actions[(r.frame + k).min(e.len() - 1)];
-            let mut d: [f32; ACTION_DIM] = std::array::from_fn(|i| a[i] - now[i]);
-            delta_norm.apply(&mut d);
+            let mut d = target(e, r.frame, (r.frame + k).min(e.len() - 1), model.targets);
+            target_norm.apply(&mut d);
             b.targets.extend_from_slice(&d);
         }
         b.labels.push(label);
@@ -349,7 +355,14 @@ mod tests {
     #[test]
     fn a_batch_has_the_network_layout_and_chunks_stop_at_the_episode_end() {
         let eps = vec![episode(10, 16)];
-        let model = ModelConfig { image_size: 16, history: 2, history_stride: 3, chunk: 4, ..Default::default() };
+        let model = ModelConfig {
+            image_size: 16,
+            history: 2,
+            history_stride: 3,
+            chunk: 4,
+            targets: ActionTargets::Delta,
+            ..Default::default()
+        };
         let id = Normalization::identity(ACTION_DIM);
         let b = batch(&eps, &[SampleRef { episode: 0, frame: 8, overrun: false, memory_shift: 0 }], &model, &id, &id);
         assert_eq!(b.images.len(), 3 * 3 * 16 * 16);
@@ -394,7 +407,7 @@ mod tests {
         let r = [at(7, true, 0), at(7, false, 0), at(9, false, 2)];
         let b = batch(std::slice::from_ref(&e), &r, &model, &id, &id);
         assert_eq!(b.subtasks, vec![0, 1, 1]);
-        assert_eq!(b.labels, vec![1.0, 0.0, 0.0]);
+        assert_eq!(b.labels, vec![1.0, 0.0, 1.0], "the episode's own label for frame 9");
         // Memory: frames 3, 6 then 7 from sub-task 0's start; 6, 6, 7 from sub-task 1's;
         // 8, 8, 9 when it starts 2 frames late.
         let firsts = |k: usize| (0..3).map(|j| b.states[(k * 3 + j) * ACTION_DIM]).collect::<Vec<_>>();

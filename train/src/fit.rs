@@ -123,7 +123,7 @@ pub fn train(opts: &TrainOptions, progress: &mut (dyn FnMut(TrainProgress) + Sen
             data::relabel_before_switches(e, n);
         }
     }
-    let (state, delta) = data::fit_normalization(&train_eps, opts.model.chunk);
+    let (state, target) = data::fit_normalization(&train_eps, &opts.model);
     let train_refs = data::samples(&train_eps, opts.overrun);
     let val_refs = spread(data::samples(&val_eps, opts.overrun), 512);
     progress(TrainProgress::Ready {
@@ -140,7 +140,7 @@ pub fn train(opts: &TrainOptions, progress: &mut (dyn FnMut(TrainProgress) + Sen
         source_image_size: dataset.source_image_size,
         fps: dataset.fps,
         state,
-        delta,
+        target,
         focal_alpha: opts.focal_alpha,
         focal_gamma: opts.focal_gamma,
         cognitive_weight: opts.cognitive_weight,
@@ -198,7 +198,7 @@ fn fit(
                 SampleRef { memory_shift: rng.below(opts.overrun as u64 + 1) as usize, ..r }
             })
             .collect();
-        let b = data::batch(train_eps, &refs, &opts.model, &config.state, &config.delta);
+        let b = data::batch(train_eps, &refs, &opts.model, &config.state, &config.target);
         let loss = batch_loss(&net, &b, config, &device);
         let value: f32 = loss.clone().into_scalar();
         if !value.is_finite() {
@@ -255,7 +255,7 @@ fn batch_loss(net: &PolicyNet, b: &Batch, c: &PolicyConfig, device: &Device) -> 
 fn validate(net: &PolicyNet, eps: &[Episode], refs: &[SampleRef], c: &PolicyConfig, device: &Device) -> f32 {
     let (mut sum, mut n) = (0f64, 0usize);
     for chunk in refs.chunks(64) {
-        let b = data::batch(eps, chunk, &c.model, &c.state, &c.delta);
+        let b = data::batch(eps, chunk, &c.model, &c.state, &c.target);
         let loss = batch_loss(net, &b, c, device);
         let v: f32 = loss.into_scalar();
         sum += f64::from(v) * chunk.len() as f64;

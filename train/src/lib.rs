@@ -9,8 +9,8 @@
 //! - inputs: the current head frame and five history frames one second apart (64×64 here),
 //!   the 29-D proprioceptive states in the base frame at the same instants, and the
 //!   sub-task instruction as an embedding of its index ([`config`], [`data`]);
-//! - outputs: a chunk of 30 29-D actions (regressed, as deltas from the current state) and a
-//!   cognitive score ([`net`]);
+//! - outputs: candidate chunks of 30 29-D actions (regressed, winner-takes-all; absolute
+//!   poses in B by default) with a logit each, and a cognitive score ([`net`]);
 //! - losses: the paper's per-component squared error on the actions plus its focal loss on
 //!   the cognitive label ([`fit`]);
 //! - `--memory none|visual|proprio|dual`: the paper's memory ablation ([`config::Memory`]).
@@ -26,7 +26,7 @@ pub mod policy;
 
 use std::path::{Path, PathBuf};
 
-pub use config::{Memory, ModelConfig, PolicyConfig};
+pub use config::{ActionTargets, Memory, ModelConfig, PolicyConfig};
 pub use fit::{TrainOptions, TrainProgress, TrainReport, train};
 pub use policy::ModelPolicy;
 

@@ -1,8 +1,12 @@
 //! The network: a small convolutional encoder over the stacked head frames, a linear encoder
 //! over the (history of) states, an embedding of the sub-task index, a two-layer trunk, and
 //! three heads — [`ModelConfig::modes`] candidate action chunks with a logit each, and the
-//! cognitive logit (the paper's cognitive auxiliary head, here one linear layer on the
-//! shared trunk).
+//! cognitive logit (the paper's cognitive auxiliary head, here a two-layer MLP).
+//!
+//! The cognitive head reads the image features and the instruction, not the states: whether
+//! a sub-task's goal is reached (the croissant in view) is in what the camera sees. Fed the
+//! states as well, it learnt the head angle at which the croissant usually turns up, and
+//! declared it found 1.2 rad to the left with the croissant on the right.
 //!
 //! Several candidate chunks, because demonstrations branch: from the same initial view an
 //! operator scans left first in one episode and right in the next, and one regressed chunk
@@ -37,6 +41,7 @@ pub struct PolicyNet {
     trunk2: Linear,
     actions: Linear,
     modes: Linear,
+    cognitive1: Linear,
     cognitive: Linear,
 }
 
@@ -72,7 +77,8 @@ impl PolicyNet {
             trunk2: LinearConfig::new(c.hidden_dim, c.hidden_dim).init(device),
             actions: LinearConfig::new(c.hidden_dim, c.modes * c.chunk * ACTION_DIM).init(device),
             modes: LinearConfig::new(c.hidden_dim, c.modes).init(device),
-            cognitive: LinearConfig::new(c.hidden_dim, 1).init(device),
+            cognitive1: LinearConfig::new(c.feature_dim + c.subtask_dim, c.hidden_dim / 2).init(device),
+            cognitive: LinearConfig::new(c.hidden_dim / 2, 1).init(device),
         }
     }
 
@@ -88,12 +94,13 @@ impl PolicyNet {
         let e = self.subtask.forward(subtasks.reshape([n, 1]));
         let width = e.dims()[2];
         let e = e.reshape([n, width]);
+        let c = relu(self.cognitive1.forward(Tensor::cat(vec![x.clone(), e.clone()], 1)));
         let h = relu(self.trunk1.forward(Tensor::cat(vec![x, p, e], 1)));
         let h = relu(self.trunk2.forward(h));
         Output {
             actions: self.actions.forward(h.clone()),
-            modes: self.modes.forward(h.clone()),
-            cognitive: self.cognitive.forward(h),
+            modes: self.modes.forward(h),
+            cognitive: self.cognitive.forward(c),
         }
     }
 }

@@ -2,8 +2,9 @@
 //! (`--policy model:DIR`). Each plan builds the network's inputs from the plan request the
 //! way training built them from the dataset — head frames decoded at the dataset's size and
 //! area-downsampled, the histories padded with their oldest entry — runs the network on one
-//! thread and turns its output back into a chunk of 29-D actions (the likeliest candidate's
-//! predicted deltas plus the current state) and a cognitive score (the sigmoid of its logit).
+//! thread and turns its output back into a chunk of 29-D actions (the likeliest candidate's,
+//! plus the current state where it predicts deltas) and a cognitive score (the sigmoid of its
+//! logit).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -16,7 +17,7 @@ use burn::store::{ModuleSnapshot, SafetensorsStore};
 use burn::tensor::{Device, Int, Tensor, TensorData};
 
 use crate::TrainError;
-use crate::config::{PolicyConfig, WEIGHTS_FILE};
+use crate::config::{ActionTargets, PolicyConfig, WEIGHTS_FILE};
 use crate::data::push_image;
 use crate::net::PolicyNet;
 
@@ -106,10 +107,24 @@ impl ModelPolicy {
             logits.iter().enumerate().fold(0, |b, (i, &x)| if x > logits[b] || logits[b].is_nan() { i } else { b });
         let width = m.chunk * ACTION_DIM;
         let mut chunk = all.get(best * width..(best + 1) * width).ok_or("the network gave too few actions")?.to_vec();
-        self.config.delta.invert(&mut chunk);
+        self.config.target.invert(&mut chunk);
+        let mut actions = Vec::with_capacity(m.chunk);
+        for (k, c) in chunk.chunks_exact(ACTION_DIM).enumerate() {
+            let a: [f32; ACTION_DIM] = match m.targets {
+                ActionTargets::Absolute => std::array::from_fn(|i| c[i]),
+                ActionTargets::Delta => std::array::from_fn(|i| c[i] + current[i]),
+            };
+            if let Some(i) = a.iter().position(|x| !x.is_finite()) {
+                return Err(format!("actions[{k}][{i}] is {}", a[i]));
+            }
+            actions.push(a);
+        }
+        if !logit.is_finite() {
+            return Err(format!("the cognitive logit is {logit}"));
+        }
         if tracing::enabled!(tracing::Level::DEBUG) {
             let yaw = |a: &[f32]| a[4].atan2(a[3]);
-            let end: Vec<f32> = chunk[width - ACTION_DIM..].iter().zip(&current).map(|(d, c)| d + c).collect();
+            let end = actions[actions.len() - 1];
             tracing::debug!(
                 subtask,
                 logits = ?logits,
@@ -119,27 +134,13 @@ impl ModelPolicy {
                 pitch_now = (-current[5]).atan2(current[3].hypot(current[4])),
                 pitch_end = (-end[5]).atan2(end[3].hypot(end[4])),
                 yaw_end = yaw(&end),
-                yaw_path = ?[0usize, 3, 6, 9].map(|k| {
-                    let d = &chunk[k * ACTION_DIM..(k + 1) * ACTION_DIM];
-                    (d[4] + current[4]).atan2(d[3] + current[3])
-                }),
+                yaw_path = ?[0usize, 3, 6, 9].map(|k| yaw(&actions[k.min(actions.len() - 1)])),
                 right_now = ?&current[18..21],
                 right_end = ?&end[18..21],
                 left_end = ?&end[9..12],
                 grips_end = ?&end[27..29],
                 "plan"
             );
-        }
-        let mut actions = Vec::with_capacity(m.chunk);
-        for (k, c) in chunk.chunks_exact(ACTION_DIM).enumerate() {
-            let a: [f32; ACTION_DIM] = std::array::from_fn(|i| c[i] + current[i]);
-            if let Some(i) = a.iter().position(|x| !x.is_finite()) {
-                return Err(format!("actions[{k}][{i}] is {}", a[i]));
-            }
-            actions.push(a);
-        }
-        if !logit.is_finite() {
-            return Err(format!("the cognitive logit is {logit}"));
         }
         Ok((actions, 1.0 / (1.0 + (-logit).exp())))
     }

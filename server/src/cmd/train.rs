@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Context;
-use asa_train::{Memory, ModelConfig, TrainOptions, TrainProgress};
+use asa_train::{ActionTargets, Memory, ModelConfig, TrainOptions, TrainProgress};
 
 /// Options of `asa train`.
 #[derive(Debug, clap::Args)]
@@ -49,6 +49,10 @@ pub struct TrainArgs {
     /// executes the likeliest.
     #[arg(long, default_value_t = 3)]
     pub modes: usize,
+    /// What the chunk holds: `absolute` actions (poses in B) or `delta`s from the current
+    /// state.
+    #[arg(long, default_value = "absolute", value_parser = parse_targets)]
+    pub targets: ActionTargets,
     /// Frames at the start of each sub-task also learnt under the previous instruction,
     /// labelled done (what a deployment sees while its switch waits for confident replies).
     #[arg(long, default_value_t = 30)]
@@ -61,6 +65,10 @@ pub struct TrainArgs {
     /// Print the training record as JSON at the end.
     #[arg(long)]
     pub json: bool,
+}
+
+fn parse_targets(s: &str) -> Result<ActionTargets, String> {
+    s.parse()
 }
 
 fn parse_memory(s: &str) -> Result<Memory, String> {
@@ -87,6 +95,7 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<ExitCode> {
             memory: args.memory,
             image_size: args.image_size,
             modes: args.modes,
+            targets: args.targets,
             ..Default::default()
         },
         steps: args.steps,
