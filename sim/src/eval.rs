@@ -569,6 +569,7 @@ mod table_tests {
             success_rate: f.success_rate,
             search_time_s: f.search_time_s,
             per_config: Default::default(),
+            inference: None,
             episodes,
         }
     }

@@ -72,6 +72,12 @@ pub struct EvalArgs {
     /// still, so a policy learnt from their episodes does as they did with 1.3.
     #[arg(long, value_name = "RAD", default_value_t = asa_robot::control::head::HeadDecompositionParams::default().yaw_threshold)]
     pub chassis_turn_above: f64,
+    /// Head-camera frames per simulated second for a policy (0.1 to 60). At 3 a plan every
+    /// 10 steps mostly sees a fresh frame but, with physics in whole steps, now and then the
+    /// one before (a third of a second old); a policy trained on 30 fps episodes is
+    /// evaluated at 10 or more.
+    #[arg(long, default_value_t = PolicyEvalOptions::default().camera_fps)]
+    pub camera_fps: f64,
     #[arg(long)]
     pub json: bool,
 }
@@ -116,7 +122,12 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<ExitCode> {
         "--chassis-turn-above must be a positive angle in radians, not {}",
         args.chassis_turn_above
     );
-    let mut popts = PolicyEvalOptions { perturb: args.perturb, ..Default::default() };
+    anyhow::ensure!(
+        (0.1..=60.0).contains(&args.camera_fps),
+        "--camera-fps must be between 0.1 and 60, not {}",
+        args.camera_fps
+    );
+    let mut popts = PolicyEvalOptions { perturb: args.perturb, camera_fps: args.camera_fps, ..Default::default() };
     popts.deploy.executor.decomposition.yaw_threshold = args.chassis_turn_above;
     let mut reports = Vec::new();
     for task in &tasks {
