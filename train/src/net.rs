@@ -18,7 +18,7 @@
 use burn::module::Module;
 use burn::nn::conv::{Conv2d, Conv2dConfig};
 use burn::nn::{Embedding, EmbeddingConfig, Linear, LinearConfig, PaddingConfig2d};
-use burn::tensor::activation::{log_sigmoid, log_softmax, relu};
+use burn::tensor::activation::{log_sigmoid, log_softmax, relu, softmax};
 use burn::tensor::{Device, Int, Tensor, TensorData};
 
 use asa_robot::action_space::ACTION_DIM;
@@ -65,7 +65,8 @@ impl PolicyNet {
                 .init(device)
         };
         let side = c.image_size as usize / 8;
-        let joined = 2 * c.feature_dim + c.subtask_dim;
+        let visual = c.feature_dim + 3 * CONV[1];
+        let joined = visual + c.feature_dim + c.subtask_dim;
         Self {
             conv1: conv(3 * c.frames(), CONV[0], 5, 2),
             conv2: conv(CONV[0], CONV[1], 3, 1),
@@ -77,7 +78,7 @@ impl PolicyNet {
             trunk2: LinearConfig::new(c.hidden_dim, c.hidden_dim).init(device),
             actions: LinearConfig::new(c.hidden_dim, c.modes * c.chunk * ACTION_DIM).init(device),
             modes: LinearConfig::new(c.hidden_dim, c.modes).init(device),
-            cognitive1: LinearConfig::new(c.feature_dim + c.subtask_dim, c.hidden_dim / 2).init(device),
+            cognitive1: LinearConfig::new(visual + c.subtask_dim, c.hidden_dim / 2).init(device),
             cognitive: LinearConfig::new(c.hidden_dim / 2, 1).init(device),
         }
     }
@@ -86,9 +87,10 @@ impl PolicyNet {
     /// their logits and the cognitive logit.
     pub fn forward(&self, images: Tensor<4>, states: Tensor<2>, subtasks: Tensor<1, Int>) -> Output {
         let x = relu(self.conv1.forward(images));
-        let x = relu(self.conv2.forward(x));
-        let x = relu(self.conv3.forward(x));
+        let x2 = relu(self.conv2.forward(x));
+        let x = relu(self.conv3.forward(x2.clone()));
         let x = relu(self.image_fc.forward(x.flatten::<2>(1, 3)));
+        let x = Tensor::cat(vec![x, small_objects(x2)], 1);
         let p = relu(self.state_fc.forward(states));
         let n = subtasks.dims()[0];
         let e = self.subtask.forward(subtasks.reshape([n, 1]));
@@ -103,6 +105,26 @@ impl PolicyNet {
             cognitive: self.cognitive.forward(c),
         }
     }
+}
+
+/// What a flattened map loses for an object of a few pixels: each channel's strongest
+/// response anywhere (is it in view?) and the expected position of its responses under a
+/// softmax over the map (where?) — `[B, C, H, W]` → `[B, 3C]`, positions in [-1, 1]. A
+/// croissant centred in view covers 4×3 pixels of a 64×64 frame.
+fn small_objects(map: Tensor<4>) -> Tensor<2> {
+    let [b, c, h, w] = map.dims();
+    let device = map.device();
+    let flat = map.reshape([b, c, h * w]);
+    let strongest = flat.clone().max_dim(2).reshape([b, c]);
+    let p = softmax(flat, 2);
+    let axis = |f: &dyn Fn(usize) -> f32| {
+        let v: Vec<f32> = (0..h * w).map(f).collect();
+        Tensor::<1>::from_data(TensorData::new(v, [h * w]), &device).reshape([1, 1, h * w]).expand([b, c, h * w])
+    };
+    let unit = |i: usize, n: usize| if n > 1 { 2.0 * i as f32 / (n - 1) as f32 - 1.0 } else { 0.0 };
+    let x = (p.clone() * axis(&|i| unit(i % w, w))).sum_dim(2).reshape([b, c]);
+    let y = (p * axis(&|i| unit(i / w, h))).sum_dim(2).reshape([b, c]);
+    Tensor::cat(vec![strongest, x, y], 1)
 }
 
 /// The paper's action loss — the squared error of each of the five action components
