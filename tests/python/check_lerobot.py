@@ -302,9 +302,12 @@ def main(root):
         bounds = marks + [end] if len(marks) == len(subtasks) - 1 else marks
         which = [next((k for k, b in enumerate(bounds) if t < b), len(bounds) - 1) for t in grid]
         labels = np.zeros(len(grid), dtype=np.float32)
-        for k, b in enumerate(bounds):
-            members = [i for i, t in enumerate(grid) if which[i] == k and t < b]
-            labels[members[-90:]] = 1.0
+        for k in range(len(bounds)):
+            # The last 90 frames, at most a third of the sub-task (rounded up); the final
+            # sub-task runs to the episode's end.
+            members = [i for i in range(len(grid)) if which[i] == k]
+            window = min(90, -(-len(members) // 3))
+            labels[members[len(members) - window:]] = 1.0
         labels[[i for i, t in enumerate(grid) if t >= bounds[-1]]] = 1.0
         if not np.array_equal(labels, np.array(rows["cognitive_label"][lo:hi], dtype=np.float32)):
             fail(f"episode {e}: cognitive labels differ from the marks")
