@@ -389,6 +389,10 @@ pub fn run_policy_episode(
             *left -= 1;
         }
     }
+    if let (Some(a), Some(why)) = (abort.as_mut(), crate::predicates::shortfall(io.scene_for_report())) {
+        a.push_str(": ");
+        a.push_str(&why);
+    }
     let mut r = expert::result_of(&io, task.name.clone(), config, seed, abort);
     r.perturbation = perturber.map(Perturber::finish);
     Ok((r, d.status))

@@ -238,6 +238,26 @@ pub fn progress(world: &mut SimWorld, done_before: usize) -> Progress {
     Progress { subtasks_done: done.min(n), success, search_criterion }
 }
 
+/// Why the task's final state does not hold, in the terms of its predicate — where the
+/// object is against where it belongs — so that a failed trial says how far off it ended;
+/// `None` where it holds or the task has no such account.
+pub fn shortfall(world: &SimWorld) -> Option<String> {
+    match world.task().name.as_str() {
+        "croissant_search" if !success(world) => {
+            let c = pos(world, "croissant");
+            let p = body_position(world, "plate");
+            let rest = if at_rest(world, "croissant") { "at rest" } else { "moving" };
+            Some(format!(
+                "the croissant ended {:.2} m from the plate's centre (within 0.08 holds) and {:.2} m above it \
+                 (0 to 0.06 holds), {rest}",
+                dist_xy(c, p),
+                c[2] - p[2]
+            ))
+        }
+        _ => None,
+    }
+}
+
 /// Whether the task's final state holds (objects at rest where they belong).
 pub fn success(world: &SimWorld) -> bool {
     match world.task().name.as_str() {
@@ -312,6 +332,24 @@ mod tests {
                 assert!(s.depth > 0.3 && s.depth < 2.0, "{s:?}");
             }
         }
+    }
+
+    /// A failed croissant trial says how far the croissant is from the plate: at the start,
+    /// its side of the table (about 0.6 m off), on the table top (below the plate's rim).
+    #[test]
+    fn the_shortfall_says_where_the_croissant_is_against_the_plate() {
+        let catalog = TaskCatalog::builtin().expect("catalog");
+        let mut world = SimWorld::new(catalog.task("croissant_search").expect("task")).expect("world");
+        world.reset("left", 0).expect("reset");
+        world.step_for(0.5);
+        let why = shortfall(&world).expect("not solved at start");
+        let off: f64 = why
+            .strip_prefix("the croissant ended ")
+            .and_then(|r| r.split(' ').next())
+            .and_then(|d| d.parse().ok())
+            .unwrap_or_else(|| panic!("{why}"));
+        assert!((0.5..0.8).contains(&off), "{why}");
+        assert!(why.ends_with("at rest"), "{why}");
     }
 
     #[test]

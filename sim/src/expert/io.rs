@@ -94,6 +94,11 @@ impl<'a> Io<'a> {
         self.robot.world()
     }
 
+    /// The scene, for evaluation's report of why a trial failed: never an expert's.
+    pub(crate) fn scene_for_report(&self) -> &SimWorld {
+        self.robot.world()
+    }
+
     /// The scene, for evaluation's perturbations (moving the target out of sight): never an
     /// expert's.
     pub(crate) fn scene_for_perturbation(&mut self) -> &mut SimWorld {
