@@ -78,6 +78,13 @@ pub struct ServeArgs {
     /// A JSON file renaming that policy's observation keys.
     #[arg(long, value_name = "FILE", requires = "policy")]
     pub policy_keys: Option<std::path::PathBuf>,
+    /// The head/chassis decomposition's threshold (rad) in autonomous mode: a viewpoint
+    /// yawed further than this from the chassis turns the chassis, nearer turns the head.
+    /// The default is the paper's; a policy learnt from the scripted experts' episodes (which
+    /// turn the head up to its 1.3 rad limit with the chassis still) moves as they did with 1.3.
+    #[arg(long, value_name = "RAD", requires = "policy", value_parser = cmd::eval::positive_angle,
+          default_value_t = asa_robot::control::head::HeadDecompositionParams::default().yaw_threshold)]
+    pub chassis_turn_above: f64,
     /// Port for HTTPS and WSS.
     #[arg(long, default_value_t = 8012)]
     pub port: u16,
@@ -209,6 +216,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 cpu_latency_us: (!a.no_cpu_latency_request).then_some(a.cpu_latency_us),
                 policy: a.policy,
                 policy_keys: a.policy_keys,
+                chassis_turn_above: a.chassis_turn_above,
             })?;
             Ok(ExitCode::SUCCESS)
         }

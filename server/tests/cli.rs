@@ -40,3 +40,18 @@ fn a_usage_error_is_reported_by_clap() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--port"));
 }
+
+/// The head/chassis threshold is an angle above zero, on `asa eval` and `asa serve` alike.
+#[test]
+fn a_chassis_turn_threshold_that_is_not_a_positive_angle_is_refused() {
+    for args in [
+        &["eval", "--chassis-turn-above=-1"][..],
+        &["eval", "--chassis-turn-above", "nan"],
+        &["serve", "--policy", "model:nowhere", "--chassis-turn-above", "0"],
+    ] {
+        let out = asa(args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("--chassis-turn-above") && err.contains("positive angle"), "{args:?}: {err}");
+    }
+}

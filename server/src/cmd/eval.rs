@@ -70,7 +70,8 @@ pub struct EvalArgs {
     /// from the chassis turns the chassis, nearer turns the head. The default is the
     /// paper's; the scripted experts turn the head up to its 1.3 rad limit with the chassis
     /// still, so a policy learnt from their episodes does as they did with 1.3.
-    #[arg(long, value_name = "RAD", default_value_t = asa_robot::control::head::HeadDecompositionParams::default().yaw_threshold)]
+    #[arg(long, value_name = "RAD", value_parser = positive_angle,
+          default_value_t = asa_robot::control::head::HeadDecompositionParams::default().yaw_threshold)]
     pub chassis_turn_above: f64,
     /// Head-camera frames per simulated second for a policy (0.1 to 60). At 3 a plan every
     /// 10 steps mostly sees a fresh frame but, with physics in whole steps, now and then the
@@ -116,11 +117,6 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<ExitCode> {
     anyhow::ensure!(
         args.perturb.is_none() || policy.is_some(),
         "--perturb needs a policy (--policy ws://…): the scripted expert does not look for a target it has found"
-    );
-    anyhow::ensure!(
-        args.chassis_turn_above.is_finite() && args.chassis_turn_above > 0.0,
-        "--chassis-turn-above must be a positive angle in radians, not {}",
-        args.chassis_turn_above
     );
     anyhow::ensure!(
         (0.1..=60.0).contains(&args.camera_fps),
@@ -172,4 +168,13 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<ExitCode> {
         super::print(&r, args.json)?;
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// `--chassis-turn-above`: a finite angle above 0 (rad).
+pub fn positive_angle(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(a) if a.is_finite() && a > 0.0 => Ok(a),
+        Ok(a) => Err(format!("{a} is not a positive angle in radians")),
+        Err(e) => Err(format!("{s:?}: {e}")),
+    }
 }

@@ -34,6 +34,7 @@ pub struct Autonomy {
     kin: &'static Monte02,
     policy: BackgroundPolicy,
     subtasks: Vec<String>,
+    chassis_turn_above: f64,
     deployment: Option<Deployment<'static>>,
     engaged: bool,
     last: Option<(Action, Instant)>,
@@ -44,14 +45,16 @@ pub struct Autonomy {
 }
 
 impl Autonomy {
-    /// Hosts `policy` for a task with these sub-task instructions.
-    pub fn new(policy: Box<dyn Policy + Send>, subtasks: Vec<String>) -> anyhow::Result<Self> {
+    /// Hosts `policy` for a task with these sub-task instructions; a viewpoint yawed more
+    /// than `chassis_turn_above` (rad) from the chassis turns the chassis.
+    pub fn new(policy: Box<dyn Policy + Send>, subtasks: Vec<String>, chassis_turn_above: f64) -> anyhow::Result<Self> {
         // One model for the process: the deployment borrows it for as long as it runs.
         let kin: &'static Monte02 = Box::leak(Box::new(Monte02::load()?));
         Ok(Self {
             kin,
             policy: BackgroundPolicy::spawn(policy),
             subtasks,
+            chassis_turn_above,
             deployment: None,
             engaged: false,
             last: None,
@@ -72,12 +75,13 @@ impl Autonomy {
     /// Starts an autonomous run from the robot as `obs` shows it (its chassis pose is the
     /// episode base frame B).
     pub fn start(&mut self, obs: &Observation) {
-        let opts = DeployOptions {
+        let mut opts = DeployOptions {
             // Inference overlaps execution: the next plan is asked 5 steps before the
             // executed part of the current one ends.
             chunk: asa_robot::autonomy::chunk::ChunkParams { request_lead: 5, ..Default::default() },
             ..Default::default()
         };
+        opts.executor.decomposition.yaw_threshold = self.chassis_turn_above;
         self.policy.resetter().reset();
         self.deployment = Some(Deployment::start(self.kin, obs, self.subtasks.clone(), opts));
         self.engaged = true;
