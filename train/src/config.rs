@@ -9,8 +9,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::TrainError;
 
-/// Version of `config.json`.
-pub const CONFIG_FORMAT: u32 = 2;
+/// Version of `config.json` (3: the cognitive head reads the pooled image features only).
+pub const CONFIG_FORMAT: u32 = 3;
 /// The weights' file in a policy folder.
 pub const WEIGHTS_FILE: &str = "model.safetensors";
 /// The configuration's file in a policy folder.
@@ -99,6 +99,15 @@ pub struct ModelConfig {
     /// Side of the square head frames the network sees (default 64: the dataset's frames,
     /// area-downsampled).
     pub image_size: u32,
+    /// Side (in pixels of the dataset's frames) of the centre of the current head frame the
+    /// network also sees at full resolution (default 0: none). The head's gaze is what active
+    /// perception controls: a target the head has centred is in this fovea, 15×10 pixels
+    /// where the downsampled frame shows 4×3; 64 of the export's 224 is the central 29 % of
+    /// the view, about the region the search criterion calls centred. Off by default: with
+    /// it (64) a training step took twice as long, and it did not by itself stop the
+    /// cognitive head's false positives (`docs/training.md`).
+    #[serde(default)]
+    pub fovea: u32,
     /// History frames and states besides the current ones (default 5, one per second: the
     /// paper's window), where the memory variant takes them.
     pub history: usize,
@@ -126,6 +135,7 @@ impl Default for ModelConfig {
         Self {
             memory: Memory::Dual,
             image_size: 64,
+            fovea: 0,
             history: 5,
             history_stride: 30,
             chunk: 30,
@@ -155,6 +165,9 @@ impl ModelConfig {
         let bad = |why: &str| Err(TrainError::Config(why.into()));
         if self.image_size < 16 || !self.image_size.is_multiple_of(8) {
             return bad("image_size must be a multiple of 8 and at least 16");
+        }
+        if self.fovea != 0 && (self.fovea < 16 || !self.fovea.is_multiple_of(8)) {
+            return bad("fovea must be 0 (none) or a multiple of 8 and at least 16");
         }
         if self.chunk == 0 || self.modes == 0 || self.max_subtasks == 0 || self.history_stride == 0 {
             return bad("chunk, modes, max_subtasks and history_stride must be positive");
@@ -239,8 +252,23 @@ pub struct TrainingRecord {
     pub train_loss: Vec<(usize, f32)>,
     /// (step, validation loss over the held-out episodes).
     pub val_loss: Vec<(usize, f32)>,
+    /// The same validation losses in their parts, to tell which one stalls.
+    #[serde(default)]
+    pub val_parts: Vec<LossParts>,
     /// The step whose weights were kept (the lowest validation loss).
     pub best_step: usize,
+}
+
+/// A validation loss in its three parts (they sum to it).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LossParts {
+    pub step: usize,
+    /// The action chunk's regression (the paper's per-component squared error).
+    pub actions: f32,
+    /// The cross-entropy of choosing the closest candidate chunk.
+    pub choice: f32,
+    /// λ_t · the cognitive focal loss.
+    pub cognitive: f32,
 }
 
 /// `config.json`: everything but the weights.

@@ -26,6 +26,8 @@ pub struct Episode {
     pub subtasks: Vec<usize>,
     /// The frames, `image_size`² × 3 bytes each (RGB, row-major), one per row.
     pub frames: Vec<u8>,
+    /// Each frame's centre at full resolution, `fovea`² × 3 bytes each (empty without one).
+    pub foveas: Vec<u8>,
     /// Where each frame's sub-task started (the first frame of its sub-task).
     pub subtask_start: Vec<usize>,
 }
@@ -49,6 +51,8 @@ pub struct LoadOptions {
     pub tasks: Option<Vec<String>>,
     /// Side of the frames kept in memory (the network's input size).
     pub image_size: u32,
+    /// Side of each frame's centre kept at full resolution (0: none).
+    pub fovea: u32,
 }
 
 /// A loaded dataset: its episodes and the frame size and rate they were exported at.
@@ -63,6 +67,12 @@ pub struct Dataset {
 /// Loads `dir`'s episodes (those of `opts.tasks`), calling `progress(done, total)` after each.
 pub fn load(dir: &Path, opts: &LoadOptions, progress: &mut dyn FnMut(usize, usize)) -> Result<Dataset, TrainError> {
     let (fps, source) = read::frame_settings(dir)?;
+    if opts.fovea > source {
+        return Err(TrainError::Config(format!(
+            "a fovea of {} pixels is larger than the dataset's {source}-pixel frames",
+            opts.fovea
+        )));
+    }
     let videos = read::head_videos(dir)?;
     let wanted: Vec<(usize, String)> = read::list(dir)?
         .into_iter()
@@ -79,7 +89,7 @@ pub fn load(dir: &Path, opts: &LoadOptions, progress: &mut dyn FnMut(usize, usiz
         let video = videos
             .get(index)
             .ok_or_else(|| TrainError::Data(format!("episode {index} has no head video in meta/episodes")))?;
-        let frames = episode_frames(video, fps, source, opts.image_size, e.actions.len())?;
+        let (frames, foveas) = episode_frames(video, fps, source, opts.image_size, opts.fovea, e.actions.len())?;
         let subtasks = e.subtask_indices();
         let subtask_start = starts(&subtasks);
         episodes.push(Episode {
@@ -90,6 +100,7 @@ pub fn load(dir: &Path, opts: &LoadOptions, progress: &mut dyn FnMut(usize, usiz
             labels: e.cognitive_labels,
             subtasks,
             frames,
+            foveas,
             subtask_start,
         });
         progress(k + 1, wanted.len());
@@ -111,11 +122,18 @@ fn starts(subtasks: &[usize]) -> Vec<usize> {
 }
 
 /// An episode's `n` head frames: its span of the mp4 decoded at the dataset's size by
-/// `ffmpeg`, each area-downsampled to `size`. `ffmpeg` seeks to the span (half a frame
+/// `ffmpeg`, each area-downsampled to `size`, and each one's central `fovea`² (none for 0). `ffmpeg` seeks to the span (half a frame
 /// early, so rounding cannot skip its first frame; its accurate seek decodes from the
 /// keyframe before and drops what precedes the target), so loading costs the episode's
 /// frames, not every frame before it in a file of many episodes.
-fn episode_frames(v: &EpisodeVideo, fps: u32, source: u32, size: u32, n: usize) -> Result<Vec<u8>, TrainError> {
+fn episode_frames(
+    v: &EpisodeVideo,
+    fps: u32,
+    source: u32,
+    size: u32,
+    fovea: u32,
+    n: usize,
+) -> Result<(Vec<u8>, Vec<u8>), TrainError> {
     let seek = (v.from_s - 0.5 / f64::from(fps)).max(0.0);
     let src_bytes = (source * source * 3) as usize;
     let dst_bytes = (size * size * 3) as usize;
@@ -131,6 +149,7 @@ fn episode_frames(v: &EpisodeVideo, fps: u32, source: u32, size: u32, n: usize) 
         .spawn()
         .map_err(|e| TrainError::Data(format!("cannot run ffmpeg to read {} ({e}); install it", v.path.display())))?;
     let mut out = Vec::with_capacity(n * dst_bytes);
+    let mut centres = Vec::with_capacity(n * (fovea * fovea * 3) as usize);
     let mut frame = vec![0u8; src_bytes];
     let mut small = Vec::with_capacity(dst_bytes);
     let mut stdout = child.stdout.take().ok_or_else(|| TrainError::Data("ffmpeg has no stdout".into()))?;
@@ -142,6 +161,7 @@ fn episode_frames(v: &EpisodeVideo, fps: u32, source: u32, size: u32, n: usize) 
         }
         resize_area(&frame, source, source, size, size, &mut small);
         out.extend_from_slice(&small);
+        centre_crop(&frame, source, fovea, &mut centres);
     }
     drop(stdout);
     let _ = child.kill();
@@ -160,7 +180,18 @@ fn episode_frames(v: &EpisodeVideo, fps: u32, source: u32, size: u32, n: usize) 
             err.trim()
         )));
     }
-    Ok(out)
+    Ok((out, centres))
+}
+
+/// Appends the central `side`² pixels of a `source`² RGB frame to `out` (nothing for a side
+/// of 0; at most the whole frame).
+pub fn centre_crop(rgb: &[u8], source: u32, side: u32, out: &mut Vec<u8>) {
+    let (source, side) = (source as usize, (side as usize).min(source as usize));
+    let from = (source - side) / 2;
+    for row in from..from + side {
+        let start = (row * source + from) * 3;
+        out.extend_from_slice(&rgb[start..start + side * 3]);
+    }
 }
 
 /// A sample's place: episode and frame, and whether it is an overrun sample.
@@ -270,6 +301,8 @@ pub struct Batch {
     pub size: usize,
     /// `[size, 3 * frames, S, S]`, in [-0.5, 0.5].
     pub images: Vec<f32>,
+    /// `[size, 3, fovea, fovea]`, in [-0.5, 0.5]: the current frame's centre (empty without).
+    pub fovea: Vec<f32>,
     /// `[size, states * 29]`, normalized.
     pub states: Vec<f32>,
     /// `[size]`.
@@ -297,6 +330,10 @@ pub fn batch(
         let (subtask, start, label) = context(e, r);
         for f in history(r.frame, start, model.frames(), model.history_stride) {
             push_image(&mut b.images, &e.frames[f * px * 3..(f + 1) * px * 3]);
+        }
+        let fb = (model.fovea * model.fovea * 3) as usize;
+        if fb > 0 {
+            push_image(&mut b.fovea, &e.foveas[r.frame * fb..(r.frame + 1) * fb]);
         }
         for f in history(r.frame, start, model.states(), model.history_stride) {
             let mut x = e.states[f];
@@ -334,6 +371,19 @@ mod tests {
         assert_eq!(history(7, 0, 1, 30), vec![7]);
     }
 
+    /// The centre of a 4×4 frame (each pixel's bytes its row and column) is rows and columns
+    /// 1 and 2.
+    #[test]
+    fn the_fovea_is_the_frames_centre() {
+        let rgb: Vec<u8> = (0..16u8).flat_map(|i| [i / 4, i % 4, 0]).collect();
+        let mut out = Vec::new();
+        centre_crop(&rgb, 4, 2, &mut out);
+        assert_eq!(out, vec![1, 1, 0, 1, 2, 0, 2, 1, 0, 2, 2, 0]);
+        let mut none = Vec::new();
+        centre_crop(&rgb, 4, 0, &mut none);
+        assert!(none.is_empty());
+    }
+
     #[test]
     fn subtask_starts_follow_the_switches() {
         assert_eq!(starts(&[0, 0, 1, 1, 1, 2]), vec![0, 0, 2, 2, 2, 5]);
@@ -348,6 +398,7 @@ mod tests {
             labels: (0..n).map(|i| if i + 1 == n { 1.0 } else { 0.0 }).collect(),
             subtasks: vec![0; n],
             frames: (0..n * size * size * 3).map(|i| (i / (size * size * 3)) as u8).collect(),
+            foveas: (0..n * 8 * 8 * 3).map(|i| (100 + i / (8 * 8 * 3)) as u8).collect(),
             subtask_start: vec![0; n],
         }
     }
@@ -357,6 +408,7 @@ mod tests {
         let eps = vec![episode(10, 16)];
         let model = ModelConfig {
             image_size: 16,
+            fovea: 8,
             history: 2,
             history_stride: 3,
             chunk: 4,
@@ -370,6 +422,9 @@ mod tests {
         // bytes are their index.
         assert_eq!(b.images[0], 3.0 / 255.0 - 0.5);
         assert_eq!(b.images[2 * 3 * 256], 8.0 / 255.0 - 0.5);
+        // The fovea: the present frame's only.
+        assert_eq!(b.fovea.len(), 3 * 8 * 8);
+        assert_eq!(b.fovea[0], 108.0 / 255.0 - 0.5);
         assert_eq!(b.states.len(), 3 * ACTION_DIM);
         assert_eq!(b.states[0], 3.0);
         // Actions 9, 10 minus state 8, then the last action (10) repeated.
@@ -401,7 +456,8 @@ mod tests {
         let refs = samples(std::slice::from_ref(&e), 2);
         let over: Vec<usize> = refs.iter().filter(|r| r.overrun).map(|r| r.frame).collect();
         assert_eq!((refs.len(), over), (12, vec![6, 7]));
-        let model = ModelConfig { image_size: 8, history: 2, history_stride: 3, chunk: 1, ..Default::default() };
+        let model =
+            ModelConfig { image_size: 8, fovea: 8, history: 2, history_stride: 3, chunk: 1, ..Default::default() };
         let id = Normalization::identity(ACTION_DIM);
         let at = |frame, overrun, memory_shift| SampleRef { episode: 0, frame, overrun, memory_shift };
         let r = [at(7, true, 0), at(7, false, 0), at(9, false, 2)];

@@ -14,7 +14,7 @@ use burn::store::{ModuleSnapshot, SafetensorsStore};
 use burn::tensor::{Device, Int, Tensor, TensorData};
 
 use crate::TrainError;
-use crate::config::{CONFIG_FORMAT, ModelConfig, PolicyConfig, TrainingRecord, WEIGHTS_FILE};
+use crate::config::{CONFIG_FORMAT, LossParts, ModelConfig, PolicyConfig, TrainingRecord, WEIGHTS_FILE};
 use crate::data::{self, Batch, Dataset, Episode, LoadOptions, SampleRef};
 use crate::net::{PolicyNet, action_loss, focal_loss};
 
@@ -114,7 +114,7 @@ pub fn train(opts: &TrainOptions, progress: &mut (dyn FnMut(TrainProgress) + Sen
         return Err(TrainError::Config("steps, batch size, eval interval and threads must be positive".into()));
     }
     std::fs::create_dir_all(&opts.out).map_err(|e| TrainError::io(&opts.out, e))?;
-    let load = LoadOptions { tasks: opts.tasks.clone(), image_size: opts.model.image_size };
+    let load = LoadOptions { tasks: opts.tasks.clone(), image_size: opts.model.image_size, fovea: opts.model.fovea };
     let dataset =
         data::load(&opts.dataset, &load, &mut |done, total| progress(TrainProgress::Loading { done, total }))?;
     let (mut train_eps, mut val_eps) = split(&dataset, opts.val_fraction, opts.seed)?;
@@ -161,6 +161,7 @@ pub fn train(opts: &TrainOptions, progress: &mut (dyn FnMut(TrainProgress) + Sen
             seconds: 0.0,
             train_loss: Vec::new(),
             val_loss: Vec::new(),
+            val_parts: Vec::new(),
             best_step: 0,
         },
     };
@@ -210,9 +211,11 @@ fn fit(
         window_n += 1;
         let val = if step % opts.eval_every == 0 || step == opts.steps {
             let inner = net.valid();
-            let v = validate(&inner, val_eps, val_refs, config, &base);
+            let parts = validate(&inner, val_eps, val_refs, config, &base, step);
+            let v = parts.actions + parts.choice + parts.cognitive;
             config.training.train_loss.push((step, (window / window_n as f64) as f32));
             config.training.val_loss.push((step, v));
+            config.training.val_parts.push(parts);
             (window, window_n) = (0.0, 0);
             config.training.seconds = t0.elapsed().as_secs_f64();
             if v < best {
@@ -238,6 +241,12 @@ fn learning_rate(opts: &TrainOptions, step: usize) -> f64 {
 
 /// The loss of a batch: action loss (with the candidates' choice) + λ_t · focal loss.
 fn batch_loss(net: &PolicyNet, b: &Batch, c: &PolicyConfig, device: &Device) -> Tensor<1> {
+    let [a, choice, f] = batch_losses(net, b, c, device);
+    a + choice + f
+}
+
+/// [`batch_loss`]'s three parts: regression, choice and λ_t · focal.
+fn batch_losses(net: &PolicyNet, b: &Batch, c: &PolicyConfig, device: &Device) -> [Tensor<1>; 3] {
     let m = &c.model;
     let s = m.image_size as usize;
     let images = Tensor::<4>::from_data(TensorData::new(b.images.clone(), [b.size, 3 * m.frames(), s, s]), device);
@@ -245,23 +254,34 @@ fn batch_loss(net: &PolicyNet, b: &Batch, c: &PolicyConfig, device: &Device) -> 
     let subtasks = Tensor::<1, Int>::from_data(TensorData::new(b.subtasks.clone(), [b.size]), device);
     let targets = Tensor::<2>::from_data(TensorData::new(b.targets.clone(), [b.size, m.chunk * 29]), device);
     let labels = Tensor::<2>::from_data(TensorData::new(b.labels.clone(), [b.size, 1]), device);
-    let out = net.forward(images, states, subtasks);
-    let a = action_loss(&out, targets, c.mode_relax);
+    let v = m.fovea as usize;
+    let fovea = (v > 0).then(|| Tensor::<4>::from_data(TensorData::new(b.fovea.clone(), [b.size, 3, v, v]), device));
+    let out = net.forward(images, fovea, states, subtasks);
+    let (a, choice) = action_loss(&out, targets, c.mode_relax);
     let f = focal_loss(out.cognitive, labels, c.focal_alpha, c.focal_gamma);
-    a + f.mul_scalar(c.cognitive_weight)
+    [a, choice, f.mul_scalar(c.cognitive_weight)]
 }
 
-/// The mean loss over the validation samples (batches of 64, no gradients).
-fn validate(net: &PolicyNet, eps: &[Episode], refs: &[SampleRef], c: &PolicyConfig, device: &Device) -> f32 {
-    let (mut sum, mut n) = (0f64, 0usize);
+/// The mean loss over the validation samples in its parts (batches of 64, no gradients).
+fn validate(
+    net: &PolicyNet,
+    eps: &[Episode],
+    refs: &[SampleRef],
+    c: &PolicyConfig,
+    device: &Device,
+    step: usize,
+) -> LossParts {
+    let (mut sum, mut n) = ([0f64; 3], 0usize);
     for chunk in refs.chunks(64) {
         let b = data::batch(eps, chunk, &c.model, &c.state, &c.target);
-        let loss = batch_loss(net, &b, c, device);
-        let v: f32 = loss.into_scalar();
-        sum += f64::from(v) * chunk.len() as f64;
+        for (s, part) in sum.iter_mut().zip(batch_losses(net, &b, c, device)) {
+            let v: f32 = part.into_scalar();
+            *s += f64::from(v) * chunk.len() as f64;
+        }
         n += chunk.len();
     }
-    if n == 0 { f32::NAN } else { (sum / n as f64) as f32 }
+    let mean = |s: f64| if n == 0 { f32::NAN } else { (s / n as f64) as f32 };
+    LossParts { step, actions: mean(sum[0]), choice: mean(sum[1]), cognitive: mean(sum[2]) }
 }
 
 /// Writes the weights to `dir/model.safetensors` through a temp file, so a reader never sees

@@ -3,10 +3,14 @@
 //! three heads — [`ModelConfig::modes`] candidate action chunks with a logit each, and the
 //! cognitive logit (the paper's cognitive auxiliary head, here a two-layer MLP).
 //!
-//! The cognitive head reads the image features and the instruction, not the states: whether
-//! a sub-task's goal is reached (the croissant in view) is in what the camera sees. Fed the
-//! states as well, it learnt the head angle at which the croissant usually turns up, and
-//! declared it found 1.2 rad to the left with the croissant on the right.
+//! The cognitive head reads what the image shows wherever it shows it — each channel's
+//! strongest response and where it is ([`small_objects`]) — and the instruction, not the
+//! states nor the flattened map: whether a sub-task's goal is reached (the croissant in view)
+//! is in what the camera sees, not where the head points. Fed the states, it learnt the head
+//! angle at which the croissant usually turns up, and declared it found 1.2 rad to the left
+//! with the croissant on the right; fed the flattened map, it learnt the look of the table
+//! at that angle, and declared it found on the empty side. With a fovea
+//! ([`ModelConfig::fovea`]) its pooled features join the frames' for both heads.
 //!
 //! Several candidate chunks, because demonstrations branch: from the same initial view an
 //! operator scans left first in one episode and right in the next, and one regressed chunk
@@ -34,6 +38,8 @@ pub struct PolicyNet {
     conv1: Conv2d,
     conv2: Conv2d,
     conv3: Conv2d,
+    fovea1: Option<Conv2d>,
+    fovea2: Option<Conv2d>,
     image_fc: Linear,
     state_fc: Linear,
     subtask: Embedding,
@@ -65,12 +71,17 @@ impl PolicyNet {
                 .init(device)
         };
         let side = c.image_size as usize / 8;
-        let visual = c.feature_dim + 3 * CONV[1];
+        let fovea = c.fovea > 0;
+        // What the image shows wherever it shows it: the frames' and the fovea's.
+        let pooled = 3 * CONV[1] * if fovea { 2 } else { 1 };
+        let visual = c.feature_dim + pooled;
         let joined = visual + c.feature_dim + c.subtask_dim;
         Self {
             conv1: conv(3 * c.frames(), CONV[0], 5, 2),
             conv2: conv(CONV[0], CONV[1], 3, 1),
             conv3: conv(CONV[1], CONV[2], 3, 1),
+            fovea1: fovea.then(|| conv(3, CONV[0], 5, 2)),
+            fovea2: fovea.then(|| conv(CONV[0], CONV[1], 3, 1)),
             image_fc: LinearConfig::new(CONV[2] * side * side, c.feature_dim).init(device),
             state_fc: LinearConfig::new(c.states() * ACTION_DIM, c.feature_dim).init(device),
             subtask: EmbeddingConfig::new(c.max_subtasks, c.subtask_dim).init(device),
@@ -78,25 +89,37 @@ impl PolicyNet {
             trunk2: LinearConfig::new(c.hidden_dim, c.hidden_dim).init(device),
             actions: LinearConfig::new(c.hidden_dim, c.modes * c.chunk * ACTION_DIM).init(device),
             modes: LinearConfig::new(c.hidden_dim, c.modes).init(device),
-            cognitive1: LinearConfig::new(visual + c.subtask_dim, c.hidden_dim / 2).init(device),
+            cognitive1: LinearConfig::new(pooled + c.subtask_dim, c.hidden_dim / 2).init(device),
             cognitive: LinearConfig::new(c.hidden_dim / 2, 1).init(device),
         }
     }
 
-    /// `images` `[B, 3F, S, S]`, `states` `[B, 29H]`, `subtasks` `[B]` → the candidates,
-    /// their logits and the cognitive logit.
-    pub fn forward(&self, images: Tensor<4>, states: Tensor<2>, subtasks: Tensor<1, Int>) -> Output {
+    /// `images` `[B, 3F, S, S]`, `fovea` `[B, 3, V, V]` (where the network has one),
+    /// `states` `[B, 29H]`, `subtasks` `[B]` → the candidates, their logits and the
+    /// cognitive logit.
+    pub fn forward(
+        &self,
+        images: Tensor<4>,
+        fovea: Option<Tensor<4>>,
+        states: Tensor<2>,
+        subtasks: Tensor<1, Int>,
+    ) -> Output {
         let x = relu(self.conv1.forward(images));
         let x2 = relu(self.conv2.forward(x));
         let x = relu(self.conv3.forward(x2.clone()));
         let x = relu(self.image_fc.forward(x.flatten::<2>(1, 3)));
-        let x = Tensor::cat(vec![x, small_objects(x2)], 1);
+        let mut small = small_objects(x2);
+        if let (Some(f1), Some(f2), Some(v)) = (&self.fovea1, &self.fovea2, fovea) {
+            let v = relu(f2.forward(relu(f1.forward(v))));
+            small = Tensor::cat(vec![small, small_objects(v)], 1);
+        }
+        let x = Tensor::cat(vec![x, small.clone()], 1);
         let p = relu(self.state_fc.forward(states));
         let n = subtasks.dims()[0];
         let e = self.subtask.forward(subtasks.reshape([n, 1]));
         let width = e.dims()[2];
         let e = e.reshape([n, width]);
-        let c = relu(self.cognitive1.forward(Tensor::cat(vec![x.clone(), e.clone()], 1)));
+        let c = relu(self.cognitive1.forward(Tensor::cat(vec![small, e.clone()], 1)));
         let h = relu(self.trunk1.forward(Tensor::cat(vec![x, p, e], 1)));
         let h = relu(self.trunk2.forward(h));
         Output {
@@ -130,11 +153,11 @@ fn small_objects(map: Tensor<4>) -> Tensor<2> {
 /// The paper's action loss — the squared error of each of the five action components
 /// (viewpoint position, viewpoint rotation, hand positions, hand rotations, grippers)
 /// averaged within the component, summed over the components with weight 1 each — taken
-/// per candidate against `target` `[B, K·29]`, plus the candidates' cross-entropy. The
+/// per candidate against `target` `[B, K·29]` — and the candidates' cross-entropy. The
 /// candidate closest to the target gets weight `1 − ε`, the others share `ε` (so none is
 /// left untrained); the logits learn which was closest. With one candidate it is the plain
-/// per-component loss.
-pub fn action_loss(out: &Output, target: Tensor<2>, relax: f32) -> Tensor<1> {
+/// per-component loss (and a choice of 0).
+pub fn action_loss(out: &Output, target: Tensor<2>, relax: f32) -> (Tensor<1>, Tensor<1>) {
     let [b, mkd] = out.actions.dims();
     let m = out.modes.dims()[1];
     let k = mkd / (m * ACTION_DIM);
@@ -151,7 +174,7 @@ pub fn action_loss(out: &Output, target: Tensor<2>, relax: f32) -> Tensor<1> {
     let weight = closest.clone().mul_scalar(1.0 - relax).add_scalar(relax / m as f32);
     let regression = (per * weight).sum().reshape([1]).div_scalar(b as f32);
     let choice = (closest * log_softmax(out.modes.clone(), 1)).sum().neg().reshape([1]).div_scalar(b as f32);
-    regression + choice
+    (regression, choice)
 }
 
 /// Each dimension's weight in a chunk of `k` actions: 1 over the elements of its component.
@@ -210,17 +233,18 @@ mod tests {
         // An error of 1 in viewpoint.x only: that component (3 dims) has mean 1/3.
         let mut a = vec![0f32; ACTION_DIM];
         a[0] = 1.0;
-        let l: f32 = action_loss(&output(a.clone(), vec![0.0], 1), target(vec![0.0; ACTION_DIM]), 0.05).into_scalar();
+        let sum = |(r, c): (Tensor<1>, Tensor<1>)| -> f32 { (r + c).into_scalar() };
+        let l = sum(action_loss(&output(a.clone(), vec![0.0], 1), target(vec![0.0; ACTION_DIM]), 0.05));
         assert!((l - 1.0 / 3.0).abs() < 1e-6, "{l}");
         // Grippers (2 dims) off by 1 each: mean 1.
         let mut g = vec![0f32; ACTION_DIM];
         g[27] = 1.0;
         g[28] = 1.0;
-        let l: f32 = action_loss(&output(g.clone(), vec![0.0], 1), target(vec![0.0; ACTION_DIM]), 0.05).into_scalar();
+        let l = sum(action_loss(&output(g.clone(), vec![0.0], 1), target(vec![0.0; ACTION_DIM]), 0.05));
         assert!((l - 1.0).abs() < 1e-6, "{l}");
         // Two candidates, the second exact, equal logits: ε/2 · 1 + ln 2.
         let both: Vec<f32> = g.iter().chain(&vec![0f32; ACTION_DIM]).copied().collect();
-        let l: f32 = action_loss(&output(both, vec![0.0, 0.0], 2), target(vec![0.0; ACTION_DIM]), 0.1).into_scalar();
+        let l = sum(action_loss(&output(both, vec![0.0, 0.0], 2), target(vec![0.0; ACTION_DIM]), 0.1));
         assert!((l - (0.05 + std::f32::consts::LN_2)).abs() < 1e-5, "{l}");
     }
 }

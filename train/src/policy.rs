@@ -18,7 +18,7 @@ use burn::tensor::{Device, Int, Tensor, TensorData};
 
 use crate::TrainError;
 use crate::config::{ActionTargets, PolicyConfig, WEIGHTS_FILE};
-use crate::data::push_image;
+use crate::data::{centre_crop, push_image};
 use crate::net::PolicyNet;
 
 /// A trained policy, loaded for inference.
@@ -37,6 +37,15 @@ impl ModelPolicy {
     /// does not fit.
     pub fn load(dir: &Path) -> Result<Self, TrainError> {
         let config = PolicyConfig::load(dir)?;
+        config.model.check()?;
+        if config.model.fovea > config.source_image_size {
+            return Err(TrainError::Config(format!(
+                "{}: a fovea of {} pixels in {}-pixel frames",
+                dir.display(),
+                config.model.fovea,
+                config.source_image_size
+            )));
+        }
         let weights = dir.join(WEIGHTS_FILE);
         if !weights.is_file() {
             return Err(TrainError::Weights(format!("{}: no such file (train one with asa train)", weights.display())));
@@ -63,12 +72,14 @@ impl ModelPolicy {
     }
 
     /// One inference from decoded inputs: `frames` the head frames at the network's size
-    /// (oldest first, the current one last, each S×S×3 RGB), `states` the 29-D states (oldest
-    /// first, current last; at least one), `subtask` the sub-task index. The chunk (absolute
-    /// 29-D actions) and the cognitive score in [0, 1].
+    /// (oldest first, the current one last, each S×S×3 RGB), `fovea` the current frame's
+    /// centre at full resolution (V×V×3, where the network has one), `states` the 29-D
+    /// states (oldest first, current last; at least one), `subtask` the sub-task index. The
+    /// chunk (absolute 29-D actions) and the cognitive score in [0, 1].
     pub fn infer(
         &self,
         frames: &[&[u8]],
+        fovea: Option<&[u8]>,
         states: &[[f32; ACTION_DIM]],
         subtask: usize,
     ) -> Result<(Vec<[f32; ACTION_DIM]>, f32), String> {
@@ -85,6 +96,15 @@ impl ModelPolicy {
             }
             push_image(&mut images, f);
         }
+        let v = m.fovea as usize;
+        let mut centre = Vec::with_capacity(v * v * 3);
+        if v > 0 {
+            let f = fovea.ok_or("the network takes a fovea; none was given")?;
+            if f.len() != v * v * 3 {
+                return Err(format!("a fovea of {} bytes, not {v}×{v}×3", f.len()));
+            }
+            push_image(&mut centre, f);
+        }
         let mut flat = Vec::with_capacity(m.states() * ACTION_DIM);
         for st in pad_oldest(states, m.states()) {
             let mut x = *st.unwrap_or(&current);
@@ -97,7 +117,8 @@ impl ModelPolicy {
             let images = Tensor::<4>::from_data(TensorData::new(images, [1, 3 * m.frames(), s, s]), d);
             let states = Tensor::<2>::from_data(TensorData::new(flat, [1, m.states() * ACTION_DIM]), d);
             let subtasks = Tensor::<1, Int>::from_data(TensorData::new(vec![sub], [1]), d);
-            self.net.forward(images, states, subtasks)
+            let fovea = (v > 0).then(|| Tensor::<4>::from_data(TensorData::new(centre, [1, 3, v, v]), d));
+            self.net.forward(images, fovea, states, subtasks)
         });
         let all: Vec<f32> = out.actions.into_data().try_to_vec::<f32>().map_err(|e| format!("actions: {e:?}"))?;
         let logits: Vec<f32> = out.modes.into_data().try_to_vec::<f32>().map_err(|e| format!("modes: {e:?}"))?;
@@ -145,14 +166,17 @@ impl ModelPolicy {
         Ok((actions, 1.0 / (1.0 + (-logit).exp())))
     }
 
-    /// A request's head frame decoded at the dataset's size and downsampled to the network's.
-    fn frame(&mut self, f: &asa_robot::robot::CameraFrame) -> Result<Vec<u8>, String> {
+    /// A request's head frame decoded at the dataset's size, downsampled to the network's,
+    /// and its centre at full resolution (empty without a fovea).
+    fn frame(&mut self, f: &asa_robot::robot::CameraFrame) -> Result<(Vec<u8>, Vec<u8>), String> {
         let src = self.config.source_image_size;
         let rgb = self.cache.get(f, src)?;
         let s = self.config.model.image_size;
         let mut out = Vec::with_capacity((s * s * 3) as usize);
         resize_area(&rgb, src, src, s, s, &mut out);
-        Ok(out)
+        let mut centre = Vec::new();
+        centre_crop(&rgb, src, self.config.model.fovea, &mut centre);
+        Ok((out, centre))
     }
 }
 
@@ -168,10 +192,12 @@ impl Policy for ModelPolicy {
     fn plan(&mut self, r: &PlanRequest<'_>) -> Result<Plan, String> {
         let n = self.config.model.frames();
         let from = r.frames.len().saturating_sub(n);
-        let decoded: Vec<Vec<u8>> = r.frames[from..].iter().map(|f| self.frame(f)).collect::<Result<_, _>>()?;
-        let views: Vec<&[u8]> = decoded.iter().map(|v| v.as_slice()).collect();
+        let decoded: Vec<(Vec<u8>, Vec<u8>)> =
+            r.frames[from..].iter().map(|f| self.frame(f)).collect::<Result<_, _>>()?;
+        let views: Vec<&[u8]> = decoded.iter().map(|v| v.0.as_slice()).collect();
+        let fovea = decoded.last().map(|v| v.1.as_slice()).filter(|c| !c.is_empty());
         let t = Instant::now();
-        let (actions, score) = self.infer(&views, &r.proprio, r.subtask_index)?;
+        let (actions, score) = self.infer(&views, fovea, &r.proprio, r.subtask_index)?;
         let infer_ms = t.elapsed().as_secs_f64() * 1e3;
         let actions = actions.iter().map(|a| EgocentricAction(std::array::from_fn(|i| f64::from(a[i])))).collect();
         Ok(Plan { actions, cognitive: Some(score), infer_ms: Some(infer_ms) })

@@ -42,6 +42,10 @@ pub struct TrainArgs {
     /// Side of the square frames the network sees (px; the dataset's are area-downsampled).
     #[arg(long, default_value_t = 64)]
     pub image_size: u32,
+    /// Side (px of the dataset's frames) of the current frame's centre the network also sees
+    /// at full resolution, where a centred target is large enough to place (0: none).
+    #[arg(long, default_value_t = asa_train::config::ModelConfig::default().fovea)]
+    pub fovea: u32,
     /// Worker threads for training.
     #[arg(long, default_value_t = 2)]
     pub threads: usize,
@@ -94,6 +98,7 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<ExitCode> {
         model: ModelConfig {
             memory: args.memory,
             image_size: args.image_size,
+            fovea: args.fovea,
             modes: args.modes,
             targets: args.targets,
             ..Default::default()
