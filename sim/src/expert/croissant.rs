@@ -9,12 +9,22 @@ use super::io::{Abort, Io, Step, at, top_down};
 /// This task's expert is written.
 pub const READY: bool = true;
 
+/// How far each side the scan turns the head (rad): to its limit, where a croissant found on
+/// that side ends up centred.
+const SCAN_YAW: f64 = 1.3;
+/// The scan's head pitch (rad): where the croissant on the table's edge is centred.
+const SCAN_PITCH: f64 = 0.8;
+
+/// The scan covers on the empty side the views it centres the croissant in on the other —
+/// the same head angles, the same table, no croissant — so that what tells a learner the
+/// croissant is found is the croissant, not the view. (Scanning to 1.25 rad at the start's
+/// pitch, the empty side was never seen from where the croissant is centred, and a trained
+/// policy declared the croissant found when it looked there.)
 pub fn run(io: &mut Io, first_side: f64) -> Step {
     let plate = io.sight("plate").ok_or_else(|| Abort::Failed("the plate is not in the initial view".into()))?;
-    let (_, pitch) = io.head();
-    let mut seen = io.scan_for("croissant", first_side * 1.25, pitch, 0.9)?;
+    let mut seen = io.scan_for("croissant", first_side * SCAN_YAW, SCAN_PITCH, 0.9)?;
     if seen.is_none() {
-        seen = io.scan_for("croissant", -first_side * 1.25, pitch, 0.9)?;
+        seen = io.scan_for("croissant", -first_side * SCAN_YAW, SCAN_PITCH, 0.9)?;
     }
     seen.ok_or_else(|| Abort::Failed("croissant not found on either side".into()))?;
     let seen = io.centre_on("croissant")?.ok_or_else(|| Abort::Failed("croissant lost while centring".into()))?;
