@@ -213,6 +213,36 @@ pub fn focal_loss(logits: Tensor<2>, labels: Tensor<2>, alpha: f32, gamma: f32) 
 mod tests {
     use super::*;
 
+    /// With and without a fovea, a batch of 2 gives M candidate chunks, M logits and one
+    /// cognitive logit per sample; the fovea changes the cognitive logit (its features are
+    /// read).
+    #[test]
+    fn the_network_gives_candidates_logits_and_a_score_with_or_without_a_fovea() {
+        let d = Device::flex();
+        for fovea in [0u32, 16] {
+            let c = ModelConfig { image_size: 16, fovea, history: 1, chunk: 2, modes: 2, ..Default::default() };
+            let net = PolicyNet::new(&c, &d);
+            let s = c.image_size as usize;
+            let images = Tensor::<4>::zeros([2, 3 * c.frames(), s, s], &d);
+            let states = Tensor::<2>::zeros([2, c.states() * ACTION_DIM], &d);
+            let subtasks = Tensor::<1, Int>::from_data(TensorData::new(vec![0i64, 1], [2]), &d);
+            let v = fovea as usize;
+            let centre = |x: f32| (v > 0).then(|| Tensor::<4>::full([2, 3, v, v], x, &d));
+            let out = net.forward(images.clone(), centre(0.0), states.clone(), subtasks.clone());
+            assert_eq!(out.actions.dims(), [2, 2 * 2 * ACTION_DIM]);
+            assert_eq!(out.modes.dims(), [2, 2]);
+            assert_eq!(out.cognitive.dims(), [2, 1]);
+            if v > 0 {
+                let bright = net.forward(images, centre(0.5), states, subtasks);
+                let (a, b): (Vec<f32>, Vec<f32>) = (
+                    out.cognitive.into_data().try_to_vec().expect("f32"),
+                    bright.cognitive.into_data().try_to_vec().expect("f32"),
+                );
+                assert!(a.iter().zip(&b).any(|(x, y)| (x - y).abs() > 1e-6), "{a:?} {b:?}");
+            }
+        }
+    }
+
     fn output(actions: Vec<f32>, modes: Vec<f32>, m: usize) -> Output {
         let d = Device::flex();
         let b = modes.len() / m;
