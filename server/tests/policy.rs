@@ -117,7 +117,9 @@ fn an_exported_episode_served_over_the_openpi_protocol_solves_its_scene_again() 
     let spec = format!("onnx:{}", model.join("policy.onnx").display());
     let r = eval_with(&spec, &["--max-time", "3"]);
     assert_eq!(r["trials"], 1, "{r}");
-    assert_eq!(r["episodes"][0]["abort"], "episode time limit reached", "it ran to the limit, no fault: {r}");
+    // It ran to the limit, no fault, and the report says where the croissant ended.
+    let why = r["episodes"][0]["abort"].as_str().unwrap_or_default();
+    assert!(why.starts_with("episode time limit reached: the croissant ended "), "{r}");
     assert_eq!(r["policy"], spec);
 
     // Every task with a policy, in the layout of the paper's Table 1 (the hold policy: it
