@@ -77,7 +77,26 @@ pub enum ActionTargets {
     /// Each action minus the current state. A bias in the predicted motion is added at
     /// every plan, so a hand drifts (measured: 15 cm past the croissant in 10 plans).
     Delta,
+    /// The viewpoint as deltas, the hands and grippers absolute. A scan is a motion from
+    /// where the head points, and its deltas carried the search to the croissant's side
+    /// where absolute viewpoints turned back short of it; a reach goes to where the
+    /// croissant is, and its deltas fell 5 cm short of it, plan by plan.
+    Mixed,
 }
+
+impl ActionTargets {
+    /// Whether dimension `i` of the 29-D action is predicted relative to the current state.
+    pub fn relative(self, i: usize) -> bool {
+        match self {
+            Self::Absolute => false,
+            Self::Delta => true,
+            Self::Mixed => i < VIEWPOINT_DIMS,
+        }
+    }
+}
+
+/// The viewpoint's dimensions at the front of the 29-D layout (position and rotation).
+const VIEWPOINT_DIMS: usize = 9;
 
 impl std::str::FromStr for ActionTargets {
     type Err = String;
@@ -85,7 +104,8 @@ impl std::str::FromStr for ActionTargets {
         match s {
             "absolute" => Ok(Self::Absolute),
             "delta" => Ok(Self::Delta),
-            _ => Err(format!("unknown action targets {s:?} (absolute, delta)")),
+            "mixed" => Ok(Self::Mixed),
+            _ => Err(format!("unknown action targets {s:?} (absolute, delta, mixed)")),
         }
     }
 }

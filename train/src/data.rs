@@ -289,10 +289,7 @@ pub fn fit_normalization(episodes: &[Episode], model: &ModelConfig) -> (Normaliz
 
 /// What the network learns to predict for action `a` of a sample at frame `now`.
 fn target(e: &Episode, now: usize, a: usize, kind: ActionTargets) -> [f32; ACTION_DIM] {
-    match kind {
-        ActionTargets::Absolute => e.actions[a],
-        ActionTargets::Delta => std::array::from_fn(|i| e.actions[a][i] - e.states[now][i]),
-    }
+    std::array::from_fn(|i| if kind.relative(i) { e.actions[a][i] - e.states[now][i] } else { e.actions[a][i] })
 }
 
 /// A batch in the network's layout, as flat row-major buffers.
@@ -431,6 +428,18 @@ mod tests {
         let firsts: Vec<f32> = b.targets.chunks(ACTION_DIM).map(|c| c[0]).collect();
         assert_eq!(firsts, vec![1.0, 2.0, 2.0, 2.0]);
         assert_eq!(b.labels, vec![0.0]);
+    }
+
+    #[test]
+    fn mixed_targets_are_deltas_for_the_viewpoint_and_absolute_for_the_hands() {
+        let e = episode(10, 4);
+        // Action 9 (the value 10 in every dimension) from the state at frame 8 (8).
+        let t = target(&e, 8, 9, ActionTargets::Mixed);
+        assert!(t[..9].iter().all(|&x| x == 2.0), "viewpoint {:?}", &t[..9]);
+        assert!(t[9..].iter().all(|&x| x == 10.0), "hands and grippers {:?}", &t[9..]);
+        assert_eq!(target(&e, 8, 9, ActionTargets::Delta), [2.0; ACTION_DIM]);
+        assert_eq!(target(&e, 8, 9, ActionTargets::Absolute), [10.0; ACTION_DIM]);
+        assert_eq!("mixed".parse::<ActionTargets>(), Ok(ActionTargets::Mixed));
     }
 
     #[test]

@@ -17,7 +17,7 @@ use burn::store::{ModuleSnapshot, SafetensorsStore};
 use burn::tensor::{Device, Int, Tensor, TensorData};
 
 use crate::TrainError;
-use crate::config::{ActionTargets, PolicyConfig, WEIGHTS_FILE};
+use crate::config::{PolicyConfig, WEIGHTS_FILE};
 use crate::data::{centre_crop, push_image};
 use crate::net::PolicyNet;
 
@@ -131,10 +131,8 @@ impl ModelPolicy {
         self.config.target.invert(&mut chunk);
         let mut actions = Vec::with_capacity(m.chunk);
         for (k, c) in chunk.chunks_exact(ACTION_DIM).enumerate() {
-            let a: [f32; ACTION_DIM] = match m.targets {
-                ActionTargets::Absolute => std::array::from_fn(|i| c[i]),
-                ActionTargets::Delta => std::array::from_fn(|i| c[i] + current[i]),
-            };
+            let a: [f32; ACTION_DIM] =
+                std::array::from_fn(|i| if m.targets.relative(i) { c[i] + current[i] } else { c[i] });
             if let Some(i) = a.iter().position(|x| !x.is_finite()) {
                 return Err(format!("actions[{k}][{i}] is {}", a[i]));
             }

@@ -53,8 +53,8 @@ pub struct TrainArgs {
     /// executes the likeliest.
     #[arg(long, default_value_t = 3)]
     pub modes: usize,
-    /// What the chunk holds: `absolute` actions (poses in B) or `delta`s from the current
-    /// state.
+    /// What the chunk holds: `absolute` actions (poses in B), `delta`s from the current
+    /// state, or `mixed` (the viewpoint as deltas, the hands and grippers absolute).
     #[arg(long, default_value = "absolute", value_parser = parse_targets)]
     pub targets: ActionTargets,
     /// Frames at the start of each sub-task also learnt under the previous instruction,
