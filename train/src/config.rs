@@ -267,6 +267,9 @@ pub struct TrainingRecord {
     pub overrun: usize,
     /// Frames before each switch labelled done (`None`: the dataset's labels).
     pub cognitive_window: Option<usize>,
+    /// The state noise's bounds: metres (hands, viewpoint) and radians (head yaw, pitch).
+    #[serde(default)]
+    pub state_noise: [f32; 2],
     pub seconds: f64,
     /// (step, training loss averaged since the previous entry).
     pub train_loss: Vec<(usize, f32)>,

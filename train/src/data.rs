@@ -14,6 +14,7 @@ use asa_robot::action_space::ACTION_DIM;
 
 use crate::TrainError;
 use crate::config::{ActionTargets, ModelConfig, Normalization};
+use crate::noise::Offset;
 
 /// One episode as the trainer holds it.
 #[derive(Debug, Clone)]
@@ -195,7 +196,7 @@ pub fn centre_crop(rgb: &[u8], source: u32, side: u32, out: &mut Vec<u8>) {
 }
 
 /// A sample's place: episode and frame, and whether it is an overrun sample.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SampleRef {
     pub episode: usize,
     pub frame: usize,
@@ -211,6 +212,8 @@ pub struct SampleRef {
     /// whose memory always started at the boundary reads a late start as "the sub-task
     /// has just begun" and moves as if it had (measured: a reach 40 % slower).
     pub memory_shift: usize,
+    /// Where its states are moved to (none by default; see [`crate::noise`]).
+    pub offset: Offset,
 }
 
 /// Every frame of `episodes` as a sample, and the first `overrun` frames of each sub-task
@@ -218,11 +221,17 @@ pub struct SampleRef {
 pub fn samples(episodes: &[Episode], overrun: usize) -> Vec<SampleRef> {
     let mut out = Vec::new();
     for (e, ep) in episodes.iter().enumerate() {
-        out.extend((0..ep.len()).map(|frame| SampleRef { episode: e, frame, overrun: false, memory_shift: 0 }));
+        out.extend((0..ep.len()).map(|frame| SampleRef {
+            episode: e,
+            frame,
+            overrun: false,
+            memory_shift: 0,
+            offset: Offset::default(),
+        }));
         out.extend(
-            (0..ep.len())
-                .filter(|&f| ep.subtask_start[f] > 0 && f - ep.subtask_start[f] < overrun)
-                .map(|frame| SampleRef { episode: e, frame, overrun: true, memory_shift: 0 }),
+            (0..ep.len()).filter(|&f| ep.subtask_start[f] > 0 && f - ep.subtask_start[f] < overrun).map(|frame| {
+                SampleRef { episode: e, frame, overrun: true, memory_shift: 0, offset: Offset::default() }
+            }),
         );
     }
     out
@@ -279,7 +288,7 @@ pub fn fit_normalization(episodes: &[Episode], model: &ModelConfig) -> (Normaliz
     for e in episodes {
         for t in 0..e.len() {
             for k in 0..model.chunk {
-                targets.push(target(e, t, (t + k).min(e.len() - 1), model.targets));
+                targets.push(target(e, &e.states[t], (t + k).min(e.len() - 1), model.targets));
             }
         }
     }
@@ -287,9 +296,9 @@ pub fn fit_normalization(episodes: &[Episode], model: &ModelConfig) -> (Normaliz
     (state, target)
 }
 
-/// What the network learns to predict for action `a` of a sample at frame `now`.
-fn target(e: &Episode, now: usize, a: usize, kind: ActionTargets) -> [f32; ACTION_DIM] {
-    std::array::from_fn(|i| if kind.relative(i) { e.actions[a][i] - e.states[now][i] } else { e.actions[a][i] })
+/// What the network learns to predict for action `a` of a sample whose current state is `now`.
+fn target(e: &Episode, now: &[f32; ACTION_DIM], a: usize, kind: ActionTargets) -> [f32; ACTION_DIM] {
+    std::array::from_fn(|i| if kind.relative(i) { e.actions[a][i] - now[i] } else { e.actions[a][i] })
 }
 
 /// A batch in the network's layout, as flat row-major buffers.
@@ -334,12 +343,15 @@ pub fn batch(
         }
         for f in history(r.frame, start, model.states(), model.history_stride) {
             let mut x = e.states[f];
+            r.offset.apply(&mut x);
             state_norm.apply(&mut x);
             b.states.extend_from_slice(&x);
         }
         b.subtasks.push(subtask.min(model.max_subtasks - 1) as i64);
+        let mut now = e.states[r.frame];
+        r.offset.apply(&mut now);
         for k in 0..model.chunk {
-            let mut d = target(e, r.frame, (r.frame + k).min(e.len() - 1), model.targets);
+            let mut d = target(e, &now, (r.frame + k).min(e.len() - 1), model.targets);
             target_norm.apply(&mut d);
             b.targets.extend_from_slice(&d);
         }
@@ -413,7 +425,13 @@ mod tests {
             ..Default::default()
         };
         let id = Normalization::identity(ACTION_DIM);
-        let b = batch(&eps, &[SampleRef { episode: 0, frame: 8, overrun: false, memory_shift: 0 }], &model, &id, &id);
+        let b = batch(
+            &eps,
+            &[SampleRef { episode: 0, frame: 8, overrun: false, memory_shift: 0, offset: Offset::default() }],
+            &model,
+            &id,
+            &id,
+        );
         assert_eq!(b.images.len(), 3 * 3 * 16 * 16);
         // Frames 3, 6 (kept from the sub-task's start every 3), then 8, the present; their
         // bytes are their index.
@@ -434,11 +452,11 @@ mod tests {
     fn mixed_targets_are_deltas_for_the_viewpoint_and_absolute_for_the_hands() {
         let e = episode(10, 4);
         // Action 9 (the value 10 in every dimension) from the state at frame 8 (8).
-        let t = target(&e, 8, 9, ActionTargets::Mixed);
+        let t = target(&e, &e.states[8], 9, ActionTargets::Mixed);
         assert!(t[..9].iter().all(|&x| x == 2.0), "viewpoint {:?}", &t[..9]);
         assert!(t[9..].iter().all(|&x| x == 10.0), "hands and grippers {:?}", &t[9..]);
-        assert_eq!(target(&e, 8, 9, ActionTargets::Delta), [2.0; ACTION_DIM]);
-        assert_eq!(target(&e, 8, 9, ActionTargets::Absolute), [10.0; ACTION_DIM]);
+        assert_eq!(target(&e, &e.states[8], 9, ActionTargets::Delta), [2.0; ACTION_DIM]);
+        assert_eq!(target(&e, &e.states[8], 9, ActionTargets::Absolute), [10.0; ACTION_DIM]);
         assert_eq!("mixed".parse::<ActionTargets>(), Ok(ActionTargets::Mixed));
     }
 
@@ -468,7 +486,13 @@ mod tests {
         let model =
             ModelConfig { image_size: 8, fovea: 8, history: 2, history_stride: 3, chunk: 1, ..Default::default() };
         let id = Normalization::identity(ACTION_DIM);
-        let at = |frame, overrun, memory_shift| SampleRef { episode: 0, frame, overrun, memory_shift };
+        let at = |frame, overrun, memory_shift| SampleRef {
+            episode: 0,
+            frame,
+            overrun,
+            memory_shift,
+            offset: Offset::default(),
+        };
         let r = [at(7, true, 0), at(7, false, 0), at(9, false, 2)];
         let b = batch(std::slice::from_ref(&e), &r, &model, &id, &id);
         assert_eq!(b.subtasks, vec![0, 1, 1]);

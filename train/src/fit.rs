@@ -17,6 +17,7 @@ use crate::TrainError;
 use crate::config::{CONFIG_FORMAT, LossParts, ModelConfig, PolicyConfig, TrainingRecord, WEIGHTS_FILE};
 use crate::data::{self, Batch, Dataset, Episode, LoadOptions, SampleRef};
 use crate::net::{PolicyNet, action_loss, focal_loss};
+use crate::noise::{Offset, StateNoise};
 
 /// `asa train`'s settings; defaults are what trains croissant_search on two cores.
 #[derive(Debug, Clone)]
@@ -63,6 +64,9 @@ pub struct TrainOptions {
     /// before that mark then covers frames where nothing has been found yet (a scan coming
     /// back across an empty table). The last sub-task keeps the dataset's labels.
     pub cognitive_window: Option<usize>,
+    /// Each training sample's states moved by a random offset, what its chunk must reach
+    /// unchanged (default: none; see [`crate::noise`]). Validation samples are not moved.
+    pub state_noise: StateNoise,
 }
 
 impl Default for TrainOptions {
@@ -85,6 +89,7 @@ impl Default for TrainOptions {
             mode_relax: 0.05,
             overrun: 30,
             cognitive_window: Some(0),
+            state_noise: StateNoise::default(),
         }
     }
 }
@@ -158,6 +163,7 @@ pub fn train(opts: &TrainOptions, progress: &mut (dyn FnMut(TrainProgress) + Sen
             threads: opts.threads,
             overrun: opts.overrun,
             cognitive_window: opts.cognitive_window,
+            state_noise: [opts.state_noise.position, opts.state_noise.angle],
             seconds: 0.0,
             train_loss: Vec::new(),
             val_loss: Vec::new(),
@@ -196,7 +202,11 @@ fn fit(
         let refs: Vec<SampleRef> = (0..opts.batch_size)
             .map(|_| {
                 let r = train_refs[rng.below(train_refs.len() as u64) as usize];
-                SampleRef { memory_shift: rng.below(opts.overrun as u64 + 1) as usize, ..r }
+                let memory_shift = rng.below(opts.overrun as u64 + 1) as usize;
+                // Drawn only when on, so that a run without it keeps its batches.
+                let offset =
+                    if opts.state_noise.is_off() { Offset::default() } else { opts.state_noise.draw(&mut rng) };
+                SampleRef { memory_shift, offset, ..r }
             })
             .collect();
         let b = data::batch(train_eps, &refs, &opts.model, &config.state, &config.target);
@@ -340,8 +350,9 @@ mod tests {
 
     #[test]
     fn spread_keeps_at_most_max_evenly() {
-        let refs: Vec<SampleRef> =
-            (0..10).map(|frame| SampleRef { episode: 0, frame, overrun: false, memory_shift: 0 }).collect();
+        let refs: Vec<SampleRef> = (0..10)
+            .map(|frame| SampleRef { episode: 0, frame, overrun: false, memory_shift: 0, offset: Default::default() })
+            .collect();
         assert_eq!(spread(refs.clone(), 20).len(), 10);
         let s = spread(refs, 5);
         assert_eq!(s.iter().map(|r| r.frame).collect::<Vec<_>>(), vec![0, 2, 4, 6, 8]);

@@ -22,6 +22,7 @@ pub mod config;
 pub mod data;
 pub mod fit;
 pub mod net;
+pub mod noise;
 pub mod policy;
 
 use std::path::{Path, PathBuf};

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Context;
+use asa_train::noise::StateNoise;
 use asa_train::{ActionTargets, Memory, ModelConfig, TrainOptions, TrainProgress};
 
 /// Options of `asa train`.
@@ -66,12 +67,22 @@ pub struct TrainArgs {
     /// frames after a switch alone, as a twin's predicates mark the instant a goal is reached.
     #[arg(long, default_value = "0", value_parser = parse_window)]
     pub cognitive_window: Window,
+    /// Each training sample's states moved by up to POSITION metres (hands, viewpoint) and
+    /// ANGLE radians (head yaw and pitch), uniformly, the targets left as demonstrated, so
+    /// that a chunk of deltas learns to bring a displaced state back: `POSITION,ANGLE`, or 0
+    /// for none.
+    #[arg(long, default_value = "0", value_parser = parse_noise)]
+    pub state_noise: StateNoise,
     /// Print the training record as JSON at the end.
     #[arg(long)]
     pub json: bool,
 }
 
 fn parse_targets(s: &str) -> Result<ActionTargets, String> {
+    s.parse()
+}
+
+fn parse_noise(s: &str) -> Result<StateNoise, String> {
     s.parse()
 }
 
@@ -111,6 +122,7 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<ExitCode> {
         threads: args.threads,
         overrun: args.overrun,
         cognitive_window: args.cognitive_window.0,
+        state_noise: args.state_noise,
         ..Default::default()
     };
     let bar = indicatif::ProgressBar::new(0);
