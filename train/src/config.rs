@@ -77,10 +77,12 @@ pub enum ActionTargets {
     /// Each action minus the current state. A bias in the predicted motion is added at
     /// every plan, so a hand drifts (measured: 15 cm past the croissant in 10 plans).
     Delta,
-    /// The viewpoint as deltas, the hands and grippers absolute. A scan is a motion from
-    /// where the head points, and its deltas carried the search to the croissant's side
-    /// where absolute viewpoints turned back short of it; a reach goes to where the
-    /// croissant is, and its deltas fell 5 cm short of it, plan by plan.
+    /// The viewpoint's rotation as deltas, its position, the hands and the grippers
+    /// absolute. A scan is a motion from where the head points, and its deltas carried the
+    /// search to the croissant's side where absolute viewpoints turned back short of it; a
+    /// reach goes to where the croissant is, and its deltas fell 5 cm short of it, plan by
+    /// plan. The viewpoint's position stays absolute: a drift of it past 1.5 cm moves the
+    /// chassis.
     Mixed,
 }
 
@@ -90,13 +92,13 @@ impl ActionTargets {
         match self {
             Self::Absolute => false,
             Self::Delta => true,
-            Self::Mixed => i < VIEWPOINT_DIMS,
+            Self::Mixed => VIEWPOINT_ROTATION.contains(&i),
         }
     }
 }
 
-/// The viewpoint's dimensions at the front of the 29-D layout (position and rotation).
-const VIEWPOINT_DIMS: usize = 9;
+/// The viewpoint rotation's dimensions in the 29-D layout (after its position).
+const VIEWPOINT_ROTATION: std::ops::Range<usize> = 3..9;
 
 impl std::str::FromStr for ActionTargets {
     type Err = String;
@@ -270,6 +272,9 @@ pub struct TrainingRecord {
     /// The state noise's bounds: metres (hands, viewpoint) and radians (head yaw, pitch).
     #[serde(default)]
     pub state_noise: [f32; 2],
+    /// Late samples per sub-task after the first (learnt as not done under the previous one).
+    #[serde(default)]
+    pub late: usize,
     pub seconds: f64,
     /// (step, training loss averaged since the previous entry).
     pub train_loss: Vec<(usize, f32)>,

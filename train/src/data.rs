@@ -206,6 +206,14 @@ pub struct SampleRef {
     /// instruction for a while after the demonstration moved on; these samples show what
     /// was done then, and that the sub-task was done.
     pub overrun: bool,
+    /// The frame, from the last of a later sub-task, taken as the previous sub-task's with
+    /// the cognitive label 0 and no action target (never an overrun sample too). Once the
+    /// next goal is reached the view is the one the previous goal asks for without what it
+    /// asks for — the table's edge at the head's limit without the croissant, the arm raised
+    /// — which the search otherwise sees for a few frames per episode against the 60 with
+    /// the croissant of the overrun samples; trained without them, a policy declared the
+    /// croissant found on the empty side at the head's limit.
+    pub late: bool,
     /// Frames by which the memory of a sample in a later sub-task starts after the
     /// sub-task's first frame (the frames before it are not seen). A deployment's memory
     /// starts at its switch, a few replies after the demonstration's boundary; a policy
@@ -216,23 +224,46 @@ pub struct SampleRef {
     pub offset: Offset,
 }
 
-/// Every frame of `episodes` as a sample, and the first `overrun` frames of each sub-task
-/// after the first once more as overrun samples.
-pub fn samples(episodes: &[Episode], overrun: usize) -> Vec<SampleRef> {
+/// Every frame of `episodes` as a sample, the first `overrun` frames of each sub-task after
+/// the first once more as overrun samples, and the last `late` frames of each such sub-task
+/// once more as late samples.
+pub fn samples(episodes: &[Episode], overrun: usize, late: usize) -> Vec<SampleRef> {
     let mut out = Vec::new();
     for (e, ep) in episodes.iter().enumerate() {
+        let mut end = ep.len();
+        for f in (0..ep.len()).rev() {
+            if f + 1 < ep.len() && ep.subtask_start[f + 1] != ep.subtask_start[f] {
+                end = f + 1;
+            }
+            if ep.subtask_start[f] > 0 && end - f <= late {
+                out.push(SampleRef {
+                    episode: e,
+                    frame: f,
+                    overrun: false,
+                    late: true,
+                    memory_shift: 0,
+                    offset: Offset::default(),
+                });
+            }
+        }
         out.extend((0..ep.len()).map(|frame| SampleRef {
             episode: e,
             frame,
             overrun: false,
+            late: false,
             memory_shift: 0,
             offset: Offset::default(),
         }));
-        out.extend(
-            (0..ep.len()).filter(|&f| ep.subtask_start[f] > 0 && f - ep.subtask_start[f] < overrun).map(|frame| {
-                SampleRef { episode: e, frame, overrun: true, memory_shift: 0, offset: Offset::default() }
-            }),
-        );
+        out.extend((0..ep.len()).filter(|&f| ep.subtask_start[f] > 0 && f - ep.subtask_start[f] < overrun).map(
+            |frame| SampleRef {
+                episode: e,
+                frame,
+                overrun: true,
+                late: false,
+                memory_shift: 0,
+                offset: Offset::default(),
+            },
+        ));
     }
     out
 }
@@ -256,6 +287,8 @@ fn context(e: &Episode, r: &SampleRef) -> (usize, usize, f32) {
     let start = e.subtask_start[r.frame];
     if r.overrun && start > 0 {
         (e.subtasks[start - 1], e.subtask_start[start - 1], 1.0)
+    } else if r.late && start > 0 {
+        (e.subtasks[start - 1], e.subtask_start[start - 1], 0.0)
     } else if start > 0 {
         (e.subtasks[r.frame], (start + r.memory_shift).min(r.frame), e.labels[r.frame])
     } else {
@@ -317,6 +350,8 @@ pub struct Batch {
     pub targets: Vec<f32>,
     /// `[size, 1]`: the cognitive label at the sample's frame.
     pub labels: Vec<f32>,
+    /// The leading samples whose actions are learnt: all but the late ones, which come last.
+    pub acting: usize,
 }
 
 /// Builds the network inputs and targets for `refs`.
@@ -329,7 +364,8 @@ pub fn batch(
 ) -> Batch {
     let s = model.image_size as usize;
     let px = s * s;
-    let mut b = Batch { size: refs.len(), ..Default::default() };
+    let mut b = Batch { size: refs.len(), acting: refs.iter().take_while(|r| !r.late).count(), ..Default::default() };
+    debug_assert!(refs[b.acting..].iter().all(|r| r.late), "late samples come last in a batch");
     b.images.reserve(refs.len() * model.frames() * 3 * px);
     for r in refs {
         let e = &episodes[r.episode];
@@ -427,7 +463,14 @@ mod tests {
         let id = Normalization::identity(ACTION_DIM);
         let b = batch(
             &eps,
-            &[SampleRef { episode: 0, frame: 8, overrun: false, memory_shift: 0, offset: Offset::default() }],
+            &[SampleRef {
+                episode: 0,
+                frame: 8,
+                overrun: false,
+                late: false,
+                memory_shift: 0,
+                offset: Offset::default(),
+            }],
             &model,
             &id,
             &id,
@@ -449,11 +492,37 @@ mod tests {
     }
 
     #[test]
-    fn mixed_targets_are_deltas_for_the_viewpoint_and_absolute_for_the_hands() {
+    fn late_samples_are_the_last_frames_of_later_subtasks_under_the_previous_one_not_done() {
+        let mut e = episode(10, 8);
+        e.subtasks = vec![0, 0, 0, 0, 0, 0, 1, 1, 1, 1];
+        e.subtask_start = starts(&e.subtasks);
+        e.labels = vec![1.0; 10];
+        let refs = samples(std::slice::from_ref(&e), 0, 3);
+        let mut late: Vec<usize> = refs.iter().filter(|r| r.late).map(|r| r.frame).collect();
+        late.sort_unstable();
+        assert_eq!((refs.len(), late), (13, vec![7, 8, 9]));
+        let model =
+            ModelConfig { image_size: 8, fovea: 0, history: 1, history_stride: 3, chunk: 1, ..Default::default() };
+        let id = Normalization::identity(ACTION_DIM);
+        let at = |frame, late| SampleRef {
+            episode: 0,
+            frame,
+            overrun: false,
+            late,
+            memory_shift: 0,
+            offset: Offset::default(),
+        };
+        let b = batch(std::slice::from_ref(&e), &[at(8, false), at(8, true)], &model, &id, &id);
+        assert_eq!((b.subtasks, b.labels, b.acting), (vec![1, 0], vec![1.0, 0.0], 1));
+    }
+
+    #[test]
+    fn mixed_targets_are_deltas_for_the_head_rotation_and_absolute_for_the_rest() {
         let e = episode(10, 4);
         // Action 9 (the value 10 in every dimension) from the state at frame 8 (8).
         let t = target(&e, &e.states[8], 9, ActionTargets::Mixed);
-        assert!(t[..9].iter().all(|&x| x == 2.0), "viewpoint {:?}", &t[..9]);
+        assert!(t[..3].iter().all(|&x| x == 10.0), "viewpoint position {:?}", &t[..3]);
+        assert!(t[3..9].iter().all(|&x| x == 2.0), "viewpoint rotation {:?}", &t[3..9]);
         assert!(t[9..].iter().all(|&x| x == 10.0), "hands and grippers {:?}", &t[9..]);
         assert_eq!(target(&e, &e.states[8], 9, ActionTargets::Delta), [2.0; ACTION_DIM]);
         assert_eq!(target(&e, &e.states[8], 9, ActionTargets::Absolute), [10.0; ACTION_DIM]);
@@ -480,7 +549,7 @@ mod tests {
         let mut e = episode(10, 8);
         e.subtasks = vec![0, 0, 0, 0, 0, 0, 1, 1, 1, 1];
         e.subtask_start = starts(&e.subtasks);
-        let refs = samples(std::slice::from_ref(&e), 2);
+        let refs = samples(std::slice::from_ref(&e), 2, 0);
         let over: Vec<usize> = refs.iter().filter(|r| r.overrun).map(|r| r.frame).collect();
         assert_eq!((refs.len(), over), (12, vec![6, 7]));
         let model =
@@ -490,6 +559,7 @@ mod tests {
             episode: 0,
             frame,
             overrun,
+            late: false,
             memory_shift,
             offset: Offset::default(),
         };

@@ -16,7 +16,7 @@ use burn::tensor::{Device, Int, Tensor, TensorData};
 use crate::TrainError;
 use crate::config::{CONFIG_FORMAT, LossParts, ModelConfig, PolicyConfig, TrainingRecord, WEIGHTS_FILE};
 use crate::data::{self, Batch, Dataset, Episode, LoadOptions, SampleRef};
-use crate::net::{PolicyNet, action_loss, focal_loss};
+use crate::net::{Output, PolicyNet, action_loss, focal_loss};
 use crate::noise::{Offset, StateNoise};
 
 /// `asa train`'s settings; defaults are what trains croissant_search on two cores.
@@ -67,6 +67,10 @@ pub struct TrainOptions {
     /// Each training sample's states moved by a random offset, what its chunk must reach
     /// unchanged (default: none; see [`crate::noise`]). Validation samples are not moved.
     pub state_noise: StateNoise,
+    /// The last frames of each sub-task after the first also learnt under the previous
+    /// instruction as not done, for the cognitive head alone (default 0: none; see
+    /// [`SampleRef::late`]).
+    pub late: usize,
 }
 
 impl Default for TrainOptions {
@@ -90,6 +94,7 @@ impl Default for TrainOptions {
             overrun: 30,
             cognitive_window: Some(0),
             state_noise: StateNoise::default(),
+            late: 0,
         }
     }
 }
@@ -129,8 +134,10 @@ pub fn train(opts: &TrainOptions, progress: &mut (dyn FnMut(TrainProgress) + Sen
         }
     }
     let (state, target) = data::fit_normalization(&train_eps, &opts.model);
-    let train_refs = data::samples(&train_eps, opts.overrun);
-    let val_refs = spread(data::samples(&val_eps, opts.overrun), 512);
+    let train_refs = data::samples(&train_eps, opts.overrun, opts.late);
+    // Late samples have no action loss; the validation loss is the plain samples' and the
+    // overrun ones'.
+    let val_refs = spread(data::samples(&val_eps, opts.overrun, 0), 512);
     progress(TrainProgress::Ready {
         train_episodes: train_eps.len(),
         val_episodes: val_eps.len(),
@@ -164,6 +171,7 @@ pub fn train(opts: &TrainOptions, progress: &mut (dyn FnMut(TrainProgress) + Sen
             overrun: opts.overrun,
             cognitive_window: opts.cognitive_window,
             state_noise: [opts.state_noise.position, opts.state_noise.angle],
+            late: opts.late,
             seconds: 0.0,
             train_loss: Vec::new(),
             val_loss: Vec::new(),
@@ -199,7 +207,7 @@ fn fit(
     let mut best = f32::INFINITY;
     let (mut window, mut window_n) = (0f64, 0usize);
     for step in 1..=opts.steps {
-        let refs: Vec<SampleRef> = (0..opts.batch_size)
+        let mut refs: Vec<SampleRef> = (0..opts.batch_size)
             .map(|_| {
                 let r = train_refs[rng.below(train_refs.len() as u64) as usize];
                 let memory_shift = rng.below(opts.overrun as u64 + 1) as usize;
@@ -209,6 +217,8 @@ fn fit(
                 SampleRef { memory_shift, offset, ..r }
             })
             .collect();
+        // Late samples last: their actions are not learnt (a stable sort keeps the draw's order).
+        refs.sort_by_key(|r| r.late);
         let b = data::batch(train_eps, &refs, &opts.model, &config.state, &config.target);
         let loss = batch_loss(&net, &b, config, &device);
         let value: f32 = loss.clone().into_scalar();
@@ -267,7 +277,22 @@ fn batch_losses(net: &PolicyNet, b: &Batch, c: &PolicyConfig, device: &Device) -
     let v = m.fovea as usize;
     let fovea = (v > 0).then(|| Tensor::<4>::from_data(TensorData::new(b.fovea.clone(), [b.size, 3, v, v]), device));
     let out = net.forward(images, fovea, states, subtasks);
-    let (a, choice) = action_loss(&out, targets, c.mode_relax);
+    let (a, choice) = if b.acting == b.size {
+        action_loss(&out, targets, c.mode_relax)
+    } else if b.acting == 0 {
+        (Tensor::zeros([1], device), Tensor::zeros([1], device))
+    } else {
+        let n = b.acting;
+        let acting = Output {
+            actions: out.actions.clone().narrow(0, 0, n),
+            modes: out.modes.clone().narrow(0, 0, n),
+            cognitive: out.cognitive.clone().narrow(0, 0, n),
+        };
+        let (a, choice) = action_loss(&acting, targets.narrow(0, 0, n), c.mode_relax);
+        // As a share of the whole batch, as the cognitive loss is.
+        let share = n as f32 / b.size as f32;
+        (a.mul_scalar(share), choice.mul_scalar(share))
+    };
     let f = focal_loss(out.cognitive, labels, c.focal_alpha, c.focal_gamma);
     [a, choice, f.mul_scalar(c.cognitive_weight)]
 }
@@ -351,7 +376,14 @@ mod tests {
     #[test]
     fn spread_keeps_at_most_max_evenly() {
         let refs: Vec<SampleRef> = (0..10)
-            .map(|frame| SampleRef { episode: 0, frame, overrun: false, memory_shift: 0, offset: Default::default() })
+            .map(|frame| SampleRef {
+                episode: 0,
+                frame,
+                overrun: false,
+                late: false,
+                memory_shift: 0,
+                offset: Default::default(),
+            })
             .collect();
         assert_eq!(spread(refs.clone(), 20).len(), 10);
         let s = spread(refs, 5);

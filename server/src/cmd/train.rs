@@ -55,7 +55,7 @@ pub struct TrainArgs {
     #[arg(long, default_value_t = 3)]
     pub modes: usize,
     /// What the chunk holds: `absolute` actions (poses in B), `delta`s from the current
-    /// state, or `mixed` (the viewpoint as deltas, the hands and grippers absolute).
+    /// state, or `mixed` (the viewpoint's rotation as deltas, the rest absolute).
     #[arg(long, default_value = "absolute", value_parser = parse_targets)]
     pub targets: ActionTargets,
     /// Frames at the start of each sub-task also learnt under the previous instruction,
@@ -73,6 +73,11 @@ pub struct TrainArgs {
     /// for none.
     #[arg(long, default_value = "0", value_parser = parse_noise)]
     pub state_noise: StateNoise,
+    /// The last N frames of each sub-task after the first also learnt under the previous
+    /// instruction as not done (the cognitive head alone): the view once the next goal is
+    /// reached, e.g. the table's edge without the croissant once it is on the plate. 0: none.
+    #[arg(long, default_value_t = 0)]
+    pub late: usize,
     /// Print the training record as JSON at the end.
     #[arg(long)]
     pub json: bool,
@@ -123,6 +128,7 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<ExitCode> {
         overrun: args.overrun,
         cognitive_window: args.cognitive_window.0,
         state_noise: args.state_noise,
+        late: args.late,
         ..Default::default()
     };
     let bar = indicatif::ProgressBar::new(0);
