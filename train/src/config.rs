@@ -130,6 +130,13 @@ pub struct ModelConfig {
     /// cognitive head's false positives (`docs/training.md`).
     #[serde(default)]
     pub fovea: u32,
+    /// Whether the cognitive head reads the current frame alone, through its own two
+    /// convolutions (default false: the stacked frames' features, history included). Done
+    /// is a property of what the camera sees now; reading the stack, the head could tell
+    /// the late samples (the table without the croissant, after the pick) from a search
+    /// by their history, and still declared the croissant found on the empty side.
+    #[serde(default)]
+    pub cognitive_current: bool,
     /// History frames and states besides the current ones (default 5, one per second: the
     /// paper's window), where the memory variant takes them.
     pub history: usize,
@@ -158,6 +165,7 @@ impl Default for ModelConfig {
             memory: Memory::Dual,
             image_size: 64,
             fovea: 0,
+            cognitive_current: false,
             history: 5,
             history_stride: 30,
             chunk: 30,
@@ -275,6 +283,9 @@ pub struct TrainingRecord {
     /// Late samples per sub-task after the first (learnt as not done under the previous one).
     #[serde(default)]
     pub late: usize,
+    /// Whether the overrun samples' actions were learnt (older records: they were).
+    #[serde(default = "yes")]
+    pub overrun_actions: bool,
     pub seconds: f64,
     /// (step, training loss averaged since the previous entry).
     pub train_loss: Vec<(usize, f32)>,
@@ -285,6 +296,10 @@ pub struct TrainingRecord {
     pub val_parts: Vec<LossParts>,
     /// The step whose weights were kept (the lowest validation loss).
     pub best_step: usize,
+}
+
+fn yes() -> bool {
+    true
 }
 
 /// A validation loss in its three parts (they sum to it).

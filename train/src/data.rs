@@ -214,6 +214,9 @@ pub struct SampleRef {
     /// the croissant of the overrun samples; trained without them, a policy declared the
     /// croissant found on the empty side at the head's limit.
     pub late: bool,
+    /// Whether its actions are learnt (a late sample's are not, nor an overrun sample's
+    /// when `asa train --overrun-actions false`); only its cognitive label is otherwise.
+    pub acts: bool,
     /// Frames by which the memory of a sample in a later sub-task starts after the
     /// sub-task's first frame (the frames before it are not seen). A deployment's memory
     /// starts at its switch, a few replies after the demonstration's boundary; a policy
@@ -241,6 +244,7 @@ pub fn samples(episodes: &[Episode], overrun: usize, late: usize) -> Vec<SampleR
                     frame: f,
                     overrun: false,
                     late: true,
+                    acts: false,
                     memory_shift: 0,
                     offset: Offset::default(),
                 });
@@ -251,6 +255,7 @@ pub fn samples(episodes: &[Episode], overrun: usize, late: usize) -> Vec<SampleR
             frame,
             overrun: false,
             late: false,
+            acts: true,
             memory_shift: 0,
             offset: Offset::default(),
         }));
@@ -260,6 +265,7 @@ pub fn samples(episodes: &[Episode], overrun: usize, late: usize) -> Vec<SampleR
                 frame,
                 overrun: true,
                 late: false,
+                acts: true,
                 memory_shift: 0,
                 offset: Offset::default(),
             },
@@ -350,7 +356,7 @@ pub struct Batch {
     pub targets: Vec<f32>,
     /// `[size, 1]`: the cognitive label at the sample's frame.
     pub labels: Vec<f32>,
-    /// The leading samples whose actions are learnt: all but the late ones, which come last.
+    /// The leading samples whose actions are learnt ([`SampleRef::acts`]); the others come last.
     pub acting: usize,
 }
 
@@ -364,8 +370,8 @@ pub fn batch(
 ) -> Batch {
     let s = model.image_size as usize;
     let px = s * s;
-    let mut b = Batch { size: refs.len(), acting: refs.iter().take_while(|r| !r.late).count(), ..Default::default() };
-    debug_assert!(refs[b.acting..].iter().all(|r| r.late), "late samples come last in a batch");
+    let mut b = Batch { size: refs.len(), acting: refs.iter().take_while(|r| r.acts).count(), ..Default::default() };
+    debug_assert!(refs[b.acting..].iter().all(|r| !r.acts), "samples without actions come last in a batch");
     b.images.reserve(refs.len() * model.frames() * 3 * px);
     for r in refs {
         let e = &episodes[r.episode];
@@ -468,6 +474,7 @@ mod tests {
                 frame: 8,
                 overrun: false,
                 late: false,
+                acts: true,
                 memory_shift: 0,
                 offset: Offset::default(),
             }],
@@ -509,6 +516,7 @@ mod tests {
             frame,
             overrun: false,
             late,
+            acts: !late,
             memory_shift: 0,
             offset: Offset::default(),
         };
@@ -560,6 +568,7 @@ mod tests {
             frame,
             overrun,
             late: false,
+            acts: true,
             memory_shift,
             offset: Offset::default(),
         };

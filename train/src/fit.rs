@@ -71,6 +71,11 @@ pub struct TrainOptions {
     /// instruction as not done, for the cognitive head alone (default 0: none; see
     /// [`SampleRef::late`]).
     pub late: usize,
+    /// Whether the overrun samples' actions are learnt (default true). They are the next
+    /// sub-task's first motions under the previous instruction — the arm rising while the
+    /// search's switch waits — and a policy that learnt them raised the arm while still
+    /// searching, on the empty side too, where the raised arm in view then looked like done.
+    pub overrun_actions: bool,
 }
 
 impl Default for TrainOptions {
@@ -95,6 +100,7 @@ impl Default for TrainOptions {
             cognitive_window: Some(0),
             state_noise: StateNoise::default(),
             late: 0,
+            overrun_actions: true,
         }
     }
 }
@@ -172,6 +178,7 @@ pub fn train(opts: &TrainOptions, progress: &mut (dyn FnMut(TrainProgress) + Sen
             cognitive_window: opts.cognitive_window,
             state_noise: [opts.state_noise.position, opts.state_noise.angle],
             late: opts.late,
+            overrun_actions: opts.overrun_actions,
             seconds: 0.0,
             train_loss: Vec::new(),
             val_loss: Vec::new(),
@@ -214,11 +221,12 @@ fn fit(
                 // Drawn only when on, so that a run without it keeps its batches.
                 let offset =
                     if opts.state_noise.is_off() { Offset::default() } else { opts.state_noise.draw(&mut rng) };
-                SampleRef { memory_shift, offset, ..r }
+                let acts = r.acts && (opts.overrun_actions || !r.overrun);
+                SampleRef { memory_shift, offset, acts, ..r }
             })
             .collect();
-        // Late samples last: their actions are not learnt (a stable sort keeps the draw's order).
-        refs.sort_by_key(|r| r.late);
+        // Samples whose actions are not learnt last (a stable sort keeps the draw's order).
+        refs.sort_by_key(|r| !r.acts);
         let b = data::batch(train_eps, &refs, &opts.model, &config.state, &config.target);
         let loss = batch_loss(&net, &b, config, &device);
         let value: f32 = loss.clone().into_scalar();
@@ -381,6 +389,7 @@ mod tests {
                 frame,
                 overrun: false,
                 late: false,
+                acts: true,
                 memory_shift: 0,
                 offset: Default::default(),
             })

@@ -40,6 +40,8 @@ pub struct PolicyNet {
     conv3: Conv2d,
     fovea1: Option<Conv2d>,
     fovea2: Option<Conv2d>,
+    current1: Option<Conv2d>,
+    current2: Option<Conv2d>,
     image_fc: Linear,
     state_fc: Linear,
     subtask: Embedding,
@@ -76,12 +78,17 @@ impl PolicyNet {
         let pooled = 3 * CONV[1] * if fovea { 2 } else { 1 };
         let visual = c.feature_dim + pooled;
         let joined = visual + c.feature_dim + c.subtask_dim;
+        // What the cognitive head reads: the stack's pooled features, or the current frame's
+        // (and the fovea's either way).
+        let cognitive_in = if c.cognitive_current { 3 * CONV[1] * if fovea { 2 } else { 1 } } else { pooled };
         Self {
             conv1: conv(3 * c.frames(), CONV[0], 5, 2),
             conv2: conv(CONV[0], CONV[1], 3, 1),
             conv3: conv(CONV[1], CONV[2], 3, 1),
             fovea1: fovea.then(|| conv(3, CONV[0], 5, 2)),
             fovea2: fovea.then(|| conv(CONV[0], CONV[1], 3, 1)),
+            current1: c.cognitive_current.then(|| conv(3, CONV[0], 5, 2)),
+            current2: c.cognitive_current.then(|| conv(CONV[0], CONV[1], 3, 1)),
             image_fc: LinearConfig::new(CONV[2] * side * side, c.feature_dim).init(device),
             state_fc: LinearConfig::new(c.states() * ACTION_DIM, c.feature_dim).init(device),
             subtask: EmbeddingConfig::new(c.max_subtasks, c.subtask_dim).init(device),
@@ -89,7 +96,7 @@ impl PolicyNet {
             trunk2: LinearConfig::new(c.hidden_dim, c.hidden_dim).init(device),
             actions: LinearConfig::new(c.hidden_dim, c.modes * c.chunk * ACTION_DIM).init(device),
             modes: LinearConfig::new(c.hidden_dim, c.modes).init(device),
-            cognitive1: LinearConfig::new(pooled + c.subtask_dim, c.hidden_dim / 2).init(device),
+            cognitive1: LinearConfig::new(cognitive_in + c.subtask_dim, c.hidden_dim / 2).init(device),
             cognitive: LinearConfig::new(c.hidden_dim / 2, 1).init(device),
         }
     }
@@ -104,22 +111,34 @@ impl PolicyNet {
         states: Tensor<2>,
         subtasks: Tensor<1, Int>,
     ) -> Output {
+        // The current frame is the stack's last three channels.
+        let current = match (&self.current1, &self.current2) {
+            (Some(c1), Some(c2)) => {
+                let channels = images.dims()[1];
+                let now = images.clone().narrow(1, channels - 3, 3);
+                Some(small_objects(relu(c2.forward(relu(c1.forward(now))))))
+            }
+            _ => None,
+        };
         let x = relu(self.conv1.forward(images));
         let x2 = relu(self.conv2.forward(x));
         let x = relu(self.conv3.forward(x2.clone()));
         let x = relu(self.image_fc.forward(x.flatten::<2>(1, 3)));
         let mut small = small_objects(x2);
+        let mut seen = current;
         if let (Some(f1), Some(f2), Some(v)) = (&self.fovea1, &self.fovea2, fovea) {
-            let v = relu(f2.forward(relu(f1.forward(v))));
-            small = Tensor::cat(vec![small, small_objects(v)], 1);
+            let v = small_objects(relu(f2.forward(relu(f1.forward(v)))));
+            small = Tensor::cat(vec![small, v.clone()], 1);
+            seen = seen.map(|s| Tensor::cat(vec![s, v], 1));
         }
-        let x = Tensor::cat(vec![x, small.clone()], 1);
+        let seen = seen.unwrap_or_else(|| small.clone());
+        let x = Tensor::cat(vec![x, small], 1);
         let p = relu(self.state_fc.forward(states));
         let n = subtasks.dims()[0];
         let e = self.subtask.forward(subtasks.reshape([n, 1]));
         let width = e.dims()[2];
         let e = e.reshape([n, width]);
-        let c = relu(self.cognitive1.forward(Tensor::cat(vec![small, e.clone()], 1)));
+        let c = relu(self.cognitive1.forward(Tensor::cat(vec![seen, e.clone()], 1)));
         let h = relu(self.trunk1.forward(Tensor::cat(vec![x, p, e], 1)));
         let h = relu(self.trunk2.forward(h));
         Output {
@@ -241,6 +260,27 @@ mod tests {
                 assert!(a.iter().zip(&b).any(|(x, y)| (x - y).abs() > 1e-6), "{a:?} {b:?}");
             }
         }
+    }
+
+    /// With `cognitive_current`, the cognitive logit follows the current frame (the stack's
+    /// last three channels) and ignores the history frames.
+    #[test]
+    fn the_cognitive_head_can_read_the_current_frame_alone() {
+        let d = Device::flex();
+        let c = ModelConfig { image_size: 16, history: 1, chunk: 2, cognitive_current: true, ..Default::default() };
+        let net = PolicyNet::new(&c, &d);
+        let s = c.image_size as usize;
+        let score = |history: f32, now: f32| -> f32 {
+            let old = Tensor::<4>::full([1, 3, s, s], history, &d);
+            let current = Tensor::<4>::full([1, 3, s, s], now, &d);
+            let images = Tensor::cat(vec![old, current], 1);
+            let states = Tensor::<2>::zeros([1, c.states() * ACTION_DIM], &d);
+            let subtasks = Tensor::<1, Int>::from_data(TensorData::new(vec![0i64], [1]), &d);
+            net.forward(images, None, states, subtasks).cognitive.into_scalar()
+        };
+        let base = score(0.0, 0.0);
+        assert_eq!(score(0.5, 0.0), base, "a history frame changed the cognitive logit");
+        assert!((score(0.0, 0.5) - base).abs() > 1e-6, "the current frame did not change it");
     }
 
     fn output(actions: Vec<f32>, modes: Vec<f32>, m: usize) -> Output {

@@ -154,9 +154,12 @@ impl ModelPolicy {
                 pitch_end = (-end[5]).atan2(end[3].hypot(end[4])),
                 yaw_end = yaw(&end),
                 yaw_path = ?[0usize, 3, 6, 9].map(|k| yaw(&actions[k.min(actions.len() - 1)])),
+                left_now = ?&current[9..12],
                 right_now = ?&current[18..21],
                 right_end = ?&end[18..21],
                 left_end = ?&end[9..12],
+                grips_now = ?&current[27..29],
+                grips_next = ?&actions[9][27..29],
                 grips_end = ?&end[27..29],
                 "plan"
             );

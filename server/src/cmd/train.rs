@@ -47,6 +47,10 @@ pub struct TrainArgs {
     /// at full resolution, where a centred target is large enough to place (0: none).
     #[arg(long, default_value_t = asa_train::config::ModelConfig::default().fovea)]
     pub fovea: u32,
+    /// The cognitive head reads the current frame alone, through its own two convolutions,
+    /// not the stacked frames with their history.
+    #[arg(long)]
+    pub cognitive_current: bool,
     /// Worker threads for training.
     #[arg(long, default_value_t = 2)]
     pub threads: usize,
@@ -78,6 +82,10 @@ pub struct TrainArgs {
     /// reached, e.g. the table's edge without the croissant once it is on the plate. 0: none.
     #[arg(long, default_value_t = 0)]
     pub late: usize,
+    /// Whether the overrun samples' actions are learnt as well as their label; `false`
+    /// keeps the next sub-task's first motions out of the previous instruction.
+    #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
+    pub overrun_actions: bool,
     /// Print the training record as JSON at the end.
     #[arg(long)]
     pub json: bool,
@@ -115,6 +123,7 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<ExitCode> {
             memory: args.memory,
             image_size: args.image_size,
             fovea: args.fovea,
+            cognitive_current: args.cognitive_current,
             modes: args.modes,
             targets: args.targets,
             ..Default::default()
@@ -129,6 +138,7 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<ExitCode> {
         cognitive_window: args.cognitive_window.0,
         state_noise: args.state_noise,
         late: args.late,
+        overrun_actions: args.overrun_actions,
         ..Default::default()
     };
     let bar = indicatif::ProgressBar::new(0);
