@@ -81,7 +81,8 @@ pub struct ServeArgs {
     /// The head/chassis decomposition's threshold (rad) in autonomous mode: a viewpoint
     /// yawed further than this from the chassis turns the chassis, nearer turns the head.
     /// The default is the paper's; a policy learnt from the scripted experts' episodes (which
-    /// turn the head up to its 1.3 rad limit with the chassis still) moves as they did with 1.3.
+    /// turn the head up to its 1.3 rad limit with the chassis still) moves as they did with 3.2
+    /// (above π: the chassis never turns for a yaw, the head stops at its limit).
     #[arg(long, value_name = "RAD", requires = "policy", value_parser = cmd::eval::positive_angle,
           default_value_t = asa_robot::control::head::HeadDecompositionParams::default().yaw_threshold)]
     pub chassis_turn_above: f64,

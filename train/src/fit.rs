@@ -142,8 +142,12 @@ pub fn train(opts: &TrainOptions, progress: &mut (dyn FnMut(TrainProgress) + Sen
     let (state, target) = data::fit_normalization(&train_eps, &opts.model);
     let train_refs = data::samples(&train_eps, opts.overrun, opts.late);
     // Late samples have no action loss; the validation loss is the plain samples' and the
-    // overrun ones'.
-    let val_refs = spread(data::samples(&val_eps, opts.overrun, 0), 512);
+    // overrun ones' (their actions only where they are learnt, which then come last).
+    let mut val_refs = spread(data::samples(&val_eps, opts.overrun, 0), 512);
+    for r in &mut val_refs {
+        r.acts = opts.overrun_actions || !r.overrun;
+    }
+    val_refs.sort_by_key(|r| !r.acts);
     progress(TrainProgress::Ready {
         train_episodes: train_eps.len(),
         val_episodes: val_eps.len(),

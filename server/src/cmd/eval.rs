@@ -69,7 +69,9 @@ pub struct EvalArgs {
     /// The head/chassis decomposition's threshold (rad): a viewpoint yawed further than this
     /// from the chassis turns the chassis, nearer turns the head. The default is the
     /// paper's; the scripted experts turn the head up to its 1.3 rad limit with the chassis
-    /// still, so a policy learnt from their episodes does as they did with 1.3.
+    /// still, so a policy learnt from their episodes does as they did with 3.2 (above π: the
+    /// chassis never turns for a yaw, the head stops at its limit). With 1.3, a viewpoint a
+    /// hair past the limit, where the demonstrations hold the head, turns the chassis.
     #[arg(long, value_name = "RAD", value_parser = positive_angle,
           default_value_t = asa_robot::control::head::HeadDecompositionParams::default().yaw_threshold)]
     pub chassis_turn_above: f64,

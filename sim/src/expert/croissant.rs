@@ -62,7 +62,10 @@ fn pick_and_place(io: &mut Io, object: [f64; 3], object_yaw: f64, plate: [f64; 3
     let p = io.sight("croissant").map_or(p, |s| io.world_to_base(s.position));
     io.move_tcp(side, at(Vector3::new(p.x, p.y, p.z - 0.012), down), 0.12)?;
     trace(io, "descended");
-    io.grip(side, 0.0, 0.8)?;
+    // Still until the fingers have closed and a while more: a policy learns when to lift from
+    // these frames, and its regressed close crosses the executor's 0.3 a few steps after the
+    // step it learnt; with 0.8 s, its hand rose before the fingers had closed.
+    io.grip(side, 0.0, 1.5)?;
     io.move_tcp(side, at(Vector3::new(p.x, p.y, p.z + 0.15), down), 0.15)?;
 
     // Over the plate (seen at the start), keeping the grasp's orientation.
