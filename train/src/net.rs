@@ -78,9 +78,6 @@ impl PolicyNet {
         let pooled = 3 * CONV[1] * if fovea { 2 } else { 1 };
         let visual = c.feature_dim + pooled;
         let joined = visual + c.feature_dim + c.subtask_dim;
-        // What the cognitive head reads: the stack's pooled features, or the current frame's
-        // (and the fovea's either way).
-        let cognitive_in = if c.cognitive_current { 3 * CONV[1] * if fovea { 2 } else { 1 } } else { pooled };
         Self {
             conv1: conv(3 * c.frames(), CONV[0], 5, 2),
             conv2: conv(CONV[0], CONV[1], 3, 1),
@@ -96,7 +93,9 @@ impl PolicyNet {
             trunk2: LinearConfig::new(c.hidden_dim, c.hidden_dim).init(device),
             actions: LinearConfig::new(c.hidden_dim, c.modes * c.chunk * ACTION_DIM).init(device),
             modes: LinearConfig::new(c.hidden_dim, c.modes).init(device),
-            cognitive1: LinearConfig::new(cognitive_in + c.subtask_dim, c.hidden_dim / 2).init(device),
+            // The stack's pooled features or the current frame's (the fovea's with either):
+            // the same width.
+            cognitive1: LinearConfig::new(pooled + c.subtask_dim, c.hidden_dim / 2).init(device),
             cognitive: LinearConfig::new(c.hidden_dim / 2, 1).init(device),
         }
     }
