@@ -132,9 +132,10 @@ pub struct ModelConfig {
     pub fovea: u32,
     /// Whether the cognitive head reads the current frame alone, through its own two
     /// convolutions (default false: the stacked frames' features, history included). Done
-    /// is a property of what the camera sees now; reading the stack, the head could tell
-    /// the late samples (the table without the croissant, after the pick) from a search
-    /// by their history, and still declared the croissant found on the empty side.
+    /// is a property of what the camera sees now. Reading the stack, with the late samples
+    /// (the table without the croissant, after the pick) among its negatives, the head
+    /// still declared the croissant found on the empty side; reading the current frame, it
+    /// did not (`docs/training.md`, M3 and M4). The history may be what told them apart.
     #[serde(default)]
     pub cognitive_current: bool,
     /// History frames and states besides the current ones (default 5, one per second: the

@@ -211,8 +211,9 @@ pub struct SampleRef {
     /// next goal is reached the view is the one the previous goal asks for without what it
     /// asks for — the table's edge at the head's limit without the croissant, the arm raised
     /// — which the search otherwise sees for a few frames per episode against the 60 with
-    /// the croissant of the overrun samples; trained without them, a policy declared the
-    /// croissant found on the empty side at the head's limit.
+    /// the croissant of the overrun samples. With a cognitive head on the stacked frames
+    /// they did not stop a false "found" on the empty side; with one on the current frame
+    /// (`ModelConfig::cognitive_current`) as well, none came (`docs/training.md`, M3–M5).
     pub late: bool,
     /// Whether its actions are learnt (a late sample's are not, nor an overrun sample's
     /// when `asa train --overrun-actions false`); only its cognitive label is otherwise.
