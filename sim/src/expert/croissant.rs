@@ -1,7 +1,8 @@
-//! Croissant Search: scan left or right first (at random), centre the croissant in view,
-//! pick it up and put it on the plate.
+//! Croissant Search: scan left or right first (at random, each sweep at its own rate), centre
+//! the croissant in view, pick it up and put it on the plate.
 
 use asa_robot::kinematics::Side;
+use asa_robot::rng::SplitMix64;
 use nalgebra::Vector3;
 
 use super::io::{Abort, Io, Step, at, top_down};
@@ -14,17 +15,29 @@ pub const READY: bool = true;
 const SCAN_YAW: f64 = 1.3;
 /// The scan's head pitch (rad): where the croissant on the table's edge is centred.
 const SCAN_PITCH: f64 = 0.8;
+/// How far above the grasp point the fingers start closing (m). A policy's regressed close
+/// comes late and ramps over its chunk; when the demonstrations closed only once the hand had
+/// stopped, a deployed hand that stalled a centimetre short (its open fingers on the
+/// croissant) never saw the height the close was learnt at, and lifted open.
+const CLOSE_ABOVE: f64 = 0.02;
+/// The range each sweep's head rate is drawn from (rad/s). With one rate (0.9) every episode
+/// of a config passed the same angle at the same time, and a trained policy learnt the angle
+/// from the time: deployed, its sweep back ran at two thirds of the rate, it met a history
+/// the demonstrations never had, and it turned back to the empty side.
+const SCAN_RATES: (f64, f64) = (0.45, 1.0);
 
 /// The scan covers on the empty side the views it centres the croissant in on the other —
 /// the same head angles, the same table, no croissant — so that what tells a learner the
 /// croissant is found is the croissant, not the view. (Scanning to 1.25 rad at the start's
 /// pitch, the empty side was never seen from where the croissant is centred, and a trained
 /// policy declared the croissant found when it looked there.)
-pub fn run(io: &mut Io, first_side: f64) -> Step {
+pub fn run(io: &mut Io, rng: &mut SplitMix64) -> Step {
+    let first_side = if rng.unit() < 0.5 { 1.0 } else { -1.0 };
     let plate = io.sight("plate").ok_or_else(|| Abort::Failed("the plate is not in the initial view".into()))?;
-    let mut seen = io.scan_for("croissant", first_side * SCAN_YAW, SCAN_PITCH, 0.9)?;
+    let (lo, hi) = SCAN_RATES;
+    let mut seen = io.scan_for("croissant", first_side * SCAN_YAW, SCAN_PITCH, rng.uniform(lo, hi))?;
     if seen.is_none() {
-        seen = io.scan_for("croissant", -first_side * SCAN_YAW, SCAN_PITCH, 0.9)?;
+        seen = io.scan_for("croissant", -first_side * SCAN_YAW, SCAN_PITCH, rng.uniform(lo, hi))?;
     }
     seen.ok_or_else(|| Abort::Failed("croissant not found on either side".into()))?;
     let seen = io.centre_on("croissant")?.ok_or_else(|| Abort::Failed("croissant lost while centring".into()))?;
@@ -60,6 +73,10 @@ fn pick_and_place(io: &mut Io, object: [f64; 3], object_yaw: f64, plate: [f64; 3
     trace(io, "pre-grasp");
     // Look again: the croissant may have been nudged; the hand is above it, not in front.
     let p = io.sight("croissant").map_or(p, |s| io.world_to_base(s.position));
+    io.move_tcp(side, at(Vector3::new(p.x, p.y, p.z - 0.012 + CLOSE_ABOVE), down), 0.12)?;
+    // The fingers start closing on the last of the descent and meet the croissant as the hand
+    // arrives.
+    io.grip(side, 0.0, 0.0)?;
     io.move_tcp(side, at(Vector3::new(p.x, p.y, p.z - 0.012), down), 0.12)?;
     trace(io, "descended");
     // Still until the fingers have closed and a while more: a policy learns when to lift from

@@ -94,10 +94,7 @@ pub fn run_episode(
         io.observe(o);
     }
     let script = match task.as_str() {
-        "croissant_search" => {
-            let first = if rng.unit() < 0.5 { 1.0 } else { -1.0 };
-            croissant::run(&mut io, first)
-        }
+        "croissant_search" => croissant::run(&mut io, &mut rng),
         "can_disposal" => cans::run(&mut io, &mut rng),
         "bottle_retrieval" => bottle::run(&mut io, &mut rng),
         "cylinder_hunt" => cylinder::run(&mut io, &mut rng),
