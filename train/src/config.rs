@@ -210,6 +210,15 @@ impl ModelConfig {
     }
 }
 
+/// Whether frames of `source` pixels can give a fovea of `fovea` pixels, a crop of them at full
+/// resolution (checked on loading a dataset to train on and on loading a policy).
+pub fn check_fovea(fovea: u32, source: u32) -> Result<(), String> {
+    if fovea > source {
+        return Err(format!("a fovea of {fovea} pixels is larger than the {source}-pixel frames"));
+    }
+    Ok(())
+}
+
 /// Per-dimension mean and standard deviation, to feed and predict unit-scale numbers.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Normalization {

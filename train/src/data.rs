@@ -68,12 +68,8 @@ pub struct Dataset {
 /// Loads `dir`'s episodes (those of `opts.tasks`), calling `progress(done, total)` after each.
 pub fn load(dir: &Path, opts: &LoadOptions, progress: &mut dyn FnMut(usize, usize)) -> Result<Dataset, TrainError> {
     let (fps, source) = read::frame_settings(dir)?;
-    if opts.fovea > source {
-        return Err(TrainError::Config(format!(
-            "a fovea of {} pixels is larger than the dataset's {source}-pixel frames",
-            opts.fovea
-        )));
-    }
+    crate::config::check_fovea(opts.fovea, source)
+        .map_err(|e| TrainError::Config(format!("{}: {e}", dir.display())))?;
     let videos = read::head_videos(dir)?;
     let wanted: Vec<(usize, String)> = read::list(dir)?
         .into_iter()
@@ -195,26 +191,35 @@ pub fn centre_crop(rgb: &[u8], source: u32, side: u32, out: &mut Vec<u8>) {
     }
 }
 
-/// A sample's place: episode and frame, and whether it is an overrun sample.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SampleRef {
-    pub episode: usize,
-    pub frame: usize,
+/// What a sample is taken as.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SampleKind {
+    /// The frame as demonstrated: its sub-task, memory, label and actions.
+    Demonstrated,
     /// The frame, from the first of a sub-task, taken as the previous sub-task's — its
     /// instruction and memory — with the cognitive label 1. A deployment switches only
     /// after several confident replies, so it goes on asking under the previous
     /// instruction for a while after the demonstration moved on; these samples show what
     /// was done then, and that the sub-task was done.
-    pub overrun: bool,
+    Overrun,
     /// The frame, from the last of a later sub-task, taken as the previous sub-task's with
-    /// the cognitive label 0 and no action target (never an overrun sample too). Once the
+    /// the cognitive label 0 and no action target. Once the
     /// next goal is reached the view is the one the previous goal asks for without what it
     /// asks for — the table's edge at the head's limit without the croissant, the arm raised
     /// — which the search otherwise sees for a few frames per episode against the 60 with
     /// the croissant of the overrun samples. With a cognitive head on the stacked frames
     /// they did not stop a false "found" on the empty side; with one on the current frame
     /// (`ModelConfig::cognitive_current`) as well, none came (`docs/training.md`, M3–M5).
-    pub late: bool,
+    Late,
+}
+
+/// A sample's place (episode and frame), what it is taken as, and how it is varied.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SampleRef {
+    pub episode: usize,
+    pub frame: usize,
+    /// What the frame is taken as.
+    pub kind: SampleKind,
     /// Whether its actions are learnt (a late sample's are not, nor an overrun sample's
     /// when `asa train --overrun-actions false`); only its cognitive label is otherwise.
     pub acts: bool,
@@ -226,6 +231,14 @@ pub struct SampleRef {
     pub memory_shift: usize,
     /// Where its states are moved to (none by default; see [`crate::noise`]).
     pub offset: Offset,
+}
+
+impl SampleRef {
+    /// A sample of `kind` at `frame` of `episode`: its actions learnt unless it is late, its
+    /// memory from the sub-task's first frame, its states as recorded.
+    pub fn new(episode: usize, frame: usize, kind: SampleKind) -> Self {
+        SampleRef { episode, frame, kind, acts: kind != SampleKind::Late, memory_shift: 0, offset: Offset::default() }
+    }
 }
 
 /// Every frame of `episodes` as a sample, the first `overrun` frames of each sub-task after
@@ -240,37 +253,15 @@ pub fn samples(episodes: &[Episode], overrun: usize, late: usize) -> Vec<SampleR
                 end = f + 1;
             }
             if ep.subtask_start[f] > 0 && end - f <= late {
-                out.push(SampleRef {
-                    episode: e,
-                    frame: f,
-                    overrun: false,
-                    late: true,
-                    acts: false,
-                    memory_shift: 0,
-                    offset: Offset::default(),
-                });
+                out.push(SampleRef::new(e, f, SampleKind::Late));
             }
         }
-        out.extend((0..ep.len()).map(|frame| SampleRef {
-            episode: e,
-            frame,
-            overrun: false,
-            late: false,
-            acts: true,
-            memory_shift: 0,
-            offset: Offset::default(),
-        }));
-        out.extend((0..ep.len()).filter(|&f| ep.subtask_start[f] > 0 && f - ep.subtask_start[f] < overrun).map(
-            |frame| SampleRef {
-                episode: e,
-                frame,
-                overrun: true,
-                late: false,
-                acts: true,
-                memory_shift: 0,
-                offset: Offset::default(),
-            },
-        ));
+        out.extend((0..ep.len()).map(|frame| SampleRef::new(e, frame, SampleKind::Demonstrated)));
+        out.extend(
+            (0..ep.len())
+                .filter(|&f| ep.subtask_start[f] > 0 && f - ep.subtask_start[f] < overrun)
+                .map(|frame| SampleRef::new(e, frame, SampleKind::Overrun)),
+        );
     }
     out
 }
@@ -292,9 +283,9 @@ pub fn relabel_before_switches(e: &mut Episode, n: usize) {
 /// A sample's sub-task, the first frame of its memory, and its cognitive label.
 fn context(e: &Episode, r: &SampleRef) -> (usize, usize, f32) {
     let start = e.subtask_start[r.frame];
-    if r.overrun && start > 0 {
+    if r.kind == SampleKind::Overrun && start > 0 {
         (e.subtasks[start - 1], e.subtask_start[start - 1], 1.0)
-    } else if r.late && start > 0 {
+    } else if r.kind == SampleKind::Late && start > 0 {
         (e.subtasks[start - 1], e.subtask_start[start - 1], 0.0)
     } else if start > 0 {
         (e.subtasks[r.frame], (start + r.memory_shift).min(r.frame), e.labels[r.frame])
@@ -468,21 +459,7 @@ mod tests {
             ..Default::default()
         };
         let id = Normalization::identity(ACTION_DIM);
-        let b = batch(
-            &eps,
-            &[SampleRef {
-                episode: 0,
-                frame: 8,
-                overrun: false,
-                late: false,
-                acts: true,
-                memory_shift: 0,
-                offset: Offset::default(),
-            }],
-            &model,
-            &id,
-            &id,
-        );
+        let b = batch(&eps, &[SampleRef::new(0, 8, SampleKind::Demonstrated)], &model, &id, &id);
         assert_eq!(b.images.len(), 3 * 3 * 16 * 16);
         // Frames 3, 6 (kept from the sub-task's start every 3), then 8, the present; their
         // bytes are their index.
@@ -506,21 +483,13 @@ mod tests {
         e.subtask_start = starts(&e.subtasks);
         e.labels = vec![1.0; 10];
         let refs = samples(std::slice::from_ref(&e), 0, 3);
-        let mut late: Vec<usize> = refs.iter().filter(|r| r.late).map(|r| r.frame).collect();
+        let mut late: Vec<usize> = refs.iter().filter(|r| r.kind == SampleKind::Late).map(|r| r.frame).collect();
         late.sort_unstable();
         assert_eq!((refs.len(), late), (13, vec![7, 8, 9]));
         let model =
             ModelConfig { image_size: 8, fovea: 0, history: 1, history_stride: 3, chunk: 1, ..Default::default() };
         let id = Normalization::identity(ACTION_DIM);
-        let at = |frame, late| SampleRef {
-            episode: 0,
-            frame,
-            overrun: false,
-            late,
-            acts: !late,
-            memory_shift: 0,
-            offset: Offset::default(),
-        };
+        let at = |frame, late| SampleRef::new(0, frame, if late { SampleKind::Late } else { SampleKind::Demonstrated });
         let b = batch(std::slice::from_ref(&e), &[at(8, false), at(8, true)], &model, &id, &id);
         assert_eq!((b.subtasks, b.labels, b.acting), (vec![1, 0], vec![1.0, 0.0], 1));
     }
@@ -559,19 +528,14 @@ mod tests {
         e.subtasks = vec![0, 0, 0, 0, 0, 0, 1, 1, 1, 1];
         e.subtask_start = starts(&e.subtasks);
         let refs = samples(std::slice::from_ref(&e), 2, 0);
-        let over: Vec<usize> = refs.iter().filter(|r| r.overrun).map(|r| r.frame).collect();
+        let over: Vec<usize> = refs.iter().filter(|r| r.kind == SampleKind::Overrun).map(|r| r.frame).collect();
         assert_eq!((refs.len(), over), (12, vec![6, 7]));
         let model =
             ModelConfig { image_size: 8, fovea: 8, history: 2, history_stride: 3, chunk: 1, ..Default::default() };
         let id = Normalization::identity(ACTION_DIM);
         let at = |frame, overrun, memory_shift| SampleRef {
-            episode: 0,
-            frame,
-            overrun,
-            late: false,
-            acts: true,
             memory_shift,
-            offset: Offset::default(),
+            ..SampleRef::new(0, frame, if overrun { SampleKind::Overrun } else { SampleKind::Demonstrated })
         };
         let r = [at(7, true, 0), at(7, false, 0), at(9, false, 2)];
         let b = batch(std::slice::from_ref(&e), &r, &model, &id, &id);

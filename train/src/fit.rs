@@ -15,7 +15,7 @@ use burn::tensor::{Device, Int, Tensor, TensorData};
 
 use crate::TrainError;
 use crate::config::{CONFIG_FORMAT, LossParts, ModelConfig, PolicyConfig, TrainingRecord, WEIGHTS_FILE};
-use crate::data::{self, Batch, Dataset, Episode, LoadOptions, SampleRef};
+use crate::data::{self, Batch, Dataset, Episode, LoadOptions, SampleKind, SampleRef};
 use crate::net::{Output, PolicyNet, action_loss, focal_loss};
 use crate::noise::{Offset, StateNoise};
 
@@ -145,7 +145,7 @@ pub fn train(opts: &TrainOptions, progress: &mut (dyn FnMut(TrainProgress) + Sen
     // overrun ones' (their actions only where they are learnt, which then come last).
     let mut val_refs = spread(data::samples(&val_eps, opts.overrun, 0), 512);
     for r in &mut val_refs {
-        r.acts = opts.overrun_actions || !r.overrun;
+        r.acts = opts.overrun_actions || r.kind != SampleKind::Overrun;
     }
     val_refs.sort_by_key(|r| !r.acts);
     progress(TrainProgress::Ready {
@@ -225,7 +225,7 @@ fn fit(
                 // Drawn only when on, so that a run without it keeps its batches.
                 let offset =
                     if opts.state_noise.is_off() { Offset::default() } else { opts.state_noise.draw(&mut rng) };
-                let acts = r.acts && (opts.overrun_actions || !r.overrun);
+                let acts = r.acts && (opts.overrun_actions || r.kind != SampleKind::Overrun);
                 SampleRef { memory_shift, offset, acts, ..r }
             })
             .collect();
@@ -387,17 +387,7 @@ mod tests {
 
     #[test]
     fn spread_keeps_at_most_max_evenly() {
-        let refs: Vec<SampleRef> = (0..10)
-            .map(|frame| SampleRef {
-                episode: 0,
-                frame,
-                overrun: false,
-                late: false,
-                acts: true,
-                memory_shift: 0,
-                offset: Default::default(),
-            })
-            .collect();
+        let refs: Vec<SampleRef> = (0..10).map(|frame| SampleRef::new(0, frame, SampleKind::Demonstrated)).collect();
         assert_eq!(spread(refs.clone(), 20).len(), 10);
         let s = spread(refs, 5);
         assert_eq!(s.iter().map(|r| r.frame).collect::<Vec<_>>(), vec![0, 2, 4, 6, 8]);

@@ -38,14 +38,8 @@ impl ModelPolicy {
     pub fn load(dir: &Path) -> Result<Self, TrainError> {
         let config = PolicyConfig::load(dir)?;
         config.model.check()?;
-        if config.model.fovea > config.source_image_size {
-            return Err(TrainError::Config(format!(
-                "{}: a fovea of {} pixels in {}-pixel frames",
-                dir.display(),
-                config.model.fovea,
-                config.source_image_size
-            )));
-        }
+        crate::config::check_fovea(config.model.fovea, config.source_image_size)
+            .map_err(|e| TrainError::Config(format!("{}: {e}", dir.display())))?;
         let weights = dir.join(WEIGHTS_FILE);
         if !weights.is_file() {
             return Err(TrainError::Weights(format!("{}: no such file (train one with asa train)", weights.display())));
