@@ -25,6 +25,10 @@ const CLOSE_ABOVE: f64 = 0.02;
 /// from the time: deployed, its sweep back ran at two thirds of the rate, it met a history
 /// the demonstrations never had, and it turned back to the empty side.
 const SCAN_RATES: (f64, f64) = (0.45, 1.0);
+/// The range each pick motion's speed is scaled by (the hold while the fingers close by its
+/// inverse; a hold of at least 1.5 / 1.3 s). With fixed speeds a trained policy cut the
+/// descent short: its hand lagged the demonstrations' and it moved on at their time.
+const PICK_PACE: (f64, f64) = (0.7, 1.3);
 
 /// The scan covers on the empty side the views it centres the croissant in on the other —
 /// the same head angles, the same table, no croissant — so that what tells a learner the
@@ -44,7 +48,7 @@ pub fn run(io: &mut Io, rng: &mut SplitMix64) -> Step {
 
     // Known from the sighting: position (depth camera) and orientation of the seen object.
     let long_axis = long_axis_yaw(seen.orientation);
-    pick_and_place(io, seen.position, long_axis, plate.position)
+    pick_and_place(io, rng, seen.position, long_axis, plate.position)
 }
 
 /// The yaw of the croissant's long axis (its body x) in the world.
@@ -56,7 +60,11 @@ fn long_axis_yaw(q: [f64; 4]) -> f64 {
     cy.atan2(cx)
 }
 
-fn pick_and_place(io: &mut Io, object: [f64; 3], object_yaw: f64, plate: [f64; 3]) -> Step {
+fn pick_and_place(io: &mut Io, rng: &mut SplitMix64, object: [f64; 3], object_yaw: f64, plate: [f64; 3]) -> Step {
+    // Each motion at its own pace, as with the scan: a policy then learns when a motion ends
+    // from where the hand is, not from how long it has been moving.
+    let (lo, hi) = PICK_PACE;
+    let mut pace = |speed: f64| speed * rng.uniform(lo, hi);
     let side = if io.world_to_base(object).y >= 0.0 { Side::Left } else { Side::Right };
     let sign = if side == Side::Left { 1.0 } else { -1.0 };
     let p = io.world_to_base(object);
@@ -68,22 +76,22 @@ fn pick_and_place(io: &mut Io, object: [f64; 3], object_yaw: f64, plate: [f64; 3
     io.grip(side, 0.09, 0.3)?;
     trace(io, "seen");
     // High above first, so the swing from home clears the table and the croissant.
-    io.reach(side, at(p + Vector3::new(0.0, 0.0, 0.25), down), 1.2)?;
-    io.move_tcp(side, at(p + Vector3::new(0.0, 0.0, 0.12), down), 0.25)?;
+    io.reach(side, at(p + Vector3::new(0.0, 0.0, 0.25), down), pace(1.2))?;
+    io.move_tcp(side, at(p + Vector3::new(0.0, 0.0, 0.12), down), pace(0.25))?;
     trace(io, "pre-grasp");
     // Look again: the croissant may have been nudged; the hand is above it, not in front.
     let p = io.sight("croissant").map_or(p, |s| io.world_to_base(s.position));
-    io.move_tcp(side, at(Vector3::new(p.x, p.y, p.z - 0.012 + CLOSE_ABOVE), down), 0.12)?;
+    io.move_tcp(side, at(Vector3::new(p.x, p.y, p.z - 0.012 + CLOSE_ABOVE), down), pace(0.12))?;
     // The fingers start closing on the last of the descent and meet the croissant as the hand
     // arrives.
     io.grip(side, 0.0, 0.0)?;
-    io.move_tcp(side, at(Vector3::new(p.x, p.y, p.z - 0.012), down), 0.12)?;
+    io.move_tcp(side, at(Vector3::new(p.x, p.y, p.z - 0.012), down), pace(0.12))?;
     trace(io, "descended");
     // Still until the fingers have closed and a while more: a policy learns when to lift from
     // these frames, and its regressed close crosses the executor's 0.3 a few steps after the
     // step it learnt; with 0.8 s, its hand rose before the fingers had closed.
-    io.grip(side, 0.0, 1.5)?;
-    io.move_tcp(side, at(Vector3::new(p.x, p.y, p.z + 0.15), down), 0.15)?;
+    io.grip(side, 0.0, 1.5 / pace(1.0))?;
+    io.move_tcp(side, at(Vector3::new(p.x, p.y, p.z + 0.15), down), pace(0.15))?;
 
     // Over the plate (seen at the start), keeping the grasp's orientation.
     let mut q = io.world_to_base(plate);
@@ -95,8 +103,8 @@ fn pick_and_place(io: &mut Io, object: [f64; 3], object_yaw: f64, plate: [f64; 3
         q.y -= h.y - t.y;
     }
     let down = io.tcp(side).rotation;
-    io.reach(side, at(Vector3::new(q.x, q.y, q.z + 0.15), down), 1.0)?;
-    io.move_tcp(side, at(Vector3::new(q.x, q.y, q.z + 0.03), down), 0.1)?;
+    io.reach(side, at(Vector3::new(q.x, q.y, q.z + 0.15), down), pace(1.0))?;
+    io.move_tcp(side, at(Vector3::new(q.x, q.y, q.z + 0.03), down), pace(0.1))?;
     trace(io, "above plate");
     io.grip(side, 0.09, 1.0)?;
     trace(io, "released");
