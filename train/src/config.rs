@@ -296,6 +296,9 @@ pub struct TrainingRecord {
     /// Whether the overrun samples' actions were learnt (older records: they were).
     #[serde(default = "yes")]
     pub overrun_actions: bool,
+    /// The most frames a sample's grips lagged its other states (older records: none).
+    #[serde(default)]
+    pub grip_lag: usize,
     pub seconds: f64,
     /// (step, training loss averaged since the previous entry).
     pub train_loss: Vec<(usize, f32)>,

@@ -231,13 +231,25 @@ pub struct SampleRef {
     pub memory_shift: usize,
     /// Where its states are moved to (none by default; see [`crate::noise`]).
     pub offset: Offset,
+    /// Frames by which the grips in its states lag the rest of them (0 by default): the
+    /// fingers a deployment sees, up to a plan's steps behind the hand (see
+    /// [`crate::TrainOptions::grip_lag`](crate::fit::TrainOptions::grip_lag)).
+    pub grip_lag: usize,
 }
 
 impl SampleRef {
     /// A sample of `kind` at `frame` of `episode`: its actions learnt unless it is late, its
     /// memory from the sub-task's first frame, its states as recorded.
     pub fn new(episode: usize, frame: usize, kind: SampleKind) -> Self {
-        SampleRef { episode, frame, kind, acts: kind != SampleKind::Late, memory_shift: 0, offset: Offset::default() }
+        SampleRef {
+            episode,
+            frame,
+            kind,
+            acts: kind != SampleKind::Late,
+            memory_shift: 0,
+            offset: Offset::default(),
+            grip_lag: 0,
+        }
     }
 }
 
@@ -376,13 +388,13 @@ pub fn batch(
             push_image(&mut b.fovea, &e.foveas[r.frame * fb..(r.frame + 1) * fb]);
         }
         for f in history(r.frame, start, model.states(), model.history_stride) {
-            let mut x = e.states[f];
+            let mut x = lagged_state(e, f, r.grip_lag);
             r.offset.apply(&mut x);
             state_norm.apply(&mut x);
             b.states.extend_from_slice(&x);
         }
         b.subtasks.push(subtask.min(model.max_subtasks - 1) as i64);
-        let mut now = e.states[r.frame];
+        let mut now = lagged_state(e, r.frame, r.grip_lag);
         r.offset.apply(&mut now);
         for k in 0..model.chunk {
             let mut d = target(e, &now, (r.frame + k).min(e.len() - 1), model.targets);
@@ -393,6 +405,19 @@ pub fn batch(
     }
     b
 }
+
+/// The state at `frame` with its grips as they were `lag` frames before (or at the first).
+fn lagged_state(e: &Episode, frame: usize, lag: usize) -> [f32; ACTION_DIM] {
+    let mut x = e.states[frame];
+    if lag > 0 {
+        let then = &e.states[frame.saturating_sub(lag)];
+        x[GRIPS].copy_from_slice(&then[GRIPS]);
+    }
+    x
+}
+
+/// Where the two grips sit in a 29-D state (`ACTION_NAMES`: left, right).
+const GRIPS: std::ops::Range<usize> = ACTION_DIM - 2..ACTION_DIM;
 
 /// One HWC RGB frame appended as CHW planes in [-0.5, 0.5].
 pub fn push_image(out: &mut Vec<f32>, rgb: &[u8]) {
@@ -547,5 +572,32 @@ mod tests {
         assert_eq!(firsts(0), vec![3.0, 6.0, 7.0]);
         assert_eq!(firsts(1), vec![6.0, 6.0, 7.0]);
         assert_eq!(firsts(2), vec![8.0, 8.0, 9.0]);
+    }
+
+    /// With a lag of 4, each state's grips are those of 4 frames before; the other
+    /// dimensions are its own, and the absolute targets the demonstration's.
+    #[test]
+    fn lagged_grips_are_the_earlier_frames_and_nothing_else_moves() {
+        let e = episode(10, 8);
+        let model = ModelConfig {
+            image_size: 8,
+            fovea: 0,
+            history: 1,
+            history_stride: 3,
+            chunk: 1,
+            targets: ActionTargets::Absolute,
+            ..Default::default()
+        };
+        let id = Normalization::identity(ACTION_DIM);
+        let r = SampleRef { grip_lag: 4, ..SampleRef::new(0, 8, SampleKind::Demonstrated) };
+        let b = batch(std::slice::from_ref(&e), &[r], &model, &id, &id);
+        let states: Vec<&[f32]> = b.states.chunks(ACTION_DIM).collect();
+        // History frames 5 and 8: grips from frames 1 and 4.
+        assert_eq!((states[0][0], states[0][27], states[0][28]), (5.0, 1.0, 1.0));
+        assert_eq!((states[1][26], states[1][27], states[1][28]), (8.0, 4.0, 4.0));
+        assert_eq!(b.targets, vec![9.0; ACTION_DIM]);
+        let early = SampleRef { grip_lag: 4, ..SampleRef::new(0, 2, SampleKind::Demonstrated) };
+        let b = batch(std::slice::from_ref(&e), &[early], &model, &id, &id);
+        assert_eq!(b.states[ACTION_DIM + 27], 0.0, "a lag past the episode's start takes its first frame");
     }
 }

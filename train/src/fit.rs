@@ -76,6 +76,13 @@ pub struct TrainOptions {
     /// search's switch waits — and a policy that learnt them raised the arm while still
     /// searching, on the empty side too, where the raised arm in view then looked like done.
     pub overrun_actions: bool,
+    /// The most frames by which a training sample's grips lag its other states, drawn per
+    /// sample from 0 (default 0: none). A deployment replans every 10 steps, so its close
+    /// comes up to a plan late and its fingers lag the hand; the demonstrations' fingers were
+    /// closing by the time the hand reached the grasp height, and a policy that had never
+    /// seen them open there kept deferring the close (its chunk's tenth grip stayed above
+    /// the executor's 0.3 while its last was 0.09, plan after plan).
+    pub grip_lag: usize,
 }
 
 impl Default for TrainOptions {
@@ -101,6 +108,7 @@ impl Default for TrainOptions {
             state_noise: StateNoise::default(),
             late: 0,
             overrun_actions: true,
+            grip_lag: 0,
         }
     }
 }
@@ -183,6 +191,7 @@ pub fn train(opts: &TrainOptions, progress: &mut (dyn FnMut(TrainProgress) + Sen
             state_noise: [opts.state_noise.position, opts.state_noise.angle],
             late: opts.late,
             overrun_actions: opts.overrun_actions,
+            grip_lag: opts.grip_lag,
             seconds: 0.0,
             train_loss: Vec::new(),
             val_loss: Vec::new(),
@@ -225,8 +234,9 @@ fn fit(
                 // Drawn only when on, so that a run without it keeps its batches.
                 let offset =
                     if opts.state_noise.is_off() { Offset::default() } else { opts.state_noise.draw(&mut rng) };
+                let grip_lag = if opts.grip_lag == 0 { 0 } else { rng.below(opts.grip_lag as u64 + 1) as usize };
                 let acts = r.acts && (opts.overrun_actions || r.kind != SampleKind::Overrun);
-                SampleRef { memory_shift, offset, acts, ..r }
+                SampleRef { memory_shift, offset, grip_lag, acts, ..r }
             })
             .collect();
         // Samples whose actions are not learnt last (a stable sort keeps the draw's order).

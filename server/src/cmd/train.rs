@@ -86,6 +86,11 @@ pub struct TrainArgs {
     /// keeps the next sub-task's first motions out of the previous instruction.
     #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
     pub overrun_actions: bool,
+    /// The most frames by which each training sample's grips lag its other states (drawn
+    /// per sample from 0): the fingers as a deployment that replans every 10 steps sees them,
+    /// behind the hand. 0: none.
+    #[arg(long, default_value_t = 0)]
+    pub grip_lag: usize,
     /// Print the training record as JSON at the end.
     #[arg(long)]
     pub json: bool,
@@ -139,6 +144,7 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<ExitCode> {
         state_noise: args.state_noise,
         late: args.late,
         overrun_actions: args.overrun_actions,
+        grip_lag: args.grip_lag,
         ..Default::default()
     };
     let bar = indicatif::ProgressBar::new(0);
