@@ -592,8 +592,8 @@ mod tests {
         let r = SampleRef { grip_lag: 4, ..SampleRef::new(0, 8, SampleKind::Demonstrated) };
         let b = batch(std::slice::from_ref(&e), &[r], &model, &id, &id);
         let states: Vec<&[f32]> = b.states.chunks(ACTION_DIM).collect();
-        // History frames 5 and 8: grips from frames 1 and 4.
-        assert_eq!((states[0][0], states[0][27], states[0][28]), (5.0, 1.0, 1.0));
+        // History frames 6 and 8: grips from frames 2 and 4.
+        assert_eq!((states[0][0], states[0][27], states[0][28]), (6.0, 2.0, 2.0));
         assert_eq!((states[1][26], states[1][27], states[1][28]), (8.0, 4.0, 4.0));
         assert_eq!(b.targets, vec![9.0; ACTION_DIM]);
         let early = SampleRef { grip_lag: 4, ..SampleRef::new(0, 2, SampleKind::Demonstrated) };
