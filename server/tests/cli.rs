@@ -55,3 +55,14 @@ fn a_chassis_turn_threshold_that_is_not_a_positive_angle_is_refused() {
         assert!(err.contains("--chassis-turn-above") && err.contains("positive angle"), "{args:?}: {err}");
     }
 }
+
+/// A chunk executes at least one action and at most the whole chunk.
+#[test]
+fn an_execute_count_outside_the_chunk_is_refused() {
+    for n in ["0", "31"] {
+        let out = asa(&["eval", "--task", "croissant_search", "--execute", n]);
+        assert_eq!(out.status.code(), Some(1), "--execute {n}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("--execute must be between 1 and the chunk's 30") && !err.contains("panicked"), "{err}");
+    }
+}

@@ -81,6 +81,10 @@ pub struct EvalArgs {
     /// evaluated at 10 or more.
     #[arg(long, default_value_t = PolicyEvalOptions::default().camera_fps)]
     pub camera_fps: f64,
+    /// Actions executed from each chunk before the next plan takes over (1 to the chunk's
+    /// length; the paper's 10 of 30 by default).
+    #[arg(long, value_name = "N", default_value_t = asa_robot::autonomy::chunk::ChunkParams::default().execute)]
+    pub execute: usize,
     #[arg(long)]
     pub json: bool,
 }
@@ -127,6 +131,13 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<ExitCode> {
     );
     let mut popts = PolicyEvalOptions { perturb: args.perturb, camera_fps: args.camera_fps, ..Default::default() };
     popts.deploy.executor.decomposition.yaw_threshold = args.chassis_turn_above;
+    let horizon = popts.deploy.chunk.horizon;
+    anyhow::ensure!(
+        (1..=horizon).contains(&args.execute),
+        "--execute must be between 1 and the chunk's {horizon} actions, not {}",
+        args.execute
+    );
+    popts.deploy.chunk.execute = args.execute;
     let mut reports = Vec::new();
     for task in &tasks {
         let opts = EvalOptions {
