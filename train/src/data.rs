@@ -10,7 +10,7 @@ use std::process::{Command, Stdio};
 
 use asa_export::read::{self, EpisodeVideo};
 use asa_export::video::resize_area;
-use asa_robot::action_space::ACTION_DIM;
+use asa_robot::action_space::{ACTION_DIM, layout};
 
 use crate::TrainError;
 use crate::config::{ActionTargets, ModelConfig, Normalization};
@@ -411,13 +411,12 @@ fn lagged_state(e: &Episode, frame: usize, lag: usize) -> [f32; ACTION_DIM] {
     let mut x = e.states[frame];
     if lag > 0 {
         let then = &e.states[frame.saturating_sub(lag)];
-        x[GRIPS].copy_from_slice(&then[GRIPS]);
+        for i in [layout::LEFT_GRIP, layout::RIGHT_GRIP] {
+            x[i] = then[i];
+        }
     }
     x
 }
-
-/// Where the two grips sit in a 29-D state (`ACTION_NAMES`: left, right).
-const GRIPS: std::ops::Range<usize> = ACTION_DIM - 2..ACTION_DIM;
 
 /// One HWC RGB frame appended as CHW planes in [-0.5, 0.5].
 pub fn push_image(out: &mut Vec<f32>, rgb: &[u8]) {
