@@ -86,6 +86,16 @@ pub struct ServeArgs {
     #[arg(long, value_name = "RAD", requires = "policy", value_parser = cmd::eval::positive_angle,
           default_value_t = asa_robot::control::head::HeadDecompositionParams::default().yaw_threshold)]
     pub chassis_turn_above: f64,
+    /// Actions executed from each chunk before the next plan takes over in autonomous mode
+    /// (1 to the chunk's length; the paper's 10 of 30 by default).
+    #[arg(long, value_name = "N", requires = "policy",
+          default_value_t = asa_robot::autonomy::chunk::ChunkParams::default().execute)]
+    pub execute: usize,
+    /// Blend the chunks instead of replacing them in autonomous mode (ACT's temporal
+    /// ensembling; off by default, as in the paper): each step's action is the mean of what
+    /// every chunk still covering it says, weighted exp(−DECAY·k) for a chunk's action k.
+    #[arg(long, value_name = "DECAY", requires = "policy", value_parser = cmd::eval::ensemble_decay)]
+    pub temporal_ensemble: Option<f64>,
     /// Port for HTTPS and WSS.
     #[arg(long, default_value_t = 8012)]
     pub port: u16,
@@ -195,6 +205,7 @@ fn init_tracing(filter: Option<&str>) {
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Serve(a) => {
+            let execute = cmd::eval::checked_execute(a.execute)?;
             crate::serve::run(crate::serve::ServeOptions {
                 bind: a.bind,
                 port: a.port,
@@ -217,7 +228,11 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 cpu_latency_us: (!a.no_cpu_latency_request).then_some(a.cpu_latency_us),
                 policy: a.policy,
                 policy_keys: a.policy_keys,
-                chassis_turn_above: a.chassis_turn_above,
+                autonomy: crate::serve::AutonomyOptions {
+                    chassis_turn_above: a.chassis_turn_above,
+                    execute,
+                    ensemble: a.temporal_ensemble,
+                },
             })?;
             Ok(ExitCode::SUCCESS)
         }

@@ -31,6 +31,7 @@ use asa_robot::robot::{CameraFrame, Robot};
 use asa_sim::sim_robot::{SimRobot, SimRobotOptions};
 
 use crate::episode::{EpisodeFlow, FlowOptions};
+pub use autonomy::AutonomyOptions;
 use session::{ClientEntry, Counters, Role};
 pub use status::Status;
 
@@ -62,8 +63,8 @@ pub struct ServeOptions {
     pub policy: Option<String>,
     /// Renamed observation keys for that policy (a JSON file).
     pub policy_keys: Option<PathBuf>,
-    /// The head/chassis decomposition's threshold in autonomous mode (rad).
-    pub chassis_turn_above: f64,
+    /// How autonomous mode deploys that policy.
+    pub autonomy: AutonomyOptions,
 }
 
 /// Which robot `asa serve` drives.
@@ -263,18 +264,18 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
             };
             let remote = asa_policy::deploy::RemotePolicy::new(url, Default::default(), keys)?;
             tracing::info!(%url, "hosting a policy for autonomous mode (POST /api/autonomy/start)");
-            Some(autonomy::Autonomy::new(Box::new(remote), task.subtasks.clone(), opts.chassis_turn_above)?)
+            Some(autonomy::Autonomy::new(Box::new(remote), task.subtasks.clone(), opts.autonomy)?)
         }
         Some(spec) if spec.starts_with("onnx:") => {
             let path = std::path::Path::new(&spec["onnx:".len()..]);
             let model = asa_policy::onnx::OnnxPolicy::load(path).map_err(anyhow::Error::msg)?;
             tracing::info!(%spec, "hosting an in-process ONNX policy for autonomous mode (POST /api/autonomy/start)");
-            Some(autonomy::Autonomy::new(Box::new(model), task.subtasks.clone(), opts.chassis_turn_above)?)
+            Some(autonomy::Autonomy::new(Box::new(model), task.subtasks.clone(), opts.autonomy)?)
         }
         Some(spec) if spec.starts_with("model:") => {
             let model = asa_train::ModelPolicy::load(std::path::Path::new(&spec["model:".len()..]))?;
             tracing::info!(%spec, "hosting an in-process trained policy for autonomous mode (POST /api/autonomy/start)");
-            Some(autonomy::Autonomy::new(Box::new(model), task.subtasks.clone(), opts.chassis_turn_above)?)
+            Some(autonomy::Autonomy::new(Box::new(model), task.subtasks.clone(), opts.autonomy)?)
         }
         Some(other) => anyhow::bail!(
             "--policy {other}: expected ws://HOST:PORT (an openpi websocket policy server), onnx:PATH (an ONNX \

@@ -56,12 +56,18 @@ fn a_chassis_turn_threshold_that_is_not_a_positive_angle_is_refused() {
     }
 }
 
-/// A chunk executes at least one action and at most the whole chunk.
+/// A chunk executes at least one action and at most the whole chunk, on `asa eval` and `asa
+/// serve` alike (refused before a policy is loaded or a port bound).
 #[test]
 fn an_execute_count_outside_the_chunk_is_refused() {
-    for n in ["0", "31"] {
-        let out = asa(&["eval", "--task", "croissant_search", "--execute", n]);
-        assert_eq!(out.status.code(), Some(1), "--execute {n}");
+    for (n, args) in [
+        ("0", &["eval", "--task", "croissant_search"][..]),
+        ("31", &["eval", "--task", "croissant_search"]),
+        ("0", &["serve", "--policy", "model:nowhere", "--port", "0"]),
+        ("31", &["serve", "--policy", "model:nowhere", "--port", "0"]),
+    ] {
+        let out = asa(&[args, &["--execute", n]].concat());
+        assert_eq!(out.status.code(), Some(1), "{args:?} --execute {n}");
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(err.contains("--execute must be between 1 and the chunk's 30") && !err.contains("panicked"), "{err}");
     }

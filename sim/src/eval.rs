@@ -206,7 +206,35 @@ pub struct EvalReport {
     /// The policy's inference times over every trial's plans (a policy that reports them).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub inference: Option<InferenceFigures>,
+    /// How a policy was deployed, so that a figure says what it was measured with.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub deployment: Option<DeploymentSettings>,
     pub episodes: Vec<EpisodeResult>,
+}
+
+/// The deployment settings a policy's figures were measured with.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct DeploymentSettings {
+    pub horizon: usize,
+    pub execute: usize,
+    /// Temporal ensembling's decay (absent: chunks replaced, the paper's).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub temporal_ensemble: Option<f64>,
+    pub chassis_turn_above: f64,
+    pub camera_fps: f64,
+}
+
+impl DeploymentSettings {
+    fn of(popts: &PolicyEvalOptions) -> Self {
+        let chunk = popts.deploy.chunk;
+        Self {
+            horizon: chunk.horizon,
+            execute: chunk.execute,
+            temporal_ensemble: chunk.ensemble,
+            chassis_turn_above: popts.deploy.executor.decomposition.yaw_threshold,
+            camera_fps: popts.camera_fps,
+        }
+    }
 }
 
 /// Inference times the policy reported, over all plans of a run.
@@ -431,7 +459,11 @@ pub fn run_policy(
         inference = InferenceFigures::add(inference, &status);
         episodes.push(r);
     }
-    Ok(EvalReport { inference, ..report(task, planner.describe(), episodes) })
+    Ok(EvalReport {
+        inference,
+        deployment: Some(DeploymentSettings::of(popts)),
+        ..report(task, planner.describe(), episodes)
+    })
 }
 
 fn report(task: &asa_robot::tasks::Task, policy: String, episodes: Vec<EpisodeResult>) -> EvalReport {
@@ -451,6 +483,7 @@ fn report(task: &asa_robot::tasks::Task, policy: String, episodes: Vec<EpisodeRe
         search_time_s: overall.search_time_s,
         per_config,
         inference: None,
+        deployment: None,
         episodes,
     }
 }
@@ -472,6 +505,14 @@ impl std::fmt::Display for EvalReport {
         )?;
         if let Some(i) = &self.inference {
             writeln!(f, "  inference: {:.1} ms mean, {:.1} ms worst, over {} plans", i.mean_ms, i.worst_ms, i.plans)?;
+        }
+        if let Some(d) = &self.deployment {
+            let blend = d.temporal_ensemble.map_or("replaced".to_owned(), |k| format!("blended (decay {k})"));
+            writeln!(
+                f,
+                "  deployed: {} of {} actions a plan, chunks {blend}, chassis turns above {} rad, camera {} fps",
+                d.execute, d.horizon, d.chassis_turn_above, d.camera_fps
+            )?;
         }
         for e in self.episodes.iter().filter(|e| !e.success) {
             writeln!(f, "  failed: {} seed {}: {}", e.config, e.seed, e.abort.as_deref().unwrap_or("did not finish"))?;
@@ -574,6 +615,7 @@ mod table_tests {
             search_time_s: f.search_time_s,
             per_config: Default::default(),
             inference: None,
+            deployment: None,
             episodes,
         }
     }

@@ -7,12 +7,16 @@
 //! (`request_lead` steps before the executed part runs out) so that inference overlaps
 //! execution. When a newer chunk arrives it replaces what is left of the older one from the
 //! current step on, aligned by its observation step; its actions for steps already past are
-//! skipped. Chunks are never blended. When the executed part of the newest chunk is used up
-//! and no newer one has come, there is no action: the robot holds.
+//! skipped. By default chunks are never blended, as in the paper. With
+//! [`ChunkParams::ensemble`] each step's action is instead the weighted mean of what every
+//! chunk still covering that step says for it (ACT's temporal ensembling): a plan that keeps
+//! putting a motion off to its later actions is then outvoted by the earlier plans, whose
+//! later actions are now. When the executed part of the newest chunk is used up and no newer
+//! one has come, there is no action: the robot holds.
 
-use crate::action_space::EgocentricAction;
+use crate::action_space::{ACTION_DIM, EgocentricAction};
 
-/// Defaults: the paper's K = 30 and 10 executed, no early request.
+/// Defaults: the paper's K = 30 and 10 executed, no early request, no blending.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ChunkParams {
     /// K: actions per chunk the policy must return (at least this many; extra are ignored).
@@ -22,11 +26,16 @@ pub struct ChunkParams {
     /// Steps before the executed part runs out at which the next request is made (0: when it
     /// has run out).
     pub request_lead: usize,
+    /// Temporal ensembling (`None`: off, the paper's receding horizon). `Some(decay)`: each
+    /// step's action is the mean of every chunk's action for that step, weighted
+    /// `exp(−decay · k)` for a chunk's action k (0: all alike; larger: the newer plans count
+    /// more).
+    pub ensemble: Option<f64>,
 }
 
 impl Default for ChunkParams {
     fn default() -> Self {
-        Self { horizon: 30, execute: 10, request_lead: 0 }
+        Self { horizon: 30, execute: 10, request_lead: 0, ensemble: None }
     }
 }
 
@@ -41,13 +50,13 @@ pub enum ChunkError {
     TooLate { observed: u64, now: u64 },
 }
 
-/// The chunk being executed.
+/// The chunks being executed: the newest, and with ensembling the older ones that still
+/// cover a step to come.
 #[derive(Debug, Clone, Default)]
 pub struct ChunkQueue {
     pub params: ChunkParams,
-    actions: Vec<EgocentricAction>,
-    observed_at: u64,
-    has_chunk: bool,
+    /// (observation step, actions), oldest first.
+    chunks: Vec<(u64, Vec<EgocentricAction>)>,
 }
 
 impl ChunkQueue {
@@ -59,54 +68,77 @@ impl ChunkQueue {
     /// `now`. Refused (the current chunk goes on) when it is shorter than the horizon, older
     /// than the current chunk, or so late that none of its executed part is left.
     pub fn push(&mut self, actions: Vec<EgocentricAction>, observed_at: u64, now: u64) -> Result<(), ChunkError> {
-        if actions.len() < self.params.horizon {
-            return Err(ChunkError::TooShort { got: actions.len(), horizon: self.params.horizon });
+        let horizon = self.params.horizon;
+        if actions.len() < horizon {
+            return Err(ChunkError::TooShort { got: actions.len(), horizon });
         }
-        if self.has_chunk && observed_at < self.observed_at {
-            return Err(ChunkError::Stale { observed: observed_at, current: self.observed_at });
+        if let Some(current) = self.observed_at()
+            && observed_at < current
+        {
+            return Err(ChunkError::Stale { observed: observed_at, current });
         }
         if now >= observed_at + self.params.execute as u64 {
             return Err(ChunkError::TooLate { observed: observed_at, now });
         }
-        self.actions = actions;
-        self.observed_at = observed_at;
-        self.has_chunk = true;
+        if self.params.ensemble.is_some() {
+            self.chunks.retain(|(at, _)| at + horizon as u64 > now);
+        } else {
+            self.chunks.clear();
+        }
+        self.chunks.push((observed_at, actions));
         Ok(())
     }
 
-    /// The action for step `now`, or `None` (hold) when the executed part is used up.
-    pub fn action(&self, now: u64) -> Option<&EgocentricAction> {
-        let k = now.checked_sub(self.observed_at)? as usize;
-        (self.has_chunk && k < self.params.execute).then(|| &self.actions[k])
+    /// The action for step `now`, or `None` (hold) when the newest chunk's executed part is
+    /// used up.
+    pub fn action(&self, now: u64) -> Option<EgocentricAction> {
+        let (newest_at, newest) = self.chunks.last()?;
+        let k = now.checked_sub(*newest_at)? as usize;
+        if k >= self.params.execute {
+            return None;
+        }
+        let Some(decay) = self.params.ensemble else {
+            return Some(newest[k]);
+        };
+        let (mut sum, mut weights) = ([0.0; ACTION_DIM], 0.0);
+        for (at, actions) in &self.chunks {
+            let Some(k) = now.checked_sub(*at).map(|k| k as usize).filter(|&k| k < self.params.horizon) else {
+                continue;
+            };
+            let w = (-decay * k as f64).exp();
+            for (s, a) in sum.iter_mut().zip(actions[k].0) {
+                *s += w * a;
+            }
+            weights += w;
+        }
+        Some(EgocentricAction(sum.map(|s| s / weights)))
     }
 
     /// Whether a new plan should be requested at step `now` (no chunk yet, or within
     /// `request_lead` steps of the executed part's end). The caller keeps one request in
     /// flight at a time.
     pub fn wants_plan(&self, now: u64) -> bool {
-        if !self.has_chunk {
+        let Some(at) = self.observed_at() else {
             return true;
-        }
-        let end = self.observed_at + self.params.execute as u64;
-        now + self.params.request_lead as u64 >= end
+        };
+        now + self.params.request_lead as u64 >= at + self.params.execute as u64
     }
 
-    /// Forgets the chunk (a sub-task switch, a takeover, a fault): nothing stale runs after it.
+    /// Forgets the chunks (a sub-task switch, a takeover, a fault): nothing stale runs after
+    /// it.
     pub fn clear(&mut self) {
-        self.actions.clear();
-        self.has_chunk = false;
+        self.chunks.clear();
     }
 
-    /// The step whose observation the current chunk came from.
+    /// The step whose observation the newest chunk came from.
     pub fn observed_at(&self) -> Option<u64> {
-        self.has_chunk.then_some(self.observed_at)
+        self.chunks.last().map(|(at, _)| *at)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::action_space::ACTION_DIM;
 
     fn chunk(tag: f64) -> Vec<EgocentricAction> {
         (0..30)
@@ -157,5 +189,38 @@ mod tests {
         assert_eq!(q.action(11).map(|a| a.0[0]), Some(1.0), "the current chunk goes on");
         q.clear();
         assert!(q.action(11).is_none() && q.wants_plan(11));
+    }
+
+    #[test]
+    fn an_ensemble_averages_every_chunk_that_covers_the_step_and_holds_as_before() {
+        let mut q = ChunkQueue::new(ChunkParams { ensemble: Some(0.0), ..Default::default() });
+        q.push(chunk(1.0), 0, 0).expect("push");
+        assert_eq!(q.action(3).map(|a| (a.0[0], a.0[1])), Some((1.0, 3.0)), "one chunk: itself");
+        q.push(chunk(3.0), 10, 10).expect("push");
+        q.push(chunk(8.0), 20, 20).expect("push");
+        // Step 25: the first chunk's action 25, the second's 15, the third's 5, alike.
+        let a = q.action(25).expect("action");
+        assert!((a.0[0] - 4.0).abs() < 1e-12 && (a.0[1] - 15.0).abs() < 1e-12, "{:?}", &a.0[..2]);
+        assert!((q.action(29).expect("action").0[0] - 4.0).abs() < 1e-12);
+        assert!(q.action(25).is_some_and(|a| a.0[2] == 0.0), "untouched dimensions stay");
+        // The newest chunk's executed part bounds it, as without an ensemble.
+        assert!(q.action(30).is_none() && q.wants_plan(30));
+        // A chunk that covers no step to come is dropped: at 40 those from steps 0 and 10.
+        q.push(chunk(6.0), 30, 30).expect("push");
+        q.push(chunk(2.0), 40, 40).expect("push");
+        assert!((q.action(40).expect("action").0[0] - 16.0 / 3.0).abs() < 1e-12);
+        q.clear();
+        assert!(q.action(25).is_none() && q.wants_plan(25));
+    }
+
+    #[test]
+    fn a_decay_favours_the_newer_plans() {
+        let mut q =
+            ChunkQueue::new(ChunkParams { ensemble: Some(std::f64::consts::LN_2 / 10.0), ..Default::default() });
+        q.push(chunk(0.0), 0, 0).expect("push");
+        q.push(chunk(3.0), 10, 10).expect("push");
+        // At step 15: action 15 of the first (weight 2^-1.5), action 5 of the second (2^-0.5),
+        // so the second counts twice as much.
+        assert!((q.action(15).expect("action").0[0] - 2.0).abs() < 1e-12);
     }
 }

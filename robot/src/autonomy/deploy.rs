@@ -429,7 +429,7 @@ impl<'k> Deployment<'k> {
 
     /// The command of step `step` from the chunk (a hold where there is none).
     fn act(&mut self, step: u64, obs: &Observation, reset: &mut dyn FnMut()) -> Action {
-        let Some(action) = self.queue.action(step).copied() else {
+        let Some(action) = self.queue.action(step) else {
             self.status.held_steps += 1;
             return self.executor.hold();
         };

@@ -85,6 +85,11 @@ pub struct EvalArgs {
     /// length; the paper's 10 of 30 by default).
     #[arg(long, value_name = "N", default_value_t = asa_robot::autonomy::chunk::ChunkParams::default().execute)]
     pub execute: usize,
+    /// Blend the chunks instead of replacing them (ACT's temporal ensembling; off by default,
+    /// as in the paper): each step's action is the mean of what every chunk still covering it
+    /// says, weighted exp(−DECAY·k) for a chunk's action k (0: all alike).
+    #[arg(long, value_name = "DECAY", value_parser = ensemble_decay)]
+    pub temporal_ensemble: Option<f64>,
     #[arg(long)]
     pub json: bool,
 }
@@ -131,13 +136,8 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<ExitCode> {
     );
     let mut popts = PolicyEvalOptions { perturb: args.perturb, camera_fps: args.camera_fps, ..Default::default() };
     popts.deploy.executor.decomposition.yaw_threshold = args.chassis_turn_above;
-    let horizon = popts.deploy.chunk.horizon;
-    anyhow::ensure!(
-        (1..=horizon).contains(&args.execute),
-        "--execute must be between 1 and the chunk's {horizon} actions, not {}",
-        args.execute
-    );
-    popts.deploy.chunk.execute = args.execute;
+    popts.deploy.chunk.execute = checked_execute(args.execute)?;
+    popts.deploy.chunk.ensemble = args.temporal_ensemble;
     let mut reports = Vec::new();
     for task in &tasks {
         let opts = EvalOptions {
@@ -181,6 +181,26 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<ExitCode> {
         super::print(&r, args.json)?;
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// `--execute`, on `asa eval` and `asa serve` alike: a count the chunk holds, checked before
+/// anything is loaded or bound so that a typo costs nothing.
+pub fn checked_execute(n: usize) -> anyhow::Result<usize> {
+    let horizon = asa_robot::autonomy::chunk::ChunkParams::default().horizon;
+    anyhow::ensure!(
+        (1..=horizon).contains(&n),
+        "--execute must be between 1 and the chunk's {horizon} actions, not {n}"
+    );
+    Ok(n)
+}
+
+/// `--temporal-ensemble`: a finite decay of 0 or more.
+pub fn ensemble_decay(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(d) if d.is_finite() && d >= 0.0 => Ok(d),
+        Ok(d) => Err(format!("{d} is not a decay of 0 or more")),
+        Err(e) => Err(format!("{s:?}: {e}")),
+    }
 }
 
 /// `--chassis-turn-above`: a finite angle above 0 (rad).

@@ -29,12 +29,37 @@ pub struct AutonomyStatus {
     pub interventions: u64,
 }
 
+/// How autonomous mode deploys a policy, where a policy's demonstrations call for other than
+/// the paper's settings.
+#[derive(Debug, Clone, Copy)]
+pub struct AutonomyOptions {
+    /// A viewpoint yawed more than this (rad) from the chassis turns the chassis (default:
+    /// the paper's 0.7).
+    pub chassis_turn_above: f64,
+    /// Actions executed from each chunk before the next plan takes over (default: the
+    /// paper's 10).
+    pub execute: usize,
+    /// Temporal ensembling's decay (default: off, the paper's receding horizon); see
+    /// [`ChunkParams::ensemble`](asa_robot::autonomy::chunk::ChunkParams::ensemble).
+    pub ensemble: Option<f64>,
+}
+
+impl Default for AutonomyOptions {
+    fn default() -> Self {
+        Self {
+            chassis_turn_above: asa_robot::control::head::HeadDecompositionParams::default().yaw_threshold,
+            execute: asa_robot::autonomy::chunk::ChunkParams::default().execute,
+            ensemble: None,
+        }
+    }
+}
+
 /// A policy hosted for autonomous mode.
 pub struct Autonomy {
     kin: &'static Monte02,
     policy: BackgroundPolicy,
     subtasks: Vec<String>,
-    chassis_turn_above: f64,
+    opts: AutonomyOptions,
     deployment: Option<Deployment<'static>>,
     engaged: bool,
     last: Option<(Action, Instant)>,
@@ -45,16 +70,15 @@ pub struct Autonomy {
 }
 
 impl Autonomy {
-    /// Hosts `policy` for a task with these sub-task instructions; a viewpoint yawed more
-    /// than `chassis_turn_above` (rad) from the chassis turns the chassis.
-    pub fn new(policy: Box<dyn Policy + Send>, subtasks: Vec<String>, chassis_turn_above: f64) -> anyhow::Result<Self> {
+    /// Hosts `policy` for a task with these sub-task instructions, deployed as `opts` says.
+    pub fn new(policy: Box<dyn Policy + Send>, subtasks: Vec<String>, opts: AutonomyOptions) -> anyhow::Result<Self> {
         // One model for the process: the deployment borrows it for as long as it runs.
         let kin: &'static Monte02 = Box::leak(Box::new(Monte02::load()?));
         Ok(Self {
             kin,
             policy: BackgroundPolicy::spawn(policy),
             subtasks,
-            chassis_turn_above,
+            opts,
             deployment: None,
             engaged: false,
             last: None,
@@ -78,10 +102,15 @@ impl Autonomy {
         let mut opts = DeployOptions {
             // Inference overlaps execution: the next plan is asked 5 steps before the
             // executed part of the current one ends.
-            chunk: asa_robot::autonomy::chunk::ChunkParams { request_lead: 5, ..Default::default() },
+            chunk: asa_robot::autonomy::chunk::ChunkParams {
+                request_lead: 5,
+                execute: self.opts.execute,
+                ensemble: self.opts.ensemble,
+                ..Default::default()
+            },
             ..Default::default()
         };
-        opts.executor.decomposition.yaw_threshold = self.chassis_turn_above;
+        opts.executor.decomposition.yaw_threshold = self.opts.chassis_turn_above;
         self.policy.resetter().reset();
         self.deployment = Some(Deployment::start(self.kin, obs, self.subtasks.clone(), opts));
         self.engaged = true;
