@@ -34,8 +34,10 @@ pub use policy::ModelPolicy;
 /// What goes wrong in training or loading a policy.
 #[derive(Debug, thiserror::Error)]
 pub enum TrainError {
-    #[error("{path}: {source}")]
-    Io { path: PathBuf, source: std::io::Error },
+    /// The reason is in the message, not a source as well: a chain printed by anyhow would
+    /// say it twice.
+    #[error("{path}: {reason}")]
+    Io { path: PathBuf, reason: std::io::Error },
     #[error("dataset: {0}")]
     Data(String),
     #[error(transparent)]
@@ -50,6 +52,6 @@ pub enum TrainError {
 
 impl TrainError {
     fn io(path: &Path, source: std::io::Error) -> Self {
-        Self::Io { path: path.to_path_buf(), source }
+        Self::Io { path: path.to_path_buf(), reason: source }
     }
 }
