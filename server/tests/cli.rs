@@ -60,13 +60,12 @@ fn a_chassis_turn_threshold_that_is_not_a_positive_angle_is_refused() {
 /// serve` alike (refused before a policy is loaded or a port bound).
 #[test]
 fn an_execute_count_outside_the_chunk_is_refused() {
-    for (n, args) in [
-        ("0", &["eval", "--task", "croissant_search"][..]),
-        ("31", &["eval", "--task", "croissant_search"]),
-        ("0", &["serve", "--policy", "model:nowhere", "--port", "0"]),
-        ("31", &["serve", "--policy", "model:nowhere", "--port", "0"]),
-    ] {
-        let out = asa(&[args, &["--execute", n]].concat());
+    let eval: &[&str] = &["eval", "--task", "croissant_search"];
+    let serve: &[&str] = &["serve", "--policy", "model:nowhere", "--port", "0"];
+    for (n, args) in [("0", eval), ("31", eval), ("0", serve), ("31", serve)] {
+        let mut all = args.to_vec();
+        all.extend(["--execute", n]);
+        let out = asa(&all);
         assert_eq!(out.status.code(), Some(1), "{args:?} --execute {n}");
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(err.contains("--execute must be between 1 and the chunk's 30") && !err.contains("panicked"), "{err}");
