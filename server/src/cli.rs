@@ -54,7 +54,7 @@ pub enum Command {
     Collect(cmd::collect::CollectArgs),
     /// Run seeded evaluation episodes with the scripted expert or a policy (an openpi websocket
     /// server, or an ONNX model or a policy from `asa train` in this process); prints success rate and search time per
-    /// config, or the paper's Table 1 for `--task all`.
+    /// config, or the paper's Table 1 for `--task all` or several `--policy`.
     Eval(cmd::eval::EvalArgs),
     /// Policy hosting: `serve` a reference policy (an exported episode's actions) over the
     /// openpi websocket protocol.

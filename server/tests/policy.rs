@@ -130,10 +130,27 @@ fn an_exported_episode_served_over_the_openpi_protocol_solves_its_scene_again() 
         .output()
         .expect("eval all");
     let table = ok(out, "eval --task all");
-    let tasks: Vec<&str> =
-        table["tasks"].as_array().expect("tasks").iter().filter_map(|t| t["task"].as_str()).collect();
+    let row = &table["rows"][0];
+    let tasks: Vec<&str> = row["tasks"].as_array().expect("tasks").iter().filter_map(|t| t["task"].as_str()).collect();
     assert_eq!(tasks, ["croissant_search", "can_disposal", "bottle_retrieval", "cylinder_hunt", "ring_peg"], "{table}");
-    assert!(table["mean_success_rate"].is_number() && table["mean_search_time_s"].is_number(), "{table}");
+    assert!(row["mean_success_rate"].is_number() && row["mean_search_time_s"].is_number(), "{table}");
+
+    // Two policies on one task: a row each, the same trials and seeds, in the order given.
+    let out = asa()
+        .args(["eval", "--policy", "scripted", "--policy", &hold_url, "--task", "croissant_search"])
+        .args(["--configs", "right", "--trials", "2", "--max-time", "1", "--json"])
+        .output()
+        .expect("eval two policies");
+    let table = ok(out, "eval two policies");
+    let rows = table["rows"].as_array().expect("rows");
+    assert_eq!(rows.len(), 2, "{table}");
+    assert_eq!(rows[0]["policy"], "scripted", "{table}");
+    assert_eq!(rows[1]["policy"], hold_url.as_str(), "{table}");
+    let seeds = |r: &serde_json::Value| -> Vec<u64> {
+        r["tasks"][0]["episodes"].as_array().expect("episodes").iter().filter_map(|e| e["seed"].as_u64()).collect()
+    };
+    assert_eq!(seeds(&rows[0]), [0, 1], "{table}");
+    assert_eq!(seeds(&rows[0]), seeds(&rows[1]), "{table}");
 
     // The client benchmark runs both sides (its figures are its business, not a test's).
     let b = ok(asa().args(["bench", "policy", "--requests", "20", "--json"]).output().expect("bench"), "bench policy");

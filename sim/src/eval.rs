@@ -521,17 +521,25 @@ impl std::fmt::Display for EvalReport {
     }
 }
 
-/// Several tasks' evaluations in the layout of the paper's Table 1: per task SR (successes /
-/// trials) and ST, then the mean SR (%) and mean ST over the tasks.
+/// Evaluations in the layout of the paper's Table 1: a row per policy (the paper's methods,
+/// e.g. its memory variants), a column per task with SR (successes / trials) and ST, then the
+/// mean SR (%) and mean ST over the tasks. Rows are compared only over the same tasks, trials
+/// and seeds, which is why one table holds them.
 #[derive(Debug, Clone, Serialize)]
 pub struct TableReport {
+    pub rows: Vec<TableRow>,
+}
+
+/// One policy's row of [`TableReport`].
+#[derive(Debug, Clone, Serialize)]
+pub struct TableRow {
     pub policy: String,
     pub tasks: Vec<EvalReport>,
     pub mean_success_rate: f64,
     pub mean_search_time_s: f64,
 }
 
-impl TableReport {
+impl TableRow {
     pub fn new(policy: String, tasks: Vec<EvalReport>) -> Self {
         let n = tasks.len().max(1) as f64;
         Self {
@@ -557,22 +565,27 @@ fn heading(task: &str) -> String {
 impl std::fmt::Display for TableReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let width = 20;
-        write!(f, "{:<12}", "Method")?;
-        for t in &self.tasks {
+        let method = self.rows.iter().map(|r| r.policy.chars().count()).max().unwrap_or(0).max(12);
+        let tasks: &[EvalReport] = self.rows.first().map_or(&[], |r| &r.tasks);
+        write!(f, "{:<method$}", "Method")?;
+        for t in tasks {
             write!(f, " | {:^width$}", heading(&t.task))?;
         }
         writeln!(f, " | {:^width$}", "Mean")?;
-        write!(f, "{:<12}", "")?;
-        for _ in 0..=self.tasks.len() {
+        write!(f, "{:<method$}", "")?;
+        for _ in 0..=tasks.len() {
             write!(f, " | {:>9} {:>10}", "SR ↑", "ST ↓")?;
         }
         writeln!(f)?;
-        write!(f, "{:<12}", self.policy)?;
-        for t in &self.tasks {
-            let ok = t.episodes.iter().filter(|e| e.success).count();
-            write!(f, " | {:>9} {:>9.1}s", format!("{ok}/{}", t.trials), t.search_time_s)?;
+        for row in &self.rows {
+            write!(f, "{:<method$}", row.policy)?;
+            for t in &row.tasks {
+                let ok = t.episodes.iter().filter(|e| e.success).count();
+                write!(f, " | {:>9} {:>9.1}s", format!("{ok}/{}", t.trials), t.search_time_s)?;
+            }
+            writeln!(f, " | {:>8.1}% {:>9.1}s", row.mean_success_rate * 100.0, row.mean_search_time_s)?;
         }
-        writeln!(f, " | {:>8.1}% {:>9.1}s", self.mean_success_rate * 100.0, self.mean_search_time_s)
+        Ok(())
     }
 }
 
@@ -594,14 +607,31 @@ mod table_tests {
             perturbation: None,
         };
         let r = |task: &str, eps: Vec<EpisodeResult>| report_of(task, eps);
-        let t = TableReport::new(
+        let scripted = TableRow::new(
             "scripted".into(),
             vec![r("croissant_search", vec![ep(true), ep(true)]), r("ring_peg", vec![ep(true), ep(false)])],
         );
-        let s = t.to_string();
-        assert!(s.contains("Croissant Search") && s.contains("Ring Peg") && s.contains("Mean"), "{s}");
-        assert!(s.contains("2/2") && s.contains("1/2") && s.contains("75.0%"), "{s}");
-        assert!((t.mean_search_time_s - (10.0 + 505.0) / 2.0).abs() < 1e-9);
+        assert!((scripted.mean_search_time_s - (10.0 + 505.0) / 2.0).abs() < 1e-9);
+        let long = "model:/tmp/a-long-policy-folder (dual memory)";
+        let other = TableRow::new(
+            long.into(),
+            vec![r("croissant_search", vec![ep(false), ep(true)]), r("ring_peg", vec![ep(false), ep(false)])],
+        );
+        let s = TableReport { rows: vec![scripted, other] }.to_string();
+        let lines: Vec<&str> = s.lines().collect();
+        assert_eq!(lines.len(), 4, "a head, its second line and a row per policy: {s}");
+        assert!(
+            lines[0].contains("Croissant Search") && lines[0].contains("Ring Peg") && lines[0].contains("Mean"),
+            "{s}"
+        );
+        assert!(lines[2].starts_with("scripted ") && lines[2].contains("2/2") && lines[2].contains("75.0%"), "{s}");
+        assert!(lines[3].starts_with(long) && lines[3].contains("0/2") && lines[3].contains("25.0%"), "{s}");
+        // The columns line up under a long method name.
+        let bar = |l: &str| {
+            l.char_indices().filter(|(_, c)| *c == '|').map(|(i, _)| l[..i].chars().count()).collect::<Vec<_>>()
+        };
+        assert_eq!(bar(lines[0]), bar(lines[2]), "{s}");
+        assert_eq!(bar(lines[2]), bar(lines[3]), "{s}");
     }
 
     fn report_of(task: &str, episodes: Vec<EpisodeResult>) -> EvalReport {

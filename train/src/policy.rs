@@ -138,6 +138,9 @@ impl ModelPolicy {
         if tracing::enabled!(tracing::Level::DEBUG) {
             let yaw = |a: &[f32]| a[4].atan2(a[3]);
             let end = actions[actions.len() - 1];
+            // "next": the action the paper's executor ends on (the 10th), or the chunk's last
+            // where a chunk is shorter.
+            let next = actions.get(9).copied().unwrap_or(end);
             tracing::debug!(
                 subtask,
                 logits = ?logits,
@@ -153,10 +156,10 @@ impl ModelPolicy {
                 right_end = ?&end[18..21],
                 left_end = ?&end[9..12],
                 left_rot_now = ?&current[12..18],
-                left_rot_next = ?&actions[9][12..18],
+                left_rot_next = ?&next[12..18],
                 right_rot_now = ?&current[21..27],
                 grips_now = ?&current[27..29],
-                grips_next = ?&actions[9][27..29],
+                grips_next = ?&next[27..29],
                 grips_end = ?&end[27..29],
                 "plan"
             );

@@ -1,6 +1,8 @@
 //! `asa eval`: seeded evaluation episodes, with the scripted expert or a policy.
 
 use std::path::PathBuf;
+
+use anyhow::Context as _;
 use std::process::ExitCode;
 
 use asa_policy::ClientOptions;
@@ -33,9 +35,11 @@ pub struct EvalArgs {
     /// Which policy drives the robot: `scripted` (the task's expert), `ws://HOST:PORT` (an
     /// openpi websocket policy server, e.g. `asa policy serve`), `onnx:PATH` (an ONNX model
     /// run in this process, with its sidecar PATH.json; see `asa_policy::onnx`) or
-    /// `model:DIR` (a policy folder written by `asa train`, run in this process).
+    /// `model:DIR` (a policy folder written by `asa train`, run in this process). Given more
+    /// than once, each policy is evaluated on the same tasks, configs and seeds in turn, and
+    /// the report is the paper's Table 1 with a row per policy (e.g. the memory variants).
     #[arg(long, default_value = "scripted")]
-    pub policy: String,
+    pub policy: Vec<String>,
     /// Trials per randomization config.
     #[arg(long, default_value_t = 20)]
     pub trials: usize,
@@ -96,29 +100,6 @@ pub struct EvalArgs {
 
 pub fn run(args: &EvalArgs) -> anyhow::Result<ExitCode> {
     anyhow::ensure!(args.trials > 0, "--trials must be at least 1");
-    let mut policy: Option<Host> = if args.policy == "scripted" {
-        None
-    } else if ["ws://", "onnx:", "model:"].iter().any(|p| args.policy.starts_with(p)) {
-        anyhow::ensure!(args.reply_timeout > 0.0, "--reply-timeout must be positive");
-        let keys = match &args.policy_keys {
-            Some(f) => ObservationKeys::from_json_file(f).map_err(anyhow::Error::msg)?,
-            None => ObservationKeys::default(),
-        };
-        let client = ClientOptions {
-            reply_timeout: std::time::Duration::from_secs_f64(args.reply_timeout),
-            ..Default::default()
-        };
-        let hosted: Box<dyn Policy + Send> = if let Some(path) = args.policy.strip_prefix("onnx:") {
-            Box::new(OnnxPolicy::load(std::path::Path::new(path)).map_err(anyhow::Error::msg)?)
-        } else if let Some(dir) = args.policy.strip_prefix("model:") {
-            Box::new(asa_train::ModelPolicy::load(std::path::Path::new(dir))?)
-        } else {
-            Box::new(RemotePolicy::new(&args.policy, client, keys)?)
-        };
-        Some(if args.clock == "wall" { Host::Wall(BackgroundPolicy::spawn(hosted)) } else { Host::Sim(hosted) })
-    } else {
-        return Ok(crate::cli::not_built(&format!("asa eval --policy {}", args.policy)));
-    };
     let tasks: Vec<String> = if args.task == "all" {
         anyhow::ensure!(args.configs.is_empty(), "--configs names one task's configs; it does not go with --task all");
         asa_robot::tasks::TaskCatalog::builtin()?.tasks.iter().map(|t| t.name.clone()).collect()
@@ -126,7 +107,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<ExitCode> {
         vec![args.task.clone()]
     };
     anyhow::ensure!(
-        args.perturb.is_none() || policy.is_some(),
+        args.perturb.is_none() || args.policy.iter().all(|p| p != "scripted"),
         "--perturb needs a policy (--policy ws://…): the scripted expert does not look for a target it has found"
     );
     anyhow::ensure!(
@@ -138,49 +119,100 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<ExitCode> {
     popts.deploy.executor.decomposition.yaw_threshold = args.chassis_turn_above;
     popts.deploy.chunk.execute = checked_execute(args.execute)?;
     popts.deploy.chunk.ensemble = args.temporal_ensemble;
-    let mut reports = Vec::new();
-    for task in &tasks {
-        let opts = EvalOptions {
-            task: task.clone(),
-            trials_per_config: args.trials,
-            first_seed: args.seed,
-            max_time: args.max_time,
-            configs: args.configs.clone(),
-        };
-        let report = match policy.as_mut() {
-            None => eval::run_scripted(&opts, |r, i, n| {
-                eprintln!(
-                    "{task} [{i}/{n}] {} seed {}: {} (search {:.1} s, {:.1} s)",
-                    r.config,
-                    r.seed,
-                    if r.success { "success" } else { "failure" },
-                    r.search_time_s,
-                    r.duration_s
-                );
-            })?,
-            Some(p) => eval::run_policy(&opts, p.planner(), &popts, |r, st, i, n| {
-                eprintln!(
-                    "{task} [{i}/{n}] {} seed {}: {} (search {:.1} s, {:.1} s; {} plans, sub-task {}{})",
-                    r.config,
-                    r.seed,
-                    if r.success { "success" } else { "failure" },
-                    r.search_time_s,
-                    r.duration_s,
-                    st.plans,
-                    st.subtask_index,
-                    r.abort.as_deref().map(|a| format!("; {a}")).unwrap_or_default()
-                );
-            })?,
-        };
-        reports.push(report);
+    // Every policy is checked before the first trial runs: a typo in the last one should not
+    // cost the evaluation of the others.
+    for spec in &args.policy {
+        if !known(spec) {
+            return Ok(crate::cli::not_built(&format!("asa eval --policy {spec}")));
+        }
     }
-    if args.task == "all" {
-        let name = reports.first().map_or(args.policy.clone(), |r| r.policy.clone());
-        super::print(&eval::TableReport::new(name, reports), args.json)?;
-    } else if let Some(r) = reports.pop() {
+    let mut rows = Vec::new();
+    for spec in &args.policy {
+        let mut policy = host(args, spec).with_context(|| format!("loading the policy {spec}"))?;
+        let mut reports = Vec::new();
+        for task in &tasks {
+            reports.push(evaluate(args, task, policy.as_mut(), &popts)?);
+        }
+        let name = reports.first().map_or(spec.clone(), |r| r.policy.clone());
+        rows.push((name, reports));
+    }
+    if tasks.len() > 1 || rows.len() > 1 {
+        let rows = rows.into_iter().map(|(name, reports)| eval::TableRow::new(name, reports)).collect();
+        super::print(&eval::TableReport { rows }, args.json)?;
+    } else if let Some(r) = rows.pop().and_then(|(_, mut reports)| reports.pop()) {
         super::print(&r, args.json)?;
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Whether `spec` names a kind of policy this build can host.
+fn known(spec: &str) -> bool {
+    spec == "scripted" || ["ws://", "onnx:", "model:"].iter().any(|p| spec.starts_with(p))
+}
+
+/// The policy `spec` names, loaded or connected, hosted for `--clock`; `None` for the
+/// scripted expert.
+fn host(args: &EvalArgs, spec: &str) -> anyhow::Result<Option<Host>> {
+    if spec == "scripted" {
+        return Ok(None);
+    }
+    anyhow::ensure!(args.reply_timeout > 0.0, "--reply-timeout must be positive");
+    let keys = match &args.policy_keys {
+        Some(f) => ObservationKeys::from_json_file(f).map_err(anyhow::Error::msg)?,
+        None => ObservationKeys::default(),
+    };
+    let client =
+        ClientOptions { reply_timeout: std::time::Duration::from_secs_f64(args.reply_timeout), ..Default::default() };
+    let hosted: Box<dyn Policy + Send> = if let Some(path) = spec.strip_prefix("onnx:") {
+        Box::new(OnnxPolicy::load(std::path::Path::new(path)).map_err(anyhow::Error::msg)?)
+    } else if let Some(dir) = spec.strip_prefix("model:") {
+        Box::new(asa_train::ModelPolicy::load(std::path::Path::new(dir))?)
+    } else {
+        Box::new(RemotePolicy::new(spec, client, keys)?)
+    };
+    Ok(Some(if args.clock == "wall" { Host::Wall(BackgroundPolicy::spawn(hosted)) } else { Host::Sim(hosted) }))
+}
+
+/// One task's seeded trials with one policy (or the expert), each trial's outcome on stderr
+/// as it ends.
+fn evaluate(
+    args: &EvalArgs,
+    task: &str,
+    policy: Option<&mut Host>,
+    popts: &PolicyEvalOptions,
+) -> anyhow::Result<eval::EvalReport> {
+    let opts = EvalOptions {
+        task: task.to_string(),
+        trials_per_config: args.trials,
+        first_seed: args.seed,
+        max_time: args.max_time,
+        configs: args.configs.clone(),
+    };
+    Ok(match policy {
+        None => eval::run_scripted(&opts, |r, i, n| {
+            eprintln!(
+                "{task} [{i}/{n}] {} seed {}: {} (search {:.1} s, {:.1} s)",
+                r.config,
+                r.seed,
+                if r.success { "success" } else { "failure" },
+                r.search_time_s,
+                r.duration_s
+            );
+        })?,
+        Some(p) => eval::run_policy(&opts, p.planner(), popts, |r, st, i, n| {
+            eprintln!(
+                "{task} [{i}/{n}] {} seed {}: {} (search {:.1} s, {:.1} s; {} plans, sub-task {}{})",
+                r.config,
+                r.seed,
+                if r.success { "success" } else { "failure" },
+                r.search_time_s,
+                r.duration_s,
+                st.plans,
+                st.subtask_index,
+                r.abort.as_deref().map(|a| format!("; {a}")).unwrap_or_default()
+            );
+        })?,
+    })
 }
 
 /// `--execute`, on `asa eval` and `asa serve` alike: a count the chunk holds, checked before
