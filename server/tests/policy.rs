@@ -145,7 +145,9 @@ fn an_exported_episode_served_over_the_openpi_protocol_solves_its_scene_again() 
     let rows = table["rows"].as_array().expect("rows");
     assert_eq!(rows.len(), 2, "{table}");
     assert_eq!(rows[0]["policy"], "scripted", "{table}");
-    assert_eq!(rows[1]["policy"], hold_url.as_str(), "{table}");
+    // The remote policy's name is its normalized address (a trailing slash added).
+    let named = rows[1]["policy"].as_str().map(|p| p.trim_end_matches('/'));
+    assert_eq!(named, Some(hold_url.trim_end_matches('/')), "{table}");
     let seeds = |r: &serde_json::Value| -> Vec<u64> {
         r["tasks"][0]["episodes"].as_array().expect("episodes").iter().filter_map(|e| e["seed"].as_u64()).collect()
     };
