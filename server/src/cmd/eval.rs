@@ -1,9 +1,9 @@
 //! `asa eval`: seeded evaluation episodes, with the scripted expert or a policy.
 
 use std::path::PathBuf;
+use std::process::ExitCode;
 
 use anyhow::Context as _;
-use std::process::ExitCode;
 
 use asa_policy::ClientOptions;
 use asa_policy::deploy::{ObservationKeys, RemotePolicy};
@@ -126,9 +126,13 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<ExitCode> {
             return Ok(crate::cli::not_built(&format!("asa eval --policy {spec}")));
         }
     }
+    let link = if args.policy.iter().any(|p| p != "scripted") { Some(Link::from_args(args)?) } else { None };
     let mut rows = Vec::new();
     for spec in &args.policy {
-        let mut policy = host(args, spec).with_context(|| format!("loading the policy {spec}"))?;
+        let mut policy = match &link {
+            Some(link) => host(args, spec, link).with_context(|| format!("loading the policy {spec}"))?,
+            None => None,
+        };
         let mut reports = Vec::new();
         for task in &tasks {
             reports.push(evaluate(args, task, policy.as_mut(), &popts)?);
@@ -150,25 +154,36 @@ fn known(spec: &str) -> bool {
     spec == "scripted" || ["ws://", "onnx:", "model:"].iter().any(|p| spec.starts_with(p))
 }
 
+/// What every remote policy is reached with, read once for all of `--policy`.
+struct Link {
+    keys: ObservationKeys,
+    client: ClientOptions,
+}
+
+impl Link {
+    fn from_args(args: &EvalArgs) -> anyhow::Result<Self> {
+        anyhow::ensure!(args.reply_timeout > 0.0, "--reply-timeout must be positive");
+        let keys = match &args.policy_keys {
+            Some(f) => ObservationKeys::from_json_file(f).map_err(anyhow::Error::msg)?,
+            None => ObservationKeys::default(),
+        };
+        let reply_timeout = std::time::Duration::from_secs_f64(args.reply_timeout);
+        Ok(Self { keys, client: ClientOptions { reply_timeout, ..Default::default() } })
+    }
+}
+
 /// The policy `spec` names, loaded or connected, hosted for `--clock`; `None` for the
 /// scripted expert.
-fn host(args: &EvalArgs, spec: &str) -> anyhow::Result<Option<Host>> {
+fn host(args: &EvalArgs, spec: &str, link: &Link) -> anyhow::Result<Option<Host>> {
     if spec == "scripted" {
         return Ok(None);
     }
-    anyhow::ensure!(args.reply_timeout > 0.0, "--reply-timeout must be positive");
-    let keys = match &args.policy_keys {
-        Some(f) => ObservationKeys::from_json_file(f).map_err(anyhow::Error::msg)?,
-        None => ObservationKeys::default(),
-    };
-    let client =
-        ClientOptions { reply_timeout: std::time::Duration::from_secs_f64(args.reply_timeout), ..Default::default() };
     let hosted: Box<dyn Policy + Send> = if let Some(path) = spec.strip_prefix("onnx:") {
         Box::new(OnnxPolicy::load(std::path::Path::new(path)).map_err(anyhow::Error::msg)?)
     } else if let Some(dir) = spec.strip_prefix("model:") {
         Box::new(asa_train::ModelPolicy::load(std::path::Path::new(dir))?)
     } else {
-        Box::new(RemotePolicy::new(spec, client, keys)?)
+        Box::new(RemotePolicy::new(spec, link.client.clone(), link.keys.clone())?)
     };
     Ok(Some(if args.clock == "wall" { Host::Wall(BackgroundPolicy::spawn(hosted)) } else { Host::Sim(hosted) }))
 }
