@@ -169,10 +169,6 @@ pub enum RobotKind {
     Zenoh,
 }
 
-/// Exit status of a subcommand that exists in the interface but is not built yet: distinct
-/// from a failure of real work (1) and from a usage error (2).
-pub const EXIT_NOT_BUILT: u8 = 3;
-
 /// Parses the command line, sets up logging and runs the subcommand.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
@@ -248,12 +244,6 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Bench(b) => cmd::bench::run(&b),
         Command::Tasks(t) => cmd::tasks::run(&t),
     }
-}
-
-/// Says plainly that a command is not built yet, and exits non-zero: never fake output.
-pub fn not_built(what: &str) -> ExitCode {
-    eprintln!("error: `{what}` is not built yet in this version of ASA");
-    ExitCode::from(EXIT_NOT_BUILT)
 }
 
 /// Where certificates and episodes live when `--data` is not given: `$XDG_DATA_HOME/asa`,

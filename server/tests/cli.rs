@@ -71,3 +71,14 @@ fn an_execute_count_outside_the_chunk_is_refused() {
         assert!(err.contains("--execute must be between 1 and the chunk's 30") && !err.contains("panicked"), "{err}");
     }
 }
+
+/// A policy of no kind `asa eval` knows (a typo) is refused before any trial, naming the
+/// kinds it does know, even when it comes after a policy that would have run.
+#[test]
+fn an_unknown_policy_kind_is_refused_naming_the_known_ones() {
+    let out = asa(&["eval", "--task", "croissant_search", "--policy", "scripted", "--policy", "modle:/tmp/p"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(out.stdout.is_empty(), "no trial ran");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--policy modle:/tmp/p") && err.contains("model:DIR") && !err.contains("panicked"), "{err}");
+}

@@ -122,9 +122,11 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<ExitCode> {
     // Every policy is checked before the first trial runs: a typo in the last one should not
     // cost the evaluation of the others.
     for spec in &args.policy {
-        if !known(spec) {
-            return Ok(crate::cli::not_built(&format!("asa eval --policy {spec}")));
-        }
+        anyhow::ensure!(
+            known(spec),
+            "--policy {spec}: expected scripted (the task's expert), ws://HOST:PORT (an openpi websocket \
+             policy server), onnx:PATH (an ONNX model) or model:DIR (a policy trained by asa train)"
+        );
     }
     let link = if args.policy.iter().any(|p| p != "scripted") { Some(Link::from_args(args)?) } else { None };
     let mut rows = Vec::new();
