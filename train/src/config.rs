@@ -299,6 +299,9 @@ pub struct TrainingRecord {
     /// The most frames a sample's grips lagged its other states (older records: none).
     #[serde(default)]
     pub grip_lag: usize,
+    /// Whether the last sub-task was labelled done from its release on (older records: no).
+    #[serde(default)]
+    pub done_after_release: bool,
     pub seconds: f64,
     /// (step, training loss averaged since the previous entry).
     pub train_loss: Vec<(usize, f32)>,

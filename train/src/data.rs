@@ -292,6 +292,27 @@ pub fn relabel_before_switches(e: &mut Episode, n: usize) {
     }
 }
 
+/// The grip state past which a hand counts as open: the executor's open threshold.
+const OPEN: f32 = 0.7;
+
+/// Labels the last sub-task of `e` done only from the frame its last release ended (a grip
+/// that had been below [`OPEN`] reaching it) on; an episode whose last sub-task lets nothing
+/// go keeps its labels. Why: the twin marks a place done as soon as the object is over its
+/// goal, while the hand still holds it, and a switch past the last sub-task stops the robot —
+/// a policy that learnt the mark's window stopped with the croissant in its fingers.
+pub fn relabel_last_after_release(e: &mut Episode) {
+    let Some(&last) = e.subtasks.iter().max() else { return };
+    let Some(first) = e.subtasks.iter().position(|&s| s == last) else { return };
+    let opens = |f: &usize| {
+        [layout::LEFT_GRIP, layout::RIGHT_GRIP].iter().any(|&g| e.states[f - 1][g] < OPEN && e.states[*f][g] >= OPEN)
+    };
+    let released = (first + 1..e.len()).rev().find(opens);
+    let Some(released) = released else { return };
+    for f in first..e.len() {
+        e.labels[f] = if f >= released { 1.0 } else { 0.0 };
+    }
+}
+
 /// A sample's sub-task, the first frame of its memory, and its cognitive label.
 fn context(e: &Episode, r: &SampleRef) -> (usize, usize, f32) {
     let start = e.subtask_start[r.frame];
@@ -542,6 +563,30 @@ mod tests {
         assert_eq!(one.labels, vec![0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 1.0, 1.0]);
         relabel_before_switches(&mut e, 0);
         assert_eq!(e.labels, vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0]);
+    }
+
+    /// The place's mark comes while the hand still holds the croissant: the last sub-task is
+    /// done from its release on, and one that lets nothing go keeps its labels.
+    #[test]
+    fn the_last_subtask_is_done_from_its_release() {
+        let mut e = episode(10, 4);
+        e.subtasks = vec![0, 0, 0, 1, 1, 1, 1, 1, 1, 1];
+        e.subtask_start = starts(&e.subtasks);
+        e.labels = vec![0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 1.0, 1.0, 1.0, 1.0];
+        let grips = [1.0, 1.0, 0.46, 0.46, 0.46, 0.46, 0.5, 0.9, 1.0, 1.0];
+        for (s, g) in e.states.iter_mut().zip(grips) {
+            s[layout::RIGHT_GRIP] = g;
+            s[layout::LEFT_GRIP] = 1.0;
+        }
+        let mut held = e.clone();
+        relabel_last_after_release(&mut e);
+        assert_eq!(e.labels, vec![0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0]);
+        for s in held.states.iter_mut() {
+            s[layout::RIGHT_GRIP] = 0.46;
+        }
+        let before = held.labels.clone();
+        relabel_last_after_release(&mut held);
+        assert_eq!(held.labels, before, "nothing let go: the labels as they were");
     }
 
     /// Frames 6 and 7 start sub-task 1: as overrun samples they are sub-task 0's, with its

@@ -83,6 +83,11 @@ pub struct TrainOptions {
     /// seen them open there kept deferring the close (its chunk's tenth grip stayed above
     /// the executor's 0.3 while its last was 0.09, plan after plan).
     pub grip_lag: usize,
+    /// Whether the last sub-task is labelled done only from its last release on (default:
+    /// false, the dataset's labels; see [`data::relabel_last_after_release`]). The twin marks
+    /// a place done while the object is still in the hand, and a policy that learnt that
+    /// window stopped — every sub-task called done — with the croissant in its fingers.
+    pub done_after_release: bool,
 }
 
 impl Default for TrainOptions {
@@ -109,6 +114,7 @@ impl Default for TrainOptions {
             late: 0,
             overrun_actions: true,
             grip_lag: 0,
+            done_after_release: false,
         }
     }
 }
@@ -145,6 +151,11 @@ pub fn train(opts: &TrainOptions, progress: &mut (dyn FnMut(TrainProgress) + Sen
     if let Some(n) = opts.cognitive_window {
         for e in train_eps.iter_mut().chain(val_eps.iter_mut()) {
             data::relabel_before_switches(e, n);
+        }
+    }
+    if opts.done_after_release {
+        for e in train_eps.iter_mut().chain(val_eps.iter_mut()) {
+            data::relabel_last_after_release(e);
         }
     }
     let (state, target) = data::fit_normalization(&train_eps, &opts.model);
@@ -192,6 +203,7 @@ pub fn train(opts: &TrainOptions, progress: &mut (dyn FnMut(TrainProgress) + Sen
             late: opts.late,
             overrun_actions: opts.overrun_actions,
             grip_lag: opts.grip_lag,
+            done_after_release: opts.done_after_release,
             seconds: 0.0,
             train_loss: Vec::new(),
             val_loss: Vec::new(),

@@ -91,6 +91,11 @@ pub struct TrainArgs {
     /// behind the hand. 0: none.
     #[arg(long, default_value_t = 0)]
     pub grip_lag: usize,
+    /// The last sub-task labelled done only from when the hand lets go (a grip opening past
+    /// the executor's 0.7) on, not from the twin's mark, which comes while the object is over
+    /// its goal but still held: a switch past the last sub-task stops the robot.
+    #[arg(long)]
+    pub done_after_release: bool,
     /// Print the training record as JSON at the end.
     #[arg(long)]
     pub json: bool,
@@ -145,6 +150,7 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<ExitCode> {
         late: args.late,
         overrun_actions: args.overrun_actions,
         grip_lag: args.grip_lag,
+        done_after_release: args.done_after_release,
         ..Default::default()
     };
     let bar = indicatif::ProgressBar::new(0);
