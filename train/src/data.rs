@@ -292,19 +292,18 @@ pub fn relabel_before_switches(e: &mut Episode, n: usize) {
     }
 }
 
-/// The grip state past which a hand counts as open: the executor's open threshold.
-const OPEN: f32 = 0.7;
-
 /// Labels the last sub-task of `e` done only from the frame its last release ended (a grip
-/// that had been below [`OPEN`] reaching it) on; an episode whose last sub-task lets nothing
-/// go keeps its labels. Why: the twin marks a place done as soon as the object is over its
+/// that had been below the executor's open threshold reaching it) on; an episode whose last
+/// sub-task lets nothing go keeps its labels. Why: the twin marks a place done as soon as the object is over its
 /// goal, while the hand still holds it, and a switch past the last sub-task stops the robot —
 /// a policy that learnt the mark's window stopped with the croissant in its fingers.
 pub fn relabel_last_after_release(e: &mut Episode) {
     let Some(&last) = e.subtasks.iter().max() else { return };
     let Some(first) = e.subtasks.iter().position(|&s| s == last) else { return };
+    // Past the executor's open threshold a hand counts as open.
+    let open = asa_robot::control::gripper::GripperParams::default().open_above as f32;
     let opens = |f: &usize| {
-        [layout::LEFT_GRIP, layout::RIGHT_GRIP].iter().any(|&g| e.states[f - 1][g] < OPEN && e.states[*f][g] >= OPEN)
+        [layout::LEFT_GRIP, layout::RIGHT_GRIP].iter().any(|&g| e.states[f - 1][g] < open && e.states[*f][g] >= open)
     };
     let released = (first + 1..e.len()).rev().find(opens);
     let Some(released) = released else { return };
