@@ -146,6 +146,32 @@ fn at_rest(world: &SimWorld, name: &str) -> bool {
     world.object_velocity(name).is_some_and(|v| v.iter().map(|x| x * x).sum::<f64>().sqrt() < 0.05)
 }
 
+/// The bodies of both hands that can hold an object: palms and fingers.
+const HAND_BODIES: [&str; 6] =
+    ["link_l_hand", "link_l_finger_a", "link_l_finger_b", "link_r_hand", "link_r_finger_a", "link_r_finger_b"];
+
+/// Whether `object` touches any of `bodies` now (MuJoCo's contacts of the last step).
+fn touches(world: &SimWorld, object: &str, bodies: &[&str]) -> bool {
+    let model = world.model();
+    let Some(body) = model.name_to_id(MjtObjBase::mjOBJ_BODY, object) else { return false };
+    let others: Vec<usize> = bodies.iter().filter_map(|h| model.name_to_id(MjtObjBase::mjOBJ_BODY, h)).collect();
+    let geom_body = model.geom_bodyid();
+    let body_of = |g: i32| usize::try_from(g).ok().and_then(|g| geom_body.get(g)).map(|&b| b as usize);
+    world.data().contact().iter().any(|c| {
+        let (a, b) = (body_of(c.geom[0]), body_of(c.geom[1]));
+        let pair = |x: Option<usize>, y: Option<usize>| x == Some(body) && y.is_some_and(|y| others.contains(&y));
+        pair(a, b) || pair(b, a)
+    })
+}
+
+/// Whether `object` touches either hand (a palm or a finger). An object held still where it
+/// belongs is not yet put there: without this, a croissant held 5 cm over the plate met the
+/// success predicate more than a second before the expert let go, a trial ended there as
+/// solved, and the demonstrations' last sub-task was marked done with the croissant in hand.
+pub fn in_hand(world: &SimWorld, object: &str) -> bool {
+    touches(world, object, &HAND_BODIES)
+}
+
 /// Table tops in the scenes are at this height (m).
 pub const TABLE_TOP: f64 = 0.75;
 
@@ -247,9 +273,10 @@ pub fn shortfall(world: &SimWorld) -> Option<String> {
             let c = pos(world, "croissant");
             let p = body_position(world, "plate");
             let rest = if at_rest(world, "croissant") { "at rest" } else { "moving" };
+            let hand = if in_hand(world, "croissant") { ", in the hand" } else { "" };
             Some(format!(
                 "the croissant ended {:.2} m from the plate's centre (within 0.08 holds) and {:.2} m above it \
-                 (0 to 0.06 holds), {rest}",
+                 (0 to 0.06 holds), {rest}{hand}",
                 dist_xy(c, p),
                 c[2] - p[2]
             ))
@@ -258,13 +285,20 @@ pub fn shortfall(world: &SimWorld) -> Option<String> {
     }
 }
 
-/// Whether the task's final state holds (objects at rest where they belong).
+/// The croissant at rest over the plate's spot, in a hand or not, on the plate or not.
+fn croissant_over_plate(world: &SimWorld) -> bool {
+    let c = pos(world, "croissant");
+    let p = body_position(world, "plate");
+    dist_xy(c, p) < 0.08 && c[2] > p[2] && c[2] < p[2] + 0.06 && at_rest(world, "croissant")
+}
+
+/// Whether the task's final state holds: objects at rest where they belong, out of the hands.
 pub fn success(world: &SimWorld) -> bool {
     match world.task().name.as_str() {
+        // On the plate, not only over it: the instant the fingers part, the croissant hangs
+        // still above the plate before it drops.
         "croissant_search" => {
-            let c = pos(world, "croissant");
-            let p = body_position(world, "plate");
-            dist_xy(c, p) < 0.08 && c[2] > p[2] && c[2] < p[2] + 0.06 && at_rest(world, "croissant")
+            croissant_over_plate(world) && touches(world, "croissant", &["plate"]) && !in_hand(world, "croissant")
         }
         "can_disposal" => {
             let bin = pos(world, "dustbin");
@@ -274,6 +308,7 @@ pub fn success(world: &SimWorld) -> bool {
                     && (p[1] - bin[1]).abs() < 0.16
                     && p[2] < bin[2] + 0.42
                     && at_rest(world, c)
+                    && !in_hand(world, c)
             })
         }
         "bottle_retrieval" => {
@@ -283,16 +318,22 @@ pub fn success(world: &SimWorld) -> bool {
                 && (b[1] - t[1]).abs() < 0.24
                 && (b[2] - (TABLE_TOP + 0.07)).abs() < 0.02
                 && at_rest(world, "bottle")
+                && !in_hand(world, "bottle")
         }
         "cylinder_hunt" => {
             let c = pos(world, "cylinder");
             dist_xy(c, [CYLINDER_GOAL_XY[0], CYLINDER_GOAL_XY[1], 0.0]) < 0.05
                 && (c[2] - (TABLE_TOP + 0.035)).abs() < 0.015
                 && at_rest(world, "cylinder")
+                && !in_hand(world, "cylinder")
         }
         "ring_peg" => {
             let (r, p) = (pos(world, "ring"), pos(world, "peg"));
-            dist_xy(r, p) < 0.02 && r[2] < p[2] + 0.09 && r[2] > p[2] && at_rest(world, "ring")
+            dist_xy(r, p) < 0.02
+                && r[2] < p[2] + 0.09
+                && r[2] > p[2]
+                && at_rest(world, "ring")
+                && !in_hand(world, "ring")
         }
         _ => false,
     }
@@ -350,6 +391,50 @@ mod tests {
             .unwrap_or_else(|| panic!("{why}"));
         assert!((0.5..0.8).contains(&off), "{why}");
         assert!(why.ends_with("at rest"), "{why}");
+    }
+
+    /// A croissant held still over the plate is not yet on it. In the expert's episode the
+    /// placement alone (over the plate's spot, at rest) holds while the fingers still hold the
+    /// croissant, before they let go; success, and the last sub-task's mark, come only once it
+    /// lies on the plate out of the hand.
+    #[test]
+    fn a_croissant_held_over_the_plate_is_not_yet_placed() {
+        use crate::expert::io::StepObserver;
+        use crate::expert::{DEFAULT_MAX_TIME, ExpertKit, run_episode};
+        use crate::lockstep::LockstepSim;
+
+        #[derive(Default)]
+        struct Watch {
+            /// When the placement alone first held with the croissant in hand.
+            held_over_plate: Option<f64>,
+            /// When success first held, and whether the croissant touched the plate then.
+            solved: Option<(f64, bool)>,
+        }
+        impl StepObserver for Watch {
+            fn after_step(&mut self, robot: &mut LockstepSim, _: &Action, p: &Progress) -> Result<(), String> {
+                let w = robot.world();
+                if croissant_over_plate(w) && in_hand(w, "croissant") && self.held_over_plate.is_none() {
+                    self.held_over_plate = Some(w.time());
+                }
+                if p.success && self.solved.is_none() {
+                    self.solved = Some((w.time(), touches(w, "croissant", &["plate"])));
+                }
+                Ok(())
+            }
+        }
+        let catalog = TaskCatalog::builtin().expect("catalog");
+        let kit = ExpertKit::load().expect("kit");
+        let task = catalog.task("croissant_search").expect("task");
+        let mut robot = LockstepSim::new(task, Default::default()).expect("twin");
+        robot.reset("left", 3).expect("reset");
+        let mut watch = Watch::default();
+        let r = run_episode(&mut robot, &kit, "left", 3, DEFAULT_MAX_TIME, Some(&mut watch)).expect("episode");
+        assert!(r.success, "{r:?}");
+        let held = watch.held_over_plate.expect("held still over the plate before the release");
+        let (solved, on_plate) = watch.solved.expect("solved");
+        assert!(on_plate, "solved at {solved:.2} s off the plate");
+        assert!(held < solved, "held over the plate from {held:.2} s, solved at {solved:.2} s");
+        assert_eq!(r.subtask_times_s.last().copied(), Some(solved), "the place's mark comes with success");
     }
 
     #[test]
