@@ -396,7 +396,7 @@ mod tests {
     /// A croissant held still over the plate is not yet on it. In the expert's episode the
     /// placement alone (over the plate's spot, at rest) holds while the fingers still hold the
     /// croissant, before they let go; success, and the last sub-task's mark, come only once it
-    /// lies on the plate out of the hand.
+    /// lies on the plate out of the hand, in view.
     #[test]
     fn a_croissant_held_over_the_plate_is_not_yet_placed() {
         use crate::expert::io::StepObserver;
@@ -435,6 +435,9 @@ mod tests {
         assert!(on_plate, "solved at {solved:.2} s off the plate");
         assert!(held < solved, "held over the plate from {held:.2} s, solved at {solved:.2} s");
         assert_eq!(r.subtask_times_s.last().copied(), Some(solved), "the place's mark comes with success");
+        // The head looks at the plate for the place: what says it is done is in view.
+        assert!(sight(robot.world_mut(), "croissant").is_some(), "the croissant on the plate is out of view");
+        assert!(sight(robot.world_mut(), "plate").is_some(), "the plate is out of view");
     }
 
     #[test]

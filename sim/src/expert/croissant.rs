@@ -20,6 +20,8 @@ const SCAN_PITCH: f64 = 0.8;
 /// stopped, a deployed hand that stalled a centimetre short (its open fingers on the
 /// croissant) never saw the height the close was learnt at, and lifted open.
 const CLOSE_ABOVE: f64 = 0.02;
+/// The head camera's height over the floor (m), to aim it at the plate.
+const EYE_HEIGHT: f64 = 1.58;
 /// The range each sweep's head rate is drawn from (rad/s). With one rate (0.9) every episode
 /// of a config passed the same angle at the same time, and a trained policy learnt the angle
 /// from the time: deployed, its sweep back ran at two thirds of the rate, it met a history
@@ -102,6 +104,13 @@ fn pick_and_place(io: &mut Io, rng: &mut SplitMix64, object: [f64; 3], object_ya
         q.x -= h.x - t.x;
         q.y -= h.y - t.y;
     }
+    // Look at the plate for the place, so that what says the croissant is down — on the
+    // plate, the hand gone — is in view. Looking on at where the croissant had been, the
+    // frames after the place showed the empty table the carry's frames did, and a policy
+    // trained on them called the place done while the hand was still picking.
+    let at_plate = io.world_to_base(plate);
+    let yaw = at_plate.y.atan2(at_plate.x).clamp(-SCAN_YAW, SCAN_YAW);
+    io.look(yaw, (EYE_HEIGHT - at_plate.z).atan2(at_plate.xy().norm()).min(SCAN_PITCH))?;
     let down = io.tcp(side).rotation;
     io.reach(side, at(Vector3::new(q.x, q.y, q.z + 0.15), down), pace(1.0))?;
     io.move_tcp(side, at(Vector3::new(q.x, q.y, q.z + 0.03), down), pace(0.1))?;
