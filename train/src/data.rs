@@ -294,9 +294,11 @@ pub fn relabel_before_switches(e: &mut Episode, n: usize) {
 
 /// Labels the last sub-task of `e` done only from the frame its last release ended (a grip
 /// that had been below the executor's open threshold reaching it) on; an episode whose last
-/// sub-task lets nothing go keeps its labels. Why: the twin marks a place done as soon as the object is over its
-/// goal, while the hand still holds it, and a switch past the last sub-task stops the robot —
-/// a policy that learnt the mark's window stopped with the croissant in its fingers.
+/// sub-task lets nothing go keeps its labels. Why: in episodes collected before the twin's
+/// success predicates required the object out of the hand, a place is marked done as soon as
+/// the object is over its goal, while the hand still holds it, and a switch past the last
+/// sub-task stops the robot — a policy that learnt that window stopped with the croissant in
+/// its fingers.
 pub fn relabel_last_after_release(e: &mut Episode) {
     let Some(&last) = e.subtasks.iter().max() else { return };
     let Some(first) = e.subtasks.iter().position(|&s| s == last) else { return };

@@ -84,9 +84,10 @@ pub struct TrainOptions {
     /// the executor's 0.3 while its last was 0.09, plan after plan).
     pub grip_lag: usize,
     /// Whether the last sub-task is labelled done only from its last release on (default:
-    /// false, the dataset's labels; see [`data::relabel_last_after_release`]). The twin marks
-    /// a place done while the object is still in the hand, and a policy that learnt that
-    /// window stopped — every sub-task called done — with the croissant in its fingers.
+    /// false, the dataset's labels; see [`data::relabel_last_after_release`]). Episodes collected
+    /// before the twin's success predicates required the object out of the hand mark a place
+    /// done while it is still held, and a policy that learnt that window stopped — every
+    /// sub-task called done — with the croissant in its fingers.
     pub done_after_release: bool,
 }
 

@@ -92,8 +92,9 @@ pub struct TrainArgs {
     #[arg(long, default_value_t = 0)]
     pub grip_lag: usize,
     /// The last sub-task labelled done only from when the hand lets go (a grip opening past
-    /// the executor's 0.7) on, not from the twin's mark, which comes while the object is over
-    /// its goal but still held: a switch past the last sub-task stops the robot.
+    /// the executor's 0.7) on, not from the twin's mark: for episodes collected before the
+    /// twin's success predicates required the object out of the hand, whose mark came while
+    /// it was still held over its goal (a switch past the last sub-task stops the robot).
     #[arg(long)]
     pub done_after_release: bool,
     /// Print the training record as JSON at the end.
