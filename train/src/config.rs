@@ -302,6 +302,9 @@ pub struct TrainingRecord {
     /// Whether the last sub-task was labelled done from its release on (older records: no).
     #[serde(default)]
     pub done_after_release: bool,
+    /// Whether half the training samples were taken as their mirror images (older records: no).
+    #[serde(default)]
+    pub mirror: bool,
     pub seconds: f64,
     /// (step, training loss averaged since the previous entry).
     pub train_loss: Vec<(usize, f32)>,

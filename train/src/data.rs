@@ -14,6 +14,7 @@ use asa_robot::action_space::{ACTION_DIM, layout};
 
 use crate::TrainError;
 use crate::config::{ActionTargets, ModelConfig, Normalization};
+use crate::mirror;
 use crate::noise::Offset;
 
 /// One episode as the trainer holds it.
@@ -235,6 +236,9 @@ pub struct SampleRef {
     /// fingers a deployment sees, up to a plan's steps behind the hand (see
     /// [`crate::TrainOptions::grip_lag`](crate::fit::TrainOptions::grip_lag)).
     pub grip_lag: usize,
+    /// Whether it is taken as its mirror image: its frames flipped, its states and actions
+    /// reflected (see [`crate::mirror`]).
+    pub mirrored: bool,
 }
 
 impl SampleRef {
@@ -249,6 +253,7 @@ impl SampleRef {
             memory_shift: 0,
             offset: Offset::default(),
             grip_lag: 0,
+            mirrored: false,
         }
     }
 }
@@ -345,15 +350,27 @@ pub fn history(frame: usize, start: usize, count: usize, stride: usize) -> Vec<u
 
 /// Normalizations fitted on training episodes: the state, and what the network predicts —
 /// an action, or an action minus the state it was taken from (over every action of every
-/// chunk).
-pub fn fit_normalization(episodes: &[Episode], model: &ModelConfig) -> (Normalization, Normalization) {
-    let state =
-        Normalization::fit(episodes.iter().flat_map(|e| e.states.iter().map(|s| s.as_slice())), ACTION_DIM, 1e-3);
+/// chunk); with `mirrored`, over the episodes' mirror images as well, which training then
+/// draws half its samples from.
+pub fn fit_normalization(episodes: &[Episode], model: &ModelConfig, mirrored: bool) -> (Normalization, Normalization) {
+    let views = |x: &[f32; ACTION_DIM]| {
+        let mut v = vec![*x];
+        if mirrored {
+            v.push(mirror::reflect(x));
+        }
+        v
+    };
+    let states: Vec<[f32; ACTION_DIM]> = episodes.iter().flat_map(|e| e.states.iter().flat_map(views)).collect();
+    let state = Normalization::fit(states.iter().map(|s| s.as_slice()), ACTION_DIM, 1e-3);
     let mut targets: Vec<[f32; ACTION_DIM]> = Vec::new();
     for e in episodes {
         for t in 0..e.len() {
             for k in 0..model.chunk {
-                targets.push(target(e, &e.states[t], (t + k).min(e.len() - 1), model.targets));
+                let a = &e.actions[(t + k).min(e.len() - 1)];
+                targets.push(target(a, &e.states[t], model.targets));
+                if mirrored {
+                    targets.push(target(&mirror::reflect(a), &mirror::reflect(&e.states[t]), model.targets));
+                }
             }
         }
     }
@@ -361,9 +378,9 @@ pub fn fit_normalization(episodes: &[Episode], model: &ModelConfig) -> (Normaliz
     (state, target)
 }
 
-/// What the network learns to predict for action `a` of a sample whose current state is `now`.
-fn target(e: &Episode, now: &[f32; ACTION_DIM], a: usize, kind: ActionTargets) -> [f32; ACTION_DIM] {
-    std::array::from_fn(|i| if kind.relative(i) { e.actions[a][i] - now[i] } else { e.actions[a][i] })
+/// What the network learns to predict for `action` of a sample whose current state is `now`.
+fn target(action: &[f32; ACTION_DIM], now: &[f32; ACTION_DIM], kind: ActionTargets) -> [f32; ACTION_DIM] {
+    std::array::from_fn(|i| if kind.relative(i) { action[i] - now[i] } else { action[i] })
 }
 
 /// A batch in the network's layout, as flat row-major buffers.
@@ -399,27 +416,37 @@ pub fn batch(
     let mut b = Batch { size: refs.len(), acting: refs.iter().take_while(|r| r.acts).count(), ..Default::default() };
     debug_assert!(refs[b.acting..].iter().all(|r| !r.acts), "samples without actions come last in a batch");
     b.images.reserve(refs.len() * model.frames() * 3 * px);
+    let mut flipped = Vec::new();
     for r in refs {
         let e = &episodes[r.episode];
         let (subtask, start, label) = context(e, r);
+        let mut image = |out: &mut Vec<f32>, rgb: &[u8], side: u32| {
+            if r.mirrored {
+                mirror::flip(rgb, side as usize, &mut flipped);
+                push_image(out, &flipped);
+            } else {
+                push_image(out, rgb);
+            }
+        };
         for f in history(r.frame, start, model.frames(), model.history_stride) {
-            push_image(&mut b.images, &e.frames[f * px * 3..(f + 1) * px * 3]);
+            image(&mut b.images, &e.frames[f * px * 3..(f + 1) * px * 3], model.image_size);
         }
         let fb = (model.fovea * model.fovea * 3) as usize;
         if fb > 0 {
-            push_image(&mut b.fovea, &e.foveas[r.frame * fb..(r.frame + 1) * fb]);
+            image(&mut b.fovea, &e.foveas[r.frame * fb..(r.frame + 1) * fb], model.fovea);
         }
+        let seen = |x: [f32; ACTION_DIM]| if r.mirrored { mirror::reflect(&x) } else { x };
         for f in history(r.frame, start, model.states(), model.history_stride) {
-            let mut x = lagged_state(e, f, r.grip_lag);
+            let mut x = seen(lagged_state(e, f, r.grip_lag));
             r.offset.apply(&mut x);
             state_norm.apply(&mut x);
             b.states.extend_from_slice(&x);
         }
         b.subtasks.push(subtask.min(model.max_subtasks - 1) as i64);
-        let mut now = lagged_state(e, r.frame, r.grip_lag);
+        let mut now = seen(lagged_state(e, r.frame, r.grip_lag));
         r.offset.apply(&mut now);
         for k in 0..model.chunk {
-            let mut d = target(e, &now, (r.frame + k).min(e.len() - 1), model.targets);
+            let mut d = target(&seen(e.actions[(r.frame + k).min(e.len() - 1)]), &now, model.targets);
             target_norm.apply(&mut d);
             b.targets.extend_from_slice(&d);
         }
@@ -522,6 +549,46 @@ mod tests {
         assert_eq!(b.labels, vec![0.0]);
     }
 
+    /// A mirrored sample is the plain one with every frame flipped left to right and its
+    /// states and targets reflected: nothing else about it changes.
+    #[test]
+    fn a_mirrored_sample_is_the_plain_one_reflected() {
+        let size = 4;
+        let mut e = episode(10, size);
+        // Each pixel's bytes: its column, then its frame.
+        e.frames = (0..10 * size * size).flat_map(|i| [(i % size) as u8, (i / (size * size)) as u8, 7]).collect();
+        for (t, (s, a)) in e.states.iter_mut().zip(e.actions.iter_mut()).enumerate() {
+            *s = std::array::from_fn(|i| (i + t) as f32 * 0.1);
+            *a = std::array::from_fn(|i| (i * t) as f32 * 0.01 + 1.0);
+        }
+        let model = ModelConfig {
+            image_size: size as u32,
+            history: 2,
+            history_stride: 3,
+            chunk: 4,
+            targets: ActionTargets::Mixed,
+            ..Default::default()
+        };
+        let id = Normalization::identity(ACTION_DIM);
+        let plain = SampleRef::new(0, 8, SampleKind::Demonstrated);
+        let mirrored = SampleRef { mirrored: true, ..plain };
+        let eps = vec![e];
+        let (p, m) = (batch(&eps, &[plain], &model, &id, &id), batch(&eps, &[mirrored], &model, &id, &id));
+        for (ps, ms) in p.states.chunks(ACTION_DIM).zip(m.states.chunks(ACTION_DIM)) {
+            assert_eq!(mirror::reflect(&ps.try_into().unwrap()).as_slice(), ms);
+        }
+        for (pt, mt) in p.targets.chunks(ACTION_DIM).zip(m.targets.chunks(ACTION_DIM)) {
+            let want = mirror::reflect(&pt.try_into().unwrap());
+            assert!(want.iter().zip(mt).all(|(a, b)| (a - b).abs() < 1e-6), "{want:?} against {mt:?}");
+        }
+        // The first plane's first row: columns 0..4 plain, 3..0 mirrored.
+        let row = |b: &Batch| b.images[..size].iter().map(|v| ((v + 0.5) * 255.0).round() as u8).collect::<Vec<_>>();
+        assert_eq!(row(&p), vec![0, 1, 2, 3]);
+        assert_eq!(row(&m), vec![3, 2, 1, 0]);
+        assert_eq!((p.labels, p.subtasks), (m.labels, m.subtasks));
+        assert_ne!(p.states, m.states);
+    }
+
     #[test]
     fn late_samples_are_the_last_frames_of_later_subtasks_under_the_previous_one_not_done() {
         let mut e = episode(10, 8);
@@ -544,12 +611,12 @@ mod tests {
     fn mixed_targets_are_deltas_for_the_head_rotation_and_absolute_for_the_rest() {
         let e = episode(10, 4);
         // Action 9 (the value 10 in every dimension) from the state at frame 8 (8).
-        let t = target(&e, &e.states[8], 9, ActionTargets::Mixed);
+        let t = target(&e.actions[9], &e.states[8], ActionTargets::Mixed);
         assert!(t[..3].iter().all(|&x| x == 10.0), "viewpoint position {:?}", &t[..3]);
         assert!(t[3..9].iter().all(|&x| x == 2.0), "viewpoint rotation {:?}", &t[3..9]);
         assert!(t[9..].iter().all(|&x| x == 10.0), "hands and grippers {:?}", &t[9..]);
-        assert_eq!(target(&e, &e.states[8], 9, ActionTargets::Delta), [2.0; ACTION_DIM]);
-        assert_eq!(target(&e, &e.states[8], 9, ActionTargets::Absolute), [10.0; ACTION_DIM]);
+        assert_eq!(target(&e.actions[9], &e.states[8], ActionTargets::Delta), [2.0; ACTION_DIM]);
+        assert_eq!(target(&e.actions[9], &e.states[8], ActionTargets::Absolute), [10.0; ACTION_DIM]);
         assert_eq!("mixed".parse::<ActionTargets>(), Ok(ActionTargets::Mixed));
     }
 

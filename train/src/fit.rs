@@ -89,6 +89,11 @@ pub struct TrainOptions {
     /// done while it is still held, and a policy that learnt that window stopped — every
     /// sub-task called done — with the croissant in its fingers.
     pub done_after_release: bool,
+    /// Whether half the training samples are taken as their mirror images (default false;
+    /// see [`crate::mirror`]): for a task symmetric about the base's xz-plane, where
+    /// policies trained on the demonstrations as they are each lost one side. Validation
+    /// samples are taken as they are.
+    pub mirror: bool,
 }
 
 impl Default for TrainOptions {
@@ -116,6 +121,7 @@ impl Default for TrainOptions {
             overrun_actions: true,
             grip_lag: 0,
             done_after_release: false,
+            mirror: false,
         }
     }
 }
@@ -159,7 +165,7 @@ pub fn train(opts: &TrainOptions, progress: &mut (dyn FnMut(TrainProgress) + Sen
             data::relabel_last_after_release(e);
         }
     }
-    let (state, target) = data::fit_normalization(&train_eps, &opts.model);
+    let (state, target) = data::fit_normalization(&train_eps, &opts.model, opts.mirror);
     let train_refs = data::samples(&train_eps, opts.overrun, opts.late);
     // Late samples have no action loss; the validation loss is the plain samples' and the
     // overrun ones' (their actions only where they are learnt, which then come last).
@@ -205,6 +211,7 @@ pub fn train(opts: &TrainOptions, progress: &mut (dyn FnMut(TrainProgress) + Sen
             overrun_actions: opts.overrun_actions,
             grip_lag: opts.grip_lag,
             done_after_release: opts.done_after_release,
+            mirror: opts.mirror,
             seconds: 0.0,
             train_loss: Vec::new(),
             val_loss: Vec::new(),
@@ -248,8 +255,9 @@ fn fit(
                 let offset =
                     if opts.state_noise.is_off() { Offset::default() } else { opts.state_noise.draw(&mut rng) };
                 let grip_lag = if opts.grip_lag == 0 { 0 } else { rng.below(opts.grip_lag as u64 + 1) as usize };
+                let mirrored = opts.mirror && rng.unit() < 0.5;
                 let acts = r.acts && (opts.overrun_actions || r.kind != SampleKind::Overrun);
-                SampleRef { memory_shift, offset, grip_lag, acts, ..r }
+                SampleRef { memory_shift, offset, grip_lag, acts, mirrored, ..r }
             })
             .collect();
         // Samples whose actions are not learnt last (a stable sort keeps the draw's order).

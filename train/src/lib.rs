@@ -21,6 +21,7 @@
 pub mod config;
 pub mod data;
 pub mod fit;
+pub mod mirror;
 pub mod net;
 pub mod noise;
 pub mod policy;

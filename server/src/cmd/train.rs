@@ -97,6 +97,13 @@ pub struct TrainArgs {
     /// it was still held over its goal (a switch past the last sub-task stops the robot).
     #[arg(long)]
     pub done_after_release: bool,
+    /// Half the training samples taken as their mirror images (the head frame flipped left to
+    /// right, every pose reflected through the base's xz-plane, the arms and grips swapped):
+    /// for a task whose scene and protocol are left-right symmetric, such as croissant_search.
+    /// The robot's two home hand orientations are not mirror images, so mirrored episodes
+    /// start from hand orientations the robot's home does not have.
+    #[arg(long)]
+    pub mirror: bool,
     /// Print the training record as JSON at the end.
     #[arg(long)]
     pub json: bool,
@@ -152,6 +159,7 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<ExitCode> {
         overrun_actions: args.overrun_actions,
         grip_lag: args.grip_lag,
         done_after_release: args.done_after_release,
+        mirror: args.mirror,
         ..Default::default()
     };
     let bar = indicatif::ProgressBar::new(0);
