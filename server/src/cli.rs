@@ -96,6 +96,11 @@ pub struct ServeArgs {
     /// every chunk still covering it says, weighted exp(−DECAY·k) for a chunk's action k.
     #[arg(long, value_name = "DECAY", requires = "policy", value_parser = cmd::eval::ensemble_decay)]
     pub temporal_ensemble: Option<f64>,
+    /// The executor closes a gripper when its action falls below this in autonomous mode
+    /// (and opens it above 0.7), between 0 and 0.7; the default is the paper's.
+    #[arg(long, value_name = "A", requires = "policy", value_parser = cmd::eval::close_threshold,
+          default_value_t = asa_robot::control::gripper::GripperParams::default().close_below)]
+    pub grip_close_below: f64,
     /// Port for HTTPS and WSS.
     #[arg(long, default_value_t = 8012)]
     pub port: u16,
@@ -228,6 +233,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                     chassis_turn_above: a.chassis_turn_above,
                     execute,
                     ensemble: a.temporal_ensemble,
+                    grip_close_below: a.grip_close_below,
                 },
             })?;
             Ok(ExitCode::SUCCESS)

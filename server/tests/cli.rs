@@ -56,6 +56,23 @@ fn a_chassis_turn_threshold_that_is_not_a_positive_angle_is_refused() {
     }
 }
 
+/// The grip close threshold lies between 0 and the open threshold (0.7), so the hysteresis
+/// keeps a band, on `asa eval` and `asa serve` alike.
+#[test]
+fn a_grip_close_threshold_outside_the_hysteresis_band_is_refused() {
+    for args in [
+        &["eval", "--grip-close-below", "0"][..],
+        &["eval", "--grip-close-below", "0.7"],
+        &["eval", "--grip-close-below", "nan"],
+        &["serve", "--policy", "model:nowhere", "--grip-close-below", "0.9"],
+    ] {
+        let out = asa(args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("--grip-close-below"), "{args:?}: {err}");
+    }
+}
+
 /// A chunk executes at least one action and at most the whole chunk, on `asa eval` and `asa
 /// serve` alike (refused before a policy is loaded or a port bound).
 #[test]

@@ -221,6 +221,8 @@ pub struct DeploymentSettings {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub temporal_ensemble: Option<f64>,
     pub chassis_turn_above: f64,
+    /// The executor's close threshold on a grip action (the paper's 0.3 unless changed).
+    pub grip_close_below: f64,
     pub camera_fps: f64,
 }
 
@@ -232,6 +234,7 @@ impl DeploymentSettings {
             execute: chunk.execute,
             temporal_ensemble: chunk.ensemble,
             chassis_turn_above: popts.deploy.executor.decomposition.yaw_threshold,
+            grip_close_below: popts.deploy.executor.gripper.close_below,
             camera_fps: popts.camera_fps,
         }
     }
@@ -510,8 +513,8 @@ impl std::fmt::Display for EvalReport {
             let blend = d.temporal_ensemble.map_or("replaced".to_owned(), |k| format!("blended (decay {k})"));
             writeln!(
                 f,
-                "  deployed: {} of {} actions a plan, chunks {blend}, chassis turns above {} rad, camera {} fps",
-                d.execute, d.horizon, d.chassis_turn_above, d.camera_fps
+                "  deployed: {} of {} actions a plan, chunks {blend}, chassis turns above {} rad, grips close below {}, camera {} fps",
+                d.execute, d.horizon, d.chassis_turn_above, d.grip_close_below, d.camera_fps
             )?;
         }
         for e in self.episodes.iter().filter(|e| !e.success) {

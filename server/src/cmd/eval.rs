@@ -94,6 +94,12 @@ pub struct EvalArgs {
     /// says, weighted exp(−DECAY·k) for a chunk's action k (0: all alike).
     #[arg(long, value_name = "DECAY", value_parser = ensemble_decay)]
     pub temporal_ensemble: Option<f64>,
+    /// The executor closes a gripper when its action falls below this (and opens it above
+    /// 0.7), between 0 and 0.7; the default is the paper's. A regressed close that hovers at
+    /// one half while the chunk's end has it shut stays open under 0.3.
+    #[arg(long, value_name = "A", value_parser = close_threshold,
+          default_value_t = asa_robot::control::gripper::GripperParams::default().close_below)]
+    pub grip_close_below: f64,
     #[arg(long)]
     pub json: bool,
 }
@@ -119,6 +125,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<ExitCode> {
     popts.deploy.executor.decomposition.yaw_threshold = args.chassis_turn_above;
     popts.deploy.chunk.execute = checked_execute(args.execute)?;
     popts.deploy.chunk.ensemble = args.temporal_ensemble;
+    popts.deploy.executor.gripper.close_below = args.grip_close_below;
     // Every policy is checked before the first trial runs: a typo in the last one should not
     // cost the evaluation of the others.
     for spec in &args.policy {
@@ -253,6 +260,16 @@ pub fn ensemble_decay(s: &str) -> Result<f64, String> {
 }
 
 /// `--chassis-turn-above`: a finite angle above 0 (rad).
+/// `--grip-close-below`: above 0 and below the open threshold, so the hysteresis keeps a band.
+pub fn close_threshold(s: &str) -> Result<f64, String> {
+    let open = asa_robot::control::gripper::GripperParams::default().open_above;
+    match s.parse::<f64>() {
+        Ok(a) if a > 0.0 && a < open => Ok(a),
+        Ok(a) => Err(format!("{a} is not between 0 and the open threshold {open}")),
+        Err(e) => Err(format!("{s:?}: {e}")),
+    }
+}
+
 pub fn positive_angle(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(a) if a.is_finite() && a > 0.0 => Ok(a),

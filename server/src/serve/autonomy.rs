@@ -42,6 +42,8 @@ pub struct AutonomyOptions {
     /// Temporal ensembling's decay (default: off, the paper's receding horizon); see
     /// [`ChunkParams::ensemble`](asa_robot::autonomy::chunk::ChunkParams::ensemble).
     pub ensemble: Option<f64>,
+    /// The executor closes a gripper on an action below this (default: the paper's 0.3).
+    pub grip_close_below: f64,
 }
 
 impl Default for AutonomyOptions {
@@ -50,6 +52,7 @@ impl Default for AutonomyOptions {
             chassis_turn_above: asa_robot::control::head::HeadDecompositionParams::default().yaw_threshold,
             execute: asa_robot::autonomy::chunk::ChunkParams::default().execute,
             ensemble: None,
+            grip_close_below: asa_robot::control::gripper::GripperParams::default().close_below,
         }
     }
 }
@@ -111,6 +114,7 @@ impl Autonomy {
             ..Default::default()
         };
         opts.executor.decomposition.yaw_threshold = self.opts.chassis_turn_above;
+        opts.executor.gripper.close_below = self.opts.grip_close_below;
         self.policy.resetter().reset();
         self.deployment = Some(Deployment::start(self.kin, obs, self.subtasks.clone(), opts));
         self.engaged = true;
