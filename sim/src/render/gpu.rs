@@ -51,10 +51,19 @@ impl Gpu {
                 })
                 .await
             {
-                Ok(a) => {
-                    found = Some(a);
-                    break;
-                }
+                Ok(a) => match unrenderable(&a) {
+                    None => {
+                        found = Some(a);
+                        break;
+                    }
+                    Some(format) => {
+                        last_error = format!(
+                            "{backends:?}: {} ({:?}) cannot render to {format:?}",
+                            a.get_info().name,
+                            a.get_info().backend
+                        )
+                    }
+                },
                 Err(e) => last_error = format!("{backends:?}: {e}"),
             }
         }
@@ -65,6 +74,15 @@ impl Gpu {
             .map_err(|e| RenderError::Device(e.to_string()))?;
         Ok(Self { device, queue, adapter: adapter.get_info() })
     }
+}
+
+/// The first of the cameras' target formats that `adapter` cannot render into, if any: an
+/// adapter without one (a GL driver lacking float targets, say) would fail at the first
+/// pipeline, so it is passed over for the next backend and named in the error.
+fn unrenderable(adapter: &wgpu::Adapter) -> Option<wgpu::TextureFormat> {
+    [Offscreen::FORMAT, Offscreen::DEPTH_FORMAT, Offscreen::ZBUFFER_FORMAT].into_iter().find(|&format| {
+        !adapter.get_texture_format_features(format).allowed_usages.contains(wgpu::TextureUsages::RENDER_ATTACHMENT)
+    })
 }
 
 /// The targets one camera renders into, and the buffers their pixels are copied back through,
