@@ -101,6 +101,10 @@ pub struct ServeArgs {
     #[arg(long, value_name = "A", requires = "policy", value_parser = cmd::eval::close_threshold,
           default_value_t = asa_robot::control::gripper::GripperParams::default().close_below)]
     pub grip_close_below: f64,
+    /// A `model:` policy makes the plans of this side on the mirror image (`left` or
+    /// `right`; see `asa eval --help`).
+    #[arg(long, value_name = "SIDE", requires = "policy", value_parser = cmd::eval::mirror_side)]
+    pub mirror_side: Option<asa_robot::kinematics::Side>,
     /// Port for HTTPS and WSS.
     #[arg(long, default_value_t = 8012)]
     pub port: u16,
@@ -234,6 +238,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                     execute,
                     ensemble: a.temporal_ensemble,
                     grip_close_below: a.grip_close_below,
+                    mirror_side: a.mirror_side,
                 },
             })?;
             Ok(ExitCode::SUCCESS)

@@ -255,6 +255,9 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
         }
     }
     let task = catalog.task(&opts.task)?.clone();
+    if opts.autonomy.mirror_side.is_some() && !opts.policy.as_deref().is_some_and(|p| p.starts_with("model:")) {
+        anyhow::bail!("--mirror-side mirrors a policy trained by asa train (--policy model:DIR)");
+    }
     let autonomy = match &opts.policy {
         None => None,
         Some(url) if url.starts_with("ws://") => {
@@ -273,7 +276,8 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
             Some(autonomy::Autonomy::new(Box::new(model), task.subtasks.clone(), opts.autonomy)?)
         }
         Some(spec) if spec.starts_with("model:") => {
-            let model = asa_train::ModelPolicy::load(std::path::Path::new(&spec["model:".len()..]))?;
+            let model = asa_train::ModelPolicy::load(std::path::Path::new(&spec["model:".len()..]))?
+                .with_mirror_side(opts.autonomy.mirror_side);
             tracing::info!(%spec, "hosting an in-process trained policy for autonomous mode (POST /api/autonomy/start)");
             Some(autonomy::Autonomy::new(Box::new(model), task.subtasks.clone(), opts.autonomy)?)
         }

@@ -73,6 +73,22 @@ fn a_grip_close_threshold_outside_the_hysteresis_band_is_refused() {
     }
 }
 
+/// A mirror side is a side, and mirrors only a policy trained here: any other is refused
+/// before a trial runs, naming the flag.
+#[test]
+fn a_mirror_side_is_a_side_of_a_trained_policy() {
+    for (args, code) in [
+        (&["eval", "--mirror-side", "up"][..], 2),
+        (&["serve", "--policy", "model:nowhere", "--mirror-side", "both"], 2),
+        (&["eval", "--task", "croissant_search", "--policy", "scripted", "--mirror-side", "left"], 1),
+    ] {
+        let out = asa(args);
+        assert_eq!(out.status.code(), Some(code), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("--mirror-side") && !err.contains("panicked"), "{args:?}: {err}");
+    }
+}
+
 /// A chunk executes at least one action and at most the whole chunk, on `asa eval` and `asa
 /// serve` alike (refused before a policy is loaded or a port bound).
 #[test]

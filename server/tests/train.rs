@@ -1,17 +1,24 @@
 //! The loop closed with a learned policy: episodes collected by `asa collect`, exported by
 //! `asa export`, trained on by `asa train` for a few hundred steps — the validation loss
 //! falls — and the policy folder loaded by `ModelPolicy` drives a fresh twin through the
-//! deployment loop (executor, cognitive switching, clamp) without a fault. Its success rate
+//! deployment loop (executor, cognitive switching, clamp) without a fault, also with a side
+//! planned on the mirror image. Its success rate
 //! is the benchmark's business, not this test's.
 
 use std::path::Path;
 use std::process::Command;
+use std::sync::Arc;
 
-use asa_robot::autonomy::deploy::DeployOptions;
+use asa_robot::action_space::{ACTION_DIM, EgocentricAction};
+use asa_robot::autonomy::deploy::{DeployOptions, PlanRequest, Policy as _};
+use asa_robot::kinematics::Side;
+use asa_robot::robot::CameraFrame;
 use asa_robot::tasks::TaskCatalog;
 use asa_sim::eval::{Planner, run_policy_episode};
 use asa_sim::expert::ExpertKit;
 use asa_sim::lockstep::{LockstepOptions, LockstepSim};
+use asa_train::mirror;
+use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 
 fn asa(args: &[&str], runtime: &Path) -> String {
     let out = Command::new(env!("CARGO_BIN_EXE_asa")).args(args).env("XDG_RUNTIME_DIR", runtime).output().expect("asa");
@@ -104,4 +111,72 @@ fn a_policy_trained_on_collected_episodes_learns_and_drives_the_twin() {
     eprintln!("trained policy: {r:?}\n{status:?}");
     assert!(status.fault.is_none(), "{status:?}");
     assert!(status.plans >= 3, "the executor asked the policy for plans: {status:?}");
+
+    // With a mirror side, a plan made while the head looks that way is made on the mirror
+    // image. A grey frame is its own mirror image, so that plan is the plain plan of the
+    // reflected states, reflected back; with the head looking the other way it is the plain
+    // plan itself.
+    let mut jpeg = Vec::new();
+    jpeg_encoder::Encoder::new(&mut jpeg, 90)
+        .encode(&[128u8; 64 * 64 * 3], 64, 64, jpeg_encoder::ColorType::Rgb)
+        .expect("a grey JPEG");
+    let frame = CameraFrame { jpeg: Arc::new(jpeg), width: 64, height: 64, capture_time_ns: 1, sequence: 0 };
+    let looking = |yaw: f64| -> [f32; ACTION_DIM] {
+        let at = |x, y, z, r: UnitQuaternion<f64>| Isometry3::from_parts(Translation3::new(x, y, z), r);
+        let view = at(0.1, 0.0, 0.4, UnitQuaternion::from_euler_angles(0.0, 0.5, yaw));
+        let left = at(0.4, 0.35, -0.5, UnitQuaternion::from_euler_angles(0.3, 1.2, -0.4));
+        let right = at(0.45, -0.3, -0.6, UnitQuaternion::from_euler_angles(-0.2, 1.0, 0.7));
+        EgocentricAction::from_parts(&view, [&left, &right], [0.9, 0.2]).0.map(|v| v as f32)
+    };
+    let request = |states: Vec<[f32; ACTION_DIM]>| PlanRequest {
+        step: 0,
+        time_ns: 0,
+        instruction: "find the croissant",
+        subtask_index: 0,
+        frames: vec![frame.clone()],
+        proprio: states,
+    };
+    let mut plain = asa_train::ModelPolicy::load(&policy).expect("the policy loads");
+    let mut mirrored =
+        asa_train::ModelPolicy::load(&policy).expect("the policy loads").with_mirror_side(Some(Side::Left));
+    assert!(mirrored.describe().contains("the left mirrored"), "{}", mirrored.describe());
+    let close =
+        |a: &EgocentricAction, b: &[f32; ACTION_DIM]| a.0.iter().zip(b).all(|(x, y)| (*x - f64::from(*y)).abs() < 1e-4);
+    let as_f32 = |a: &EgocentricAction| a.0.map(|v| v as f32);
+
+    let left = looking(1.0);
+    let m = mirrored.plan(&request(vec![left; 2])).expect("a mirrored plan");
+    assert_eq!(mirrored.mirrored_plans(), 1, "a head at 1.0 rad to the left is past the switch");
+    let p = plain.plan(&request(vec![mirror::reflect(&left); 2])).expect("the reflected plan");
+    assert_eq!(m.actions.len(), p.actions.len());
+    for (a, b) in m.actions.iter().zip(&p.actions) {
+        assert!(close(a, &mirror::reflect(&as_f32(b))), "{a:?} is not the reflection of {b:?}");
+    }
+    assert!((m.cognitive.unwrap_or(-1.0) - p.cognitive.unwrap_or(-2.0)).abs() < 1e-5, "{m:?} {p:?}");
+    let unmirrored = plain.plan(&request(vec![left; 2])).expect("the plain plan");
+    assert!(
+        m.actions.iter().zip(&unmirrored.actions).any(|(a, b)| !close(a, &as_f32(b))),
+        "the mirror image changed nothing"
+    );
+
+    let right = looking(-1.0);
+    let m = mirrored.plan(&request(vec![right; 2])).expect("a plan looking right");
+    assert_eq!(mirrored.mirrored_plans(), 1, "a head turned past the switch to the right ends the mirror");
+    let p = plain.plan(&request(vec![right; 2])).expect("the plain plan");
+    assert!(m.actions.iter().zip(&p.actions).all(|(a, b)| close(a, &as_f32(b))));
+
+    // And it drives the twin through the executor with the left mirrored.
+    twin.reset("left", 102).expect("reset");
+    let (_, status) = run_policy_episode(
+        &mut twin,
+        &kit,
+        "left",
+        102,
+        6.0,
+        &mut Planner::Sim(&mut mirrored),
+        &DeployOptions::default(),
+        None,
+    )
+    .expect("episode");
+    assert!(status.fault.is_none(), "{status:?}");
 }

@@ -37,9 +37,13 @@ pub fn reflect(x: &[f32; ACTION_DIM]) -> [f32; ACTION_DIM] {
     out
 }
 
-/// A square RGB frame of `side`² pixels flipped left to right, into `out`.
+/// A square RGB frame of `side`² pixels flipped left to right, into `out` (empty for a side of
+/// 0: a policy without a fovea has an empty one).
 pub fn flip(rgb: &[u8], side: usize, out: &mut Vec<u8>) {
     out.clear();
+    if side == 0 {
+        return;
+    }
     for row in rgb.chunks_exact(side * 3) {
         out.extend(row.chunks_exact(3).rev().flatten());
     }
@@ -113,5 +117,7 @@ mod tests {
         let mut out = Vec::new();
         flip(&rgb, 2, &mut out);
         assert_eq!(out, vec![0, 1, 9, 0, 0, 9, 1, 1, 9, 1, 0, 9]);
+        flip(&[], 0, &mut out);
+        assert!(out.is_empty(), "no fovea flips into no fovea");
     }
 }

@@ -4,21 +4,25 @@
 //! area-downsampled, the histories padded with their oldest entry — runs the network on one
 //! thread and turns its output back into a chunk of 29-D actions (the likeliest candidate's,
 //! plus the current state where it predicts deltas) and a cognitive score (the sigmoid of its
-//! logit).
+//! logit). With a mirror side ([`ModelPolicy::with_mirror_side`]), the plans made while the
+//! head looks to that side are made on the observation's mirror image and their chunks
+//! reflected back.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use asa_export::video::resize_area;
 use asa_policy::deploy::FrameCache;
-use asa_robot::action_space::{ACTION_DIM, EgocentricAction};
+use asa_robot::action_space::{ACTION_DIM, EgocentricAction, layout};
 use asa_robot::autonomy::deploy::{Plan, PlanRequest, Policy};
+use asa_robot::kinematics::Side;
 use burn::store::{ModuleSnapshot, SafetensorsStore};
 use burn::tensor::{Device, Int, Tensor, TensorData};
 
 use crate::TrainError;
 use crate::config::{PolicyConfig, WEIGHTS_FILE};
 use crate::data::{centre_crop, push_image};
+use crate::mirror;
 use crate::net::PolicyNet;
 
 /// A trained policy, loaded for inference.
@@ -30,6 +34,42 @@ pub struct ModelPolicy {
     pool: rayon::ThreadPool,
     cache: FrameCache,
     dir: PathBuf,
+    mirror: Option<MirrorSide>,
+}
+
+/// How far the head must turn toward a side (rad, its yaw in B) before the plans change
+/// between the observation and its mirror image: the croissant's two sightings are at ±1.3
+/// and the plate at 0, so a look at the plate keeps what the pick chose.
+pub const MIRROR_SWITCH_YAW: f32 = 0.3;
+
+/// Which plans are made on the mirror image: those since the head last turned past
+/// [`MIRROR_SWITCH_YAW`] toward `side`, until it turns past it toward the other one.
+#[derive(Debug, Clone, Copy)]
+struct MirrorSide {
+    side: Side,
+    mirrored: bool,
+    /// Plans made on the mirror image so far.
+    plans: u64,
+    /// The last plan's step: a step before it is a new episode, which starts unmirrored.
+    last_step: Option<u64>,
+}
+
+impl MirrorSide {
+    /// Whether the plan at `step` with the head's yaw `yaw` is made on the mirror image.
+    fn decide(&mut self, step: u64, yaw: f32) -> bool {
+        if self.last_step.is_some_and(|last| step < last) {
+            self.mirrored = false;
+        }
+        self.last_step = Some(step);
+        let toward = if self.side == Side::Left { yaw } else { -yaw };
+        if toward > MIRROR_SWITCH_YAW {
+            self.mirrored = true;
+        } else if toward < -MIRROR_SWITCH_YAW {
+            self.mirrored = false;
+        }
+        self.plans += u64::from(self.mirrored);
+        self.mirrored
+    }
 }
 
 impl ModelPolicy {
@@ -62,7 +102,28 @@ impl ModelPolicy {
             .num_threads(1)
             .build()
             .map_err(|e| TrainError::Config(format!("inference thread: {e}")))?;
-        Ok(Self { net, config, device, pool, cache: FrameCache::default(), dir: dir.to_path_buf() })
+        Ok(Self { net, config, device, pool, cache: FrameCache::default(), dir: dir.to_path_buf(), mirror: None })
+    }
+
+    /// Plans made while the head looks to `side` are made on the observation's mirror image
+    /// (the frames flipped, the states reflected, as `asa train --mirror` took its samples)
+    /// and their chunks reflected back: for a seed that solves one side of a symmetric task,
+    /// the other side is planned as that one. Only a policy trained with `--mirror` has seen
+    /// the mirrored hands' orientations (see [`crate::mirror`]); for any other it is logged.
+    pub fn with_mirror_side(mut self, side: Option<Side>) -> Self {
+        if side.is_some() && !self.config.training.mirror {
+            tracing::warn!(
+                "{}: trained without --mirror; its mirrored plans start from hand orientations it never saw",
+                self.dir.display()
+            );
+        }
+        self.mirror = side.map(|side| MirrorSide { side, mirrored: false, plans: 0, last_step: None });
+        self
+    }
+
+    /// How many plans were made on the mirror image since it was loaded.
+    pub fn mirrored_plans(&self) -> u64 {
+        self.mirror.map_or(0, |m| m.plans)
     }
 
     /// One inference from decoded inputs: `frames` the head frames at the network's size
@@ -195,17 +256,43 @@ impl Policy for ModelPolicy {
         let from = r.frames.len().saturating_sub(n);
         let decoded: Vec<(Vec<u8>, Vec<u8>)> =
             r.frames[from..].iter().map(|f| self.frame(f)).collect::<Result<_, _>>()?;
-        let views: Vec<&[u8]> = decoded.iter().map(|v| v.0.as_slice()).collect();
-        let fovea = decoded.last().map(|v| v.1.as_slice()).filter(|c| !c.is_empty());
+        let current = r.proprio.last().ok_or("no proprioceptive state")?;
+        let yaw = current[layout::VIEWPOINT.start + 4].atan2(current[layout::VIEWPOINT.start + 3]);
+        let mirrored = self.mirror.as_mut().is_some_and(|m| m.decide(r.step, yaw));
         let t = Instant::now();
-        let (actions, score) = self.infer(&views, fovea, &r.proprio, r.subtask_index)?;
+        let (actions, score) = if mirrored {
+            let (s, v) = (self.config.model.image_size as usize, self.config.model.fovea as usize);
+            let flip = |rgb: &[u8], side: usize| {
+                let mut out = Vec::with_capacity(rgb.len());
+                mirror::flip(rgb, side, &mut out);
+                out
+            };
+            let flipped: Vec<(Vec<u8>, Vec<u8>)> = decoded.iter().map(|(f, c)| (flip(f, s), flip(c, v))).collect();
+            let views: Vec<&[u8]> = flipped.iter().map(|v| v.0.as_slice()).collect();
+            let fovea = flipped.last().map(|v| v.1.as_slice()).filter(|c| !c.is_empty());
+            let states: Vec<[f32; ACTION_DIM]> = r.proprio.iter().map(mirror::reflect).collect();
+            let (actions, score) = self.infer(&views, fovea, &states, r.subtask_index)?;
+            (actions.iter().map(mirror::reflect).collect(), score)
+        } else {
+            let views: Vec<&[u8]> = decoded.iter().map(|v| v.0.as_slice()).collect();
+            let fovea = decoded.last().map(|v| v.1.as_slice()).filter(|c| !c.is_empty());
+            self.infer(&views, fovea, &r.proprio, r.subtask_index)?
+        };
         let infer_ms = t.elapsed().as_secs_f64() * 1e3;
+        if mirrored {
+            tracing::debug!(step = r.step, yaw, "planned on the mirror image");
+        }
         let actions = actions.iter().map(|a| EgocentricAction(std::array::from_fn(|i| f64::from(a[i])))).collect();
         Ok(Plan { actions, cognitive: Some(score), infer_ms: Some(infer_ms) })
     }
 
     fn describe(&self) -> String {
-        format!("model:{} ({} memory)", self.dir.display(), self.config.model.memory.name())
+        let mirror = match self.mirror.map(|m| m.side) {
+            Some(Side::Left) => ", the left mirrored",
+            Some(Side::Right) => ", the right mirrored",
+            None => "",
+        };
+        format!("model:{} ({} memory{mirror})", self.dir.display(), self.config.model.memory.name())
     }
 }
 
@@ -220,5 +307,24 @@ mod tests {
         assert_eq!(pad_oldest(&v, 5), vec![Some(&1), Some(&1), Some(&1), Some(&2), Some(&3)]);
         let none: [i32; 0] = [];
         assert_eq!(pad_oldest(&none, 2), vec![None, None]);
+    }
+
+    /// The head turned toward the mirrored side mirrors the plans, a look back at the plate
+    /// keeps them mirrored, a turn past the switch yaw the other way ends it, and a new
+    /// episode starts unmirrored.
+    #[test]
+    fn the_mirror_follows_the_head_with_hysteresis() {
+        let mut m = MirrorSide { side: Side::Left, mirrored: false, plans: 0, last_step: None };
+        let seen: Vec<bool> =
+            [(0, 0.0), (10, 0.2), (20, 0.9), (30, 1.3), (40, 0.1), (50, -0.25), (60, -0.4), (70, 0.0)]
+                .iter()
+                .map(|&(step, yaw)| m.decide(step, yaw))
+                .collect();
+        assert_eq!(seen, [false, false, true, true, true, true, false, false]);
+        assert!(m.decide(80, 1.0));
+        assert!(!m.decide(0, 0.0), "a new episode starts unmirrored");
+        assert_eq!(m.plans, 5);
+        let mut r = MirrorSide { side: Side::Right, mirrored: false, plans: 0, last_step: None };
+        assert!(!r.decide(0, 1.3) && r.decide(10, -1.3) && r.decide(20, 0.2) && !r.decide(30, 0.5));
     }
 }

@@ -100,6 +100,13 @@ pub struct EvalArgs {
     #[arg(long, value_name = "A", value_parser = close_threshold,
           default_value_t = asa_robot::control::gripper::GripperParams::default().close_below)]
     pub grip_close_below: f64,
+    /// A `model:` policy makes the plans of this side on the mirror image (`left` or
+    /// `right`): from when the head turns more than 0.3 rad toward it until it turns as far
+    /// the other way, the frames are flipped and the states reflected (as `asa train --mirror`
+    /// took its samples), and the chunk is reflected back. For a policy that solves only one
+    /// side of a left-right symmetric task (croissant_search); the report names the side.
+    #[arg(long, value_name = "SIDE", value_parser = mirror_side)]
+    pub mirror_side: Option<asa_robot::kinematics::Side>,
     #[arg(long)]
     pub json: bool,
 }
@@ -112,6 +119,11 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<ExitCode> {
     } else {
         vec![args.task.clone()]
     };
+    anyhow::ensure!(
+        args.mirror_side.is_none() || args.policy.iter().all(|p| p.starts_with("model:")),
+        "--mirror-side mirrors a policy trained by asa train (--policy model:DIR); it does not go with {}",
+        args.policy.iter().find(|p| !p.starts_with("model:")).map_or("", String::as_str)
+    );
     anyhow::ensure!(
         args.perturb.is_none() || args.policy.iter().all(|p| p != "scripted"),
         "--perturb needs a policy (--policy ws://…): the scripted expert does not look for a target it has found"
@@ -190,7 +202,7 @@ fn host(args: &EvalArgs, spec: &str, link: &Link) -> anyhow::Result<Option<Host>
     let hosted: Box<dyn Policy + Send> = if let Some(path) = spec.strip_prefix("onnx:") {
         Box::new(OnnxPolicy::load(std::path::Path::new(path)).map_err(anyhow::Error::msg)?)
     } else if let Some(dir) = spec.strip_prefix("model:") {
-        Box::new(asa_train::ModelPolicy::load(std::path::Path::new(dir))?)
+        Box::new(asa_train::ModelPolicy::load(std::path::Path::new(dir))?.with_mirror_side(args.mirror_side))
     } else {
         Box::new(RemotePolicy::new(spec, link.client.clone(), link.keys.clone())?)
     };
@@ -259,7 +271,6 @@ pub fn ensemble_decay(s: &str) -> Result<f64, String> {
     }
 }
 
-/// `--chassis-turn-above`: a finite angle above 0 (rad).
 /// `--grip-close-below`: above 0 and below the open threshold, so the hysteresis keeps a band.
 pub fn close_threshold(s: &str) -> Result<f64, String> {
     let open = asa_robot::control::gripper::GripperParams::default().open_above;
@@ -270,6 +281,16 @@ pub fn close_threshold(s: &str) -> Result<f64, String> {
     }
 }
 
+/// `--mirror-side`: `left` or `right`.
+pub fn mirror_side(s: &str) -> Result<asa_robot::kinematics::Side, String> {
+    match s {
+        "left" => Ok(asa_robot::kinematics::Side::Left),
+        "right" => Ok(asa_robot::kinematics::Side::Right),
+        _ => Err(format!("{s:?} is not a side (left or right)")),
+    }
+}
+
+/// `--chassis-turn-above`: a finite angle above 0 (rad).
 pub fn positive_angle(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(a) if a.is_finite() && a > 0.0 => Ok(a),

@@ -44,6 +44,9 @@ pub struct AutonomyOptions {
     pub ensemble: Option<f64>,
     /// The executor closes a gripper on an action below this (default: the paper's 0.3).
     pub grip_close_below: f64,
+    /// A `model:` policy plans this side on the mirror image (default: neither); see
+    /// `ModelPolicy::with_mirror_side`.
+    pub mirror_side: Option<asa_robot::kinematics::Side>,
 }
 
 impl Default for AutonomyOptions {
@@ -53,6 +56,7 @@ impl Default for AutonomyOptions {
             execute: asa_robot::autonomy::chunk::ChunkParams::default().execute,
             ensemble: None,
             grip_close_below: asa_robot::control::gripper::GripperParams::default().close_below,
+            mirror_side: None,
         }
     }
 }
