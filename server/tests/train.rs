@@ -112,10 +112,10 @@ fn a_policy_trained_on_collected_episodes_learns_and_drives_the_twin() {
     assert!(status.fault.is_none(), "{status:?}");
     assert!(status.plans >= 3, "the executor asked the policy for plans: {status:?}");
 
-    // With a mirror side, a plan made while the head looks that way is made on the mirror
-    // image. A grey frame is its own mirror image, so that plan is the plain plan of the
-    // reflected states, reflected back; with the head looking the other way it is the plain
-    // plan itself.
+    // With a mirror side, the plans after the search are made on the mirror image once the
+    // head has turned that way. A grey frame is its own mirror image, so such a plan is the
+    // plain plan of the reflected states, reflected back; in an episode whose head turned the
+    // other way first it is the plain plan itself.
     let mut jpeg = Vec::new();
     jpeg_encoder::Encoder::new(&mut jpeg, 90)
         .encode(&[128u8; 64 * 64 * 3], 64, 64, jpeg_encoder::ColorType::Rgb)
@@ -128,11 +128,11 @@ fn a_policy_trained_on_collected_episodes_learns_and_drives_the_twin() {
         let right = at(0.45, -0.3, -0.6, UnitQuaternion::from_euler_angles(-0.2, 1.0, 0.7));
         EgocentricAction::from_parts(&view, [&left, &right], [0.9, 0.2]).0.map(|v| v as f32)
     };
-    let request = |states: Vec<[f32; ACTION_DIM]>| PlanRequest {
+    let request = |subtask_index: usize, states: Vec<[f32; ACTION_DIM]>| PlanRequest {
         step: 0,
         time_ns: 0,
-        instruction: "find the croissant",
-        subtask_index: 0,
+        instruction: "pick the croissant",
+        subtask_index,
         frames: vec![frame.clone()],
         proprio: states,
     };
@@ -145,25 +145,31 @@ fn a_policy_trained_on_collected_episodes_learns_and_drives_the_twin() {
     let as_f32 = |a: &EgocentricAction| a.0.map(|v| v as f32);
 
     let left = looking(1.0);
-    let m = mirrored.plan(&request(vec![left; 2])).expect("a mirrored plan");
+    let m = mirrored.plan(&request(1, vec![left; 2])).expect("a mirrored plan");
     assert_eq!(mirrored.mirrored_plans(), 1, "a head at 1.0 rad to the left is past the switch");
-    let p = plain.plan(&request(vec![mirror::reflect(&left); 2])).expect("the reflected plan");
+    let p = plain.plan(&request(1, vec![mirror::reflect(&left); 2])).expect("the reflected plan");
     assert_eq!(m.actions.len(), p.actions.len());
     for (a, b) in m.actions.iter().zip(&p.actions) {
         assert!(close(a, &mirror::reflect(&as_f32(b))), "{a:?} is not the reflection of {b:?}");
     }
     assert!((m.cognitive.unwrap_or(-1.0) - p.cognitive.unwrap_or(-2.0)).abs() < 1e-5, "{m:?} {p:?}");
-    let unmirrored = plain.plan(&request(vec![left; 2])).expect("the plain plan");
+    let unmirrored = plain.plan(&request(1, vec![left; 2])).expect("the plain plan");
     assert!(
         m.actions.iter().zip(&unmirrored.actions).any(|(a, b)| !close(a, &as_f32(b))),
         "the mirror image changed nothing"
     );
 
+    // A new episode (the search again, looking left: never mirrored), whose pick looks right.
+    let searching = mirrored.plan(&request(0, vec![left; 2])).expect("a search plan");
+    let p = plain.plan(&request(0, vec![left; 2])).expect("the plain search plan");
+    assert!(searching.actions.iter().zip(&p.actions).all(|(a, b)| close(a, &as_f32(b))), "the search is mirrored");
     let right = looking(-1.0);
-    let m = mirrored.plan(&request(vec![right; 2])).expect("a plan looking right");
-    assert_eq!(mirrored.mirrored_plans(), 1, "a head turned past the switch to the right ends the mirror");
-    let p = plain.plan(&request(vec![right; 2])).expect("the plain plan");
-    assert!(m.actions.iter().zip(&p.actions).all(|(a, b)| close(a, &as_f32(b))));
+    for states in [vec![right; 2], vec![left; 2]] {
+        let m = mirrored.plan(&request(1, states.clone())).expect("a plan after a turn to the right");
+        let p = plain.plan(&request(1, states)).expect("the plain plan");
+        assert!(m.actions.iter().zip(&p.actions).all(|(a, b)| close(a, &as_f32(b))), "the right decided the episode");
+    }
+    assert_eq!(mirrored.mirrored_plans(), 1);
 
     // And it drives the twin through the executor with the left mirrored.
     twin.reset("left", 102).expect("reset");

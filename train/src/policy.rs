@@ -4,8 +4,8 @@
 //! area-downsampled, the histories padded with their oldest entry — runs the network on one
 //! thread and turns its output back into a chunk of 29-D actions (the likeliest candidate's,
 //! plus the current state where it predicts deltas) and a cognitive score (the sigmoid of its
-//! logit). With a mirror side ([`ModelPolicy::with_mirror_side`]), the plans made while the
-//! head looks to that side are made on the observation's mirror image and their chunks
+//! logit). With a mirror side ([`ModelPolicy::with_mirror_side`]), the episodes whose pick
+//! turns the head to that side are planned on the observation's mirror image, their chunks
 //! reflected back.
 
 use std::path::{Path, PathBuf};
@@ -37,38 +37,42 @@ pub struct ModelPolicy {
     mirror: Option<MirrorSide>,
 }
 
-/// How far the head must turn toward a side (rad, its yaw in B) before the plans change
-/// between the observation and its mirror image: the croissant's two sightings are at ±1.3
-/// and the plate at 0, so a look at the plate keeps what the pick chose.
+/// How far the head must turn toward a side (rad, its yaw in B) for the episode's side to be
+/// taken as that one: the croissant's two sightings are at ±1.3 and the plate at 0.
 pub const MIRROR_SWITCH_YAW: f32 = 0.3;
 
-/// Which plans are made on the mirror image: those since the head last turned past
-/// [`MIRROR_SWITCH_YAW`] toward `side`, until it turns past it toward the other one.
+/// Whether an episode's plans are made on the mirror image. The search (the first sub-task)
+/// looks both ways and is never mirrored; after it, the first turn of the head past
+/// [`MIRROR_SWITCH_YAW`] decides for the rest of the episode (toward `side`: mirrored), so
+/// that neither the carry's look back at the plate nor an overshoot changes a pick's side.
 #[derive(Debug, Clone, Copy)]
 struct MirrorSide {
     side: Side,
-    mirrored: bool,
+    /// The episode's decision, once the head has turned past the switch yaw after the search.
+    mirrored: Option<bool>,
     /// Plans made on the mirror image so far.
     plans: u64,
-    /// The last plan's step: a step before it is a new episode, which starts unmirrored.
-    last_step: Option<u64>,
 }
 
 impl MirrorSide {
-    /// Whether the plan at `step` with the head's yaw `yaw` is made on the mirror image.
-    fn decide(&mut self, step: u64, yaw: f32) -> bool {
-        if self.last_step.is_some_and(|last| step < last) {
-            self.mirrored = false;
+    fn new(side: Side) -> Self {
+        Self { side, mirrored: None, plans: 0 }
+    }
+
+    /// Whether the plan in sub-task `subtask` with the head's yaw `yaw` is made on the mirror
+    /// image. Sub-task 0 is where every episode starts, so it forgets the last decision.
+    fn decide(&mut self, subtask: usize, yaw: f32) -> bool {
+        if subtask == 0 {
+            self.mirrored = None;
+            return false;
         }
-        self.last_step = Some(step);
         let toward = if self.side == Side::Left { yaw } else { -yaw };
-        if toward > MIRROR_SWITCH_YAW {
-            self.mirrored = true;
-        } else if toward < -MIRROR_SWITCH_YAW {
-            self.mirrored = false;
+        if self.mirrored.is_none() && toward.abs() > MIRROR_SWITCH_YAW {
+            self.mirrored = Some(toward > 0.0);
         }
-        self.plans += u64::from(self.mirrored);
-        self.mirrored
+        let mirrored = self.mirrored == Some(true);
+        self.plans += u64::from(mirrored);
+        mirrored
     }
 }
 
@@ -105,10 +109,10 @@ impl ModelPolicy {
         Ok(Self { net, config, device, pool, cache: FrameCache::default(), dir: dir.to_path_buf(), mirror: None })
     }
 
-    /// Plans made while the head looks to `side` are made on the observation's mirror image
-    /// (the frames flipped, the states reflected, as `asa train --mirror` took its samples)
-    /// and their chunks reflected back: for a seed that solves one side of a symmetric task,
-    /// the other side is planned as that one. Only a policy trained with `--mirror` has seen
+    /// After the search, an episode whose head first turns to `side` is planned on the
+    /// observation's mirror image (the frames flipped, the states reflected, as `asa train
+    /// --mirror` took its samples), its chunks reflected back: for a seed that solves one side
+    /// of a symmetric task, the other side is planned as that one. Only a policy trained with `--mirror` has seen
     /// the mirrored hands' orientations (see [`crate::mirror`]); for any other it is logged.
     pub fn with_mirror_side(mut self, side: Option<Side>) -> Self {
         if side.is_some() && !self.config.training.mirror {
@@ -117,7 +121,7 @@ impl ModelPolicy {
                 self.dir.display()
             );
         }
-        self.mirror = side.map(|side| MirrorSide { side, mirrored: false, plans: 0, last_step: None });
+        self.mirror = side.map(MirrorSide::new);
         self
     }
 
@@ -258,7 +262,7 @@ impl Policy for ModelPolicy {
             r.frames[from..].iter().map(|f| self.frame(f)).collect::<Result<_, _>>()?;
         let current = r.proprio.last().ok_or("no proprioceptive state")?;
         let yaw = current[layout::VIEWPOINT.start + 4].atan2(current[layout::VIEWPOINT.start + 3]);
-        let mirrored = self.mirror.as_mut().is_some_and(|m| m.decide(r.step, yaw));
+        let mirrored = self.mirror.as_mut().is_some_and(|m| m.decide(r.subtask_index, yaw));
         let t = Instant::now();
         let (actions, score) = if mirrored {
             let (s, v) = (self.config.model.image_size as usize, self.config.model.fovea as usize);
@@ -309,22 +313,22 @@ mod tests {
         assert_eq!(pad_oldest(&none, 2), vec![None, None]);
     }
 
-    /// The head turned toward the mirrored side mirrors the plans, a look back at the plate
-    /// keeps them mirrored, a turn past the switch yaw the other way ends it, and a new
-    /// episode starts unmirrored.
+    /// The search is never mirrored, whichever way it looks; after it, the first turn past the
+    /// switch yaw decides the episode, a look back at the plate or past it the other way keeps
+    /// the decision, and a new episode (sub-task 0 again) decides again.
     #[test]
-    fn the_mirror_follows_the_head_with_hysteresis() {
-        let mut m = MirrorSide { side: Side::Left, mirrored: false, plans: 0, last_step: None };
-        let seen: Vec<bool> =
-            [(0, 0.0), (10, 0.2), (20, 0.9), (30, 1.3), (40, 0.1), (50, -0.25), (60, -0.4), (70, 0.0)]
-                .iter()
-                .map(|&(step, yaw)| m.decide(step, yaw))
-                .collect();
-        assert_eq!(seen, [false, false, true, true, true, true, false, false]);
-        assert!(m.decide(80, 1.0));
-        assert!(!m.decide(0, 0.0), "a new episode starts unmirrored");
-        assert_eq!(m.plans, 5);
-        let mut r = MirrorSide { side: Side::Right, mirrored: false, plans: 0, last_step: None };
-        assert!(!r.decide(0, 1.3) && r.decide(10, -1.3) && r.decide(20, 0.2) && !r.decide(30, 0.5));
+    fn the_first_turn_after_the_search_decides_the_mirror() {
+        let mut m = MirrorSide::new(Side::Left);
+        let seen: Vec<bool> = [(0, 0.0), (0, 1.3), (1, 0.2), (1, 0.9), (1, 0.0), (2, -0.6)]
+            .iter()
+            .map(|&(subtask, yaw)| m.decide(subtask, yaw))
+            .collect();
+        assert_eq!(seen, [false, false, false, true, true, true]);
+        assert_eq!(m.plans, 3);
+        assert!(!m.decide(0, 0.0), "a new episode searches unmirrored");
+        assert!(!m.decide(1, -1.3) && !m.decide(1, 1.3), "the right decided first: a later left turn keeps it");
+        assert_eq!(m.plans, 3);
+        let mut r = MirrorSide::new(Side::Right);
+        assert!(!r.decide(0, -1.3) && r.decide(1, -1.3) && r.decide(1, 0.5));
     }
 }

@@ -100,11 +100,12 @@ pub struct EvalArgs {
     #[arg(long, value_name = "A", value_parser = close_threshold,
           default_value_t = asa_robot::control::gripper::GripperParams::default().close_below)]
     pub grip_close_below: f64,
-    /// A `model:` policy makes the plans of this side on the mirror image (`left` or
-    /// `right`): from when the head turns more than 0.3 rad toward it until it turns as far
-    /// the other way, the frames are flipped and the states reflected (as `asa train --mirror`
-    /// took its samples), and the chunk is reflected back. For a policy that solves only one
-    /// side of a left-right symmetric task (croissant_search); the report names the side.
+    /// A `model:` policy plans the episodes of this side on the mirror image (`left` or
+    /// `right`): after the search (the first sub-task, never mirrored), the first turn of the
+    /// head past 0.3 rad decides the episode's side, and on this one the frames are flipped,
+    /// the states reflected (as `asa train --mirror` took its samples) and the chunks
+    /// reflected back. For a policy that solves only one side of a left-right symmetric task
+    /// (croissant_search); the report names the side.
     #[arg(long, value_name = "SIDE", value_parser = mirror_side)]
     pub mirror_side: Option<asa_robot::kinematics::Side>,
     #[arg(long)]
