@@ -10,12 +10,12 @@ use std::process::Command;
 use std::sync::Arc;
 
 use asa_robot::action_space::{ACTION_DIM, EgocentricAction};
-use asa_robot::autonomy::deploy::{DeployOptions, PlanRequest, Policy as _};
+use asa_robot::autonomy::deploy::{DeployOptions, DeployStatus, PlanRequest, Policy as _};
 use asa_robot::kinematics::Side;
 use asa_robot::robot::CameraFrame;
 use asa_robot::tasks::TaskCatalog;
 use asa_sim::eval::{Planner, run_policy_episode};
-use asa_sim::expert::ExpertKit;
+use asa_sim::expert::{EpisodeResult, ExpertKit};
 use asa_sim::lockstep::{LockstepOptions, LockstepSim};
 use asa_train::mirror;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
@@ -30,6 +30,19 @@ fn asa(args: &[&str], runtime: &Path) -> String {
         String::from_utf8_lossy(&out.stdout)
     );
     String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// A 6 s episode of the left config with `seed`, planned by `policy` through the deployment
+/// loop.
+fn drive(
+    twin: &mut LockstepSim,
+    kit: &ExpertKit,
+    seed: u64,
+    policy: &mut asa_train::ModelPolicy,
+) -> (EpisodeResult, DeployStatus) {
+    twin.reset("left", seed).expect("reset");
+    run_policy_episode(twin, kit, "left", seed, 6.0, &mut Planner::Sim(policy), &DeployOptions::default(), None)
+        .expect("episode")
 }
 
 #[test]
@@ -96,18 +109,7 @@ fn a_policy_trained_on_collected_episodes_learns_and_drives_the_twin() {
     let task = catalog.task("croissant_search").expect("task");
     let kit = ExpertKit::load().expect("kit");
     let mut twin = LockstepSim::new(task, LockstepOptions { camera_fps: 10.0, ..Default::default() }).expect("twin");
-    twin.reset("left", 101).expect("reset");
-    let (r, status) = run_policy_episode(
-        &mut twin,
-        &kit,
-        "left",
-        101,
-        6.0,
-        &mut Planner::Sim(&mut model),
-        &DeployOptions::default(),
-        None,
-    )
-    .expect("episode");
+    let (r, status) = drive(&mut twin, &kit, 101, &mut model);
     eprintln!("trained policy: {r:?}\n{status:?}");
     assert!(status.fault.is_none(), "{status:?}");
     assert!(status.plans >= 3, "the executor asked the policy for plans: {status:?}");
@@ -172,17 +174,6 @@ fn a_policy_trained_on_collected_episodes_learns_and_drives_the_twin() {
     assert_eq!(mirrored.mirrored_plans(), 1);
 
     // And it drives the twin through the executor with the left mirrored.
-    twin.reset("left", 102).expect("reset");
-    let (_, status) = run_policy_episode(
-        &mut twin,
-        &kit,
-        "left",
-        102,
-        6.0,
-        &mut Planner::Sim(&mut mirrored),
-        &DeployOptions::default(),
-        None,
-    )
-    .expect("episode");
+    let (_, status) = drive(&mut twin, &kit, 102, &mut mirrored);
     assert!(status.fault.is_none(), "{status:?}");
 }

@@ -8,6 +8,7 @@
 //! turns the head to that side are planned on the observation's mirror image, their chunks
 //! reflected back.
 
+use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -201,7 +202,6 @@ impl ModelPolicy {
             return Err(format!("the cognitive logit is {logit}"));
         }
         if tracing::enabled!(tracing::Level::DEBUG) {
-            let yaw = |a: &[f32]| a[4].atan2(a[3]);
             let end = actions[actions.len() - 1];
             // "next": the action the paper's executor ends on (the 10th), or the chunk's last
             // where a chunk is shorter.
@@ -211,11 +211,11 @@ impl ModelPolicy {
                 logits = ?logits,
                 best,
                 score = 1.0 / (1.0 + (-logit).exp()),
-                yaw_now = yaw(&current),
+                yaw_now = head_yaw(&current),
                 pitch_now = (-current[5]).atan2(current[3].hypot(current[4])),
                 pitch_end = (-end[5]).atan2(end[3].hypot(end[4])),
-                yaw_end = yaw(&end),
-                yaw_path = ?[0usize, 3, 6, 9].map(|k| yaw(&actions[k.min(actions.len() - 1)])),
+                yaw_end = head_yaw(&end),
+                yaw_path = ?[0usize, 3, 6, 9].map(|k| head_yaw(&actions[k.min(actions.len() - 1)])),
                 left_now = ?&current[9..12],
                 right_now = ?&current[18..21],
                 right_end = ?&end[18..21],
@@ -246,6 +246,12 @@ impl ModelPolicy {
     }
 }
 
+/// The head's yaw in B (rad) of a 29-D state or action: its viewpoint's forward axis, the
+/// rotation's first column.
+fn head_yaw(a: &[f32; ACTION_DIM]) -> f32 {
+    a[layout::VIEWPOINT.start + 4].atan2(a[layout::VIEWPOINT.start + 3])
+}
+
 /// The last `n` of `items` (oldest first), with the oldest repeated in front where there are
 /// fewer; all `None` when there are none.
 fn pad_oldest<T>(items: &[T], n: usize) -> Vec<Option<&T>> {
@@ -261,27 +267,27 @@ impl Policy for ModelPolicy {
         let decoded: Vec<(Vec<u8>, Vec<u8>)> =
             r.frames[from..].iter().map(|f| self.frame(f)).collect::<Result<_, _>>()?;
         let current = r.proprio.last().ok_or("no proprioceptive state")?;
-        let yaw = current[layout::VIEWPOINT.start + 4].atan2(current[layout::VIEWPOINT.start + 3]);
+        let yaw = head_yaw(current);
         let mirrored = self.mirror.as_mut().is_some_and(|m| m.decide(r.subtask_index, yaw));
         let t = Instant::now();
-        let (actions, score) = if mirrored {
+        let (decoded, states) = if mirrored {
             let (s, v) = (self.config.model.image_size as usize, self.config.model.fovea as usize);
             let flip = |rgb: &[u8], side: usize| {
                 let mut out = Vec::with_capacity(rgb.len());
                 mirror::flip(rgb, side, &mut out);
                 out
             };
-            let flipped: Vec<(Vec<u8>, Vec<u8>)> = decoded.iter().map(|(f, c)| (flip(f, s), flip(c, v))).collect();
-            let views: Vec<&[u8]> = flipped.iter().map(|v| v.0.as_slice()).collect();
-            let fovea = flipped.last().map(|v| v.1.as_slice()).filter(|c| !c.is_empty());
-            let states: Vec<[f32; ACTION_DIM]> = r.proprio.iter().map(mirror::reflect).collect();
-            let (actions, score) = self.infer(&views, fovea, &states, r.subtask_index)?;
-            (actions.iter().map(mirror::reflect).collect(), score)
+            let flipped = decoded.iter().map(|(f, c)| (flip(f, s), flip(c, v))).collect();
+            (flipped, Cow::Owned(r.proprio.iter().map(mirror::reflect).collect()))
         } else {
-            let views: Vec<&[u8]> = decoded.iter().map(|v| v.0.as_slice()).collect();
-            let fovea = decoded.last().map(|v| v.1.as_slice()).filter(|c| !c.is_empty());
-            self.infer(&views, fovea, &r.proprio, r.subtask_index)?
+            (decoded, Cow::Borrowed(r.proprio.as_slice()))
         };
+        let views: Vec<&[u8]> = decoded.iter().map(|v| v.0.as_slice()).collect();
+        let fovea = decoded.last().map(|v| v.1.as_slice()).filter(|c| !c.is_empty());
+        let (mut actions, score) = self.infer(&views, fovea, &states, r.subtask_index)?;
+        if mirrored {
+            actions.iter_mut().for_each(|a| *a = mirror::reflect(a));
+        }
         let infer_ms = t.elapsed().as_secs_f64() * 1e3;
         if mirrored {
             tracing::debug!(step = r.step, yaw, "planned on the mirror image");

@@ -57,11 +57,9 @@ impl Gpu {
                         break;
                     }
                     Some(format) => {
-                        last_error = format!(
-                            "{backends:?}: {} ({:?}) cannot render to {format:?}",
-                            a.get_info().name,
-                            a.get_info().backend
-                        )
+                        let info = a.get_info();
+                        last_error =
+                            format!("{backends:?}: {} ({:?}) cannot render to {format:?}", info.name, info.backend)
                     }
                 },
                 Err(e) => last_error = format!("{backends:?}: {e}"),
