@@ -2,6 +2,8 @@
      end of the table, outside the head camera's initial view. Placement: catalog.json. -->
 <mujoco model="croissant_search">
   <include file="../monte02/monte02.xml"/>
+  <!-- The held croissant must not creep out of the fingers (soft contacts slip slowly without it). -->
+  <option noslip_iterations="4"/>
   <default>
     <default class="furniture">
       <geom type="box" rgba="0.55 0.4 0.28 1" condim="4" friction="1 0.01 0.001"/>

@@ -67,34 +67,8 @@ fn pick_and_place(io: &mut Io, rng: &mut SplitMix64, object: [f64; 3], object_ya
     // from where the hand is, not from how long it has been moving.
     let (lo, hi) = PICK_PACE;
     let mut pace = |speed: f64| speed * rng.uniform(lo, hi);
-    let side = if io.world_to_base(object).y >= 0.0 { Side::Left } else { Side::Right };
+    let side = pick(io, &mut pace, object, object_yaw)?;
     let sign = if side == Side::Left { 1.0 } else { -1.0 };
-    let p = io.world_to_base(object);
-    let yaw_base = asa_robot::se3::wrap_angle(object_yaw - io.chassis_pose().theta);
-    // The jaws close across the long axis; of the two equivalent yaws pick the one nearer the
-    // arm's roomiest wrist angle (jaws along the base x axis: ±π/2).
-    let grasp_yaw = nearest_equivalent(yaw_base, sign * std::f64::consts::FRAC_PI_2);
-    let down = top_down(grasp_yaw);
-    io.grip(side, 0.09, 0.3)?;
-    trace(io, "seen");
-    // High above first, so the swing from home clears the table and the croissant.
-    io.reach(side, at(p + Vector3::new(0.0, 0.0, 0.25), down), pace(1.2))?;
-    io.move_tcp(side, at(p + Vector3::new(0.0, 0.0, 0.12), down), pace(0.25))?;
-    trace(io, "pre-grasp");
-    // Look again: the croissant may have been nudged; the hand is above it, not in front.
-    let p = io.sight("croissant").map_or(p, |s| io.world_to_base(s.position));
-    io.move_tcp(side, at(Vector3::new(p.x, p.y, p.z - 0.012 + CLOSE_ABOVE), down), pace(0.12))?;
-    // The fingers start closing on the last of the descent and meet the croissant as the hand
-    // arrives.
-    io.grip(side, 0.0, 0.0)?;
-    io.move_tcp(side, at(Vector3::new(p.x, p.y, p.z - 0.012), down), pace(0.12))?;
-    trace(io, "descended");
-    // Still until the fingers have closed and a while more: a policy learns when to lift from
-    // these frames, and its regressed close crosses the executor's 0.3 a few steps after the
-    // step it learnt; with 0.8 s, its hand rose before the fingers had closed.
-    io.grip(side, 0.0, 1.5 / pace(1.0))?;
-    io.move_tcp(side, at(Vector3::new(p.x, p.y, p.z + 0.15), down), pace(0.15))?;
-
     // Over the plate (seen at the start), keeping the grasp's orientation.
     let mut q = io.world_to_base(plate);
     // Put the croissant, not the hand, over the plate: correct by where it sits in the grasp.
@@ -128,6 +102,39 @@ fn pick_and_place(io: &mut Io, rng: &mut SplitMix64, object: [f64; 3], object_ya
     io.wait(1.0)
 }
 
+/// Takes the croissant seen at `object` (world frame; its long axis at `object_yaw`) with the
+/// hand on its side, top-down, and lifts it 15 cm. Each motion's speed passes through `pace`.
+fn pick(io: &mut Io, pace: &mut impl FnMut(f64) -> f64, object: [f64; 3], object_yaw: f64) -> Step<Side> {
+    let side = if io.world_to_base(object).y >= 0.0 { Side::Left } else { Side::Right };
+    let sign = if side == Side::Left { 1.0 } else { -1.0 };
+    let p = io.world_to_base(object);
+    let yaw_base = asa_robot::se3::wrap_angle(object_yaw - io.chassis_pose().theta);
+    // The jaws close across the long axis; of the two equivalent yaws pick the one nearer the
+    // arm's roomiest wrist angle (jaws along the base x axis: ±π/2).
+    let grasp_yaw = nearest_equivalent(yaw_base, sign * std::f64::consts::FRAC_PI_2);
+    let down = top_down(grasp_yaw);
+    io.grip(side, 0.09, 0.3)?;
+    trace(io, "seen");
+    // High above first, so the swing from home clears the table and the croissant.
+    io.reach(side, at(p + Vector3::new(0.0, 0.0, 0.25), down), pace(1.2))?;
+    io.move_tcp(side, at(p + Vector3::new(0.0, 0.0, 0.12), down), pace(0.25))?;
+    trace(io, "pre-grasp");
+    // Look again: the croissant may have been nudged; the hand is above it, not in front.
+    let p = io.sight("croissant").map_or(p, |s| io.world_to_base(s.position));
+    io.move_tcp(side, at(Vector3::new(p.x, p.y, p.z - 0.012 + CLOSE_ABOVE), down), pace(0.12))?;
+    // The fingers start closing on the last of the descent and meet the croissant as the hand
+    // arrives.
+    io.grip(side, 0.0, 0.0)?;
+    io.move_tcp(side, at(Vector3::new(p.x, p.y, p.z - 0.012), down), pace(0.12))?;
+    trace(io, "descended");
+    // Still until the fingers have closed and a while more: a policy learns when to lift from
+    // these frames, and its regressed close crosses the executor's 0.3 a few steps after the
+    // step it learnt; with 0.8 s, its hand rose before the fingers had closed.
+    io.grip(side, 0.0, 1.5 / pace(1.0))?;
+    io.move_tcp(side, at(Vector3::new(p.x, p.y, p.z + 0.15), down), pace(0.15))?;
+    Ok(side)
+}
+
 /// `yaw` or `yaw ± π` (the same jaw axis), whichever is nearer `reference`.
 fn nearest_equivalent(yaw: f64, reference: f64) -> f64 {
     let a = asa_robot::se3::wrap_angle(yaw - reference);
@@ -149,6 +156,7 @@ mod tests {
     use crate::render::Gpu;
     use asa_robot::kinematics::Monte02;
     use asa_robot::tasks::TaskCatalog;
+    use nalgebra::Point3;
     use std::sync::Arc;
 
     /// Pixels of the croissant's golden brown (any shading) in a rendered RGBA frame, and
@@ -198,6 +206,34 @@ mod tests {
                 (col - f64::from(HeadCamera::WIDTH) / 2.0).abs() < 0.2 * f64::from(HeadCamera::WIDTH),
                 "{config}: at column {col}"
             );
+        }
+    }
+
+    /// A croissant the expert has picked stays put in the hand through a carry: without the
+    /// scene's noslip iterations the soft contacts let it creep out of the fingers (2.5 cm in
+    /// the 3 s of a policy's carry, and out of a shallower grasp altogether).
+    #[test]
+    fn a_picked_croissant_does_not_creep_in_the_hand() {
+        let catalog = TaskCatalog::builtin().expect("catalog");
+        let kin = Monte02::load().expect("model");
+        let task = catalog.task("croissant_search").expect("task");
+        let mut robot = LockstepSim::new(task, Default::default()).expect("twin");
+        for config in ["left", "right"] {
+            robot.reset(config, 3).expect("reset");
+            let mut io = Io::new(&mut robot, &kin, 60.0);
+            let (object, q) = io.scene_for_report().object_pose("croissant").expect("croissant");
+            let side = pick(&mut io, &mut |speed| speed, object, long_axis_yaw(q)).expect("pick");
+            let in_hand = |io: &Io| {
+                let (c, _) = io.scene_for_report().object_pose("croissant").expect("croissant");
+                io.tcp_measured(side).inverse_transform_point(&Point3::from(io.world_to_base(c)))
+            };
+            let before = in_hand(&io);
+            // The carry to the plate, about as fast as the demonstrations' fastest, then a hold.
+            let t = io.tcp(side);
+            io.move_tcp(side, at(Vector3::new(0.5, 0.0, t.translation.z), t.rotation), 0.6).expect("carry");
+            io.wait(2.0).expect("hold");
+            let moved = (in_hand(&io) - before).norm();
+            assert!(moved < 0.005, "{config}: the croissant moved {moved:.4} m in the hand");
         }
     }
 }
