@@ -435,9 +435,16 @@ mod tests {
         assert!(on_plate, "solved at {solved:.2} s off the plate");
         assert!(held < solved, "held over the plate from {held:.2} s, solved at {solved:.2} s");
         assert_eq!(r.subtask_times_s.last().copied(), Some(solved), "the place's mark comes with success");
-        // The head looks at the plate for the place: what says it is done is in view.
-        assert!(sight(robot.world_mut(), "croissant").is_some(), "the croissant on the plate is out of view");
-        assert!(sight(robot.world_mut(), "plate").is_some(), "the plate is out of view");
+        // The head looks at the plate for the place: what says it is done is in view. The
+        // croissant, held without creeping, lands on the plate's centre and hides it from
+        // `sight`; the centre must still be in the frame.
+        let w = robot.world_mut();
+        assert!(sight(w, "croissant").is_some(), "the croissant on the plate is out of view");
+        let (_, plate) = object_points(w, "plate").expect("plate");
+        let px = w.head_camera_view().project(plate[0], IMAGE_W, IMAGE_H).map(|(px, _)| px);
+        let framed =
+            |p: [f64; 2]| (0.0..f64::from(IMAGE_W)).contains(&p[0]) && (0.0..f64::from(IMAGE_H)).contains(&p[1]);
+        assert!(px.is_some_and(framed), "the plate is out of the frame: {px:?}");
     }
 
     #[test]
