@@ -6,8 +6,6 @@ use std::collections::VecDeque;
 use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 use std::thread::Scope;
 
-use crate::video;
-
 /// A decoded image, and how many consecutive frames of its camera show it.
 pub struct Decoded {
     pub camera: usize,
@@ -35,7 +33,7 @@ impl DecodePool {
             scope.spawn(move || {
                 for jpeg in job_rx {
                     let mut rgb = Vec::new();
-                    let r = video::decode_resized(&jpeg, size, &mut rgb).map(|()| rgb);
+                    let r = asa_image::decode_resized(&jpeg, size, &mut rgb).map(|()| rgb);
                     if out_tx.send(r).is_err() {
                         break;
                     }

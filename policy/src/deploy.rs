@@ -18,9 +18,9 @@
 
 use std::path::Path;
 
+use asa_deploy::deployment::{Plan, PlanRequest, Policy};
+use asa_image::FrameCache;
 use asa_robot::action_space::{ACTION_DIM, EgocentricAction};
-use asa_robot::autonomy::deploy::{Plan, PlanRequest, Policy};
-use asa_robot::robot::CameraFrame;
 use serde::Deserialize;
 
 use crate::{ClientOptions, Field, Handler, Message, NdArray, OpenPiClient, PolicyError};
@@ -62,42 +62,6 @@ impl ObservationKeys {
     pub fn from_json_file(path: &Path) -> Result<Self, String> {
         let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
         serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
-    }
-}
-
-/// A head frame as the policy takes it: decoded and resized to `size`×`size` RGB.
-fn image(frame: &CameraFrame, size: u32) -> Result<Vec<u8>, String> {
-    let mut rgb = Vec::new();
-    asa_export::video::decode_resized(&frame.jpeg, size, &mut rgb).map_err(|e| format!("head frame: {e}"))?;
-    Ok(rgb)
-}
-
-/// Decoded head frames by (capture time, sequence): a history frame is in several plans'
-/// observations (one per second for 5 s) and is decoded once.
-#[derive(Debug, Default)]
-pub struct FrameCache {
-    frames: std::collections::VecDeque<(FrameKey, std::sync::Arc<Vec<u8>>)>,
-}
-
-/// A frame's identity in the cache: (capture time, sequence).
-type FrameKey = (u64, u64);
-
-impl FrameCache {
-    /// Frames kept: the current one and the 5 history frames, with room to spare.
-    const KEEP: usize = 12;
-
-    /// The frame decoded at `size`×`size`, from the cache or decoded now.
-    pub fn get(&mut self, f: &CameraFrame, size: u32) -> Result<std::sync::Arc<Vec<u8>>, String> {
-        let key = (f.capture_time_ns, f.sequence);
-        if let Some((_, rgb)) = self.frames.iter().find(|(k, _)| *k == key) {
-            return Ok(rgb.clone());
-        }
-        let rgb = std::sync::Arc::new(image(f, size)?);
-        self.frames.push_back((key, rgb.clone()));
-        while self.frames.len() > Self::KEEP {
-            self.frames.pop_front();
-        }
-        Ok(rgb)
     }
 }
 
@@ -167,9 +131,9 @@ impl Policy for RemotePolicy {
         self.client.url().to_owned()
     }
 
-    fn counters(&self) -> asa_robot::autonomy::deploy::PolicyCounters {
+    fn counters(&self) -> asa_deploy::deployment::PolicyCounters {
         let s = self.client.stats();
-        asa_robot::autonomy::deploy::PolicyCounters { discarded_late: s.discarded_late, reconnects: s.reconnects }
+        asa_deploy::deployment::PolicyCounters { discarded_late: s.discarded_late, reconnects: s.reconnects }
     }
 }
 
@@ -210,9 +174,25 @@ impl Handler for HoldHandler {
 #[derive(Debug, Clone)]
 pub struct ReplayHandler {
     /// The episode replayed.
-    pub episode: asa_export::read::DatasetEpisode,
+    pub episode: ReplayedEpisode,
     /// Actions per reply (30).
     pub horizon: usize,
+}
+
+/// What [`ReplayHandler`] replays and says of itself: an exported episode's identity and its
+/// actions (the reader of datasets is the caller's, so hosting links no parquet).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReplayedEpisode {
+    /// Its index in the dataset.
+    pub episode_index: usize,
+    /// Its task.
+    pub task: String,
+    /// The randomization config it was recorded in.
+    pub config: String,
+    /// The scene seed, where the dataset kept it.
+    pub seed: Option<u64>,
+    /// Its 29-D actions, one per frame.
+    pub actions: Vec<[f32; ACTION_DIM]>,
 }
 
 impl Handler for ReplayHandler {

@@ -1,7 +1,7 @@
 //! In-process ONNX policies (`--policy onnx:PATH`), for small policies on the robot's own
 //! computer with no Python: the model runs in this process on one thread through `rten`, a
 //! pure-Rust runtime (chosen against tract, candle-onnx and burn by build time and speed:
-//! `docs/onnx-runtimes.md`).
+//! `docs/research/onnx-runtimes.md`).
 //!
 //! Beside `model.onnx` a sidecar `model.json` names the graph's inputs and outputs:
 //!
@@ -10,7 +10,8 @@
 //!   "inputs": {"image": "image", "proprio": "proprio", "subtask": "task"},
 //!   "outputs": {"actions": "actions", "cognitive": "score"},
 //!   "image_size": 224,
-//!   "proprio_history": 6
+//!   "proprio_history": 6,
+//!   "deploy": {"execute": 10, "temporal_ensemble": null, "chassis_turn_above": 0.7}
 //! }
 //! ```
 //!
@@ -23,19 +24,22 @@
 //! - `actions`: the chunk, float32 `[1, K, 29]` (K ≥ 30).
 //! - `cognitive` (optional): the cognitive score, float32 with one element; a model without one
 //!   switches sub-tasks by action consistency.
+//! - `deploy` (optional): how `asa eval` and `asa serve` deploy it, the block a policy folder
+//!   trained here carries (`asa_deploy::DeployConfig`; fields left out keep the recipe's
+//!   defaults); without one, the paper's deployment.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
+use asa_deploy::deployment::{Plan, PlanRequest, Policy};
 use asa_robot::action_space::{ACTION_DIM, EgocentricAction};
-use asa_robot::autonomy::deploy::{Plan, PlanRequest, Policy};
 use rten::{Model, NodeId, RunOptions, ThreadPool};
 use rten_tensor::prelude::*;
 use rten_tensor::{NdTensor, Tensor};
 use serde::Deserialize;
 
-use crate::deploy::FrameCache;
+use asa_image::FrameCache;
 
 /// The sidecar's input names.
 #[allow(missing_docs)] // the module docs say what each holds
@@ -69,6 +73,10 @@ pub struct Sidecar {
     pub image_size: u32,
     #[serde(default = "default_history")]
     pub proprio_history: usize,
+    /// How the model is deployed (`asa_deploy::DeployConfig`; absent: the paper's
+    /// deployment). Its `history_length` is `proprio_history` - 1.
+    #[serde(default)]
+    pub deploy: Option<asa_deploy::DeployConfig>,
 }
 
 fn default_size() -> u32 {

@@ -88,6 +88,18 @@ pub mod layout {
     pub const RIGHT: Range<usize> = 18..27;
     pub const LEFT_GRIP: usize = 27;
     pub const RIGHT_GRIP: usize = 28;
+    /// Both grips, left then right.
+    pub const GRIPS: Range<usize> = LEFT_GRIP..RIGHT_GRIP + 1;
+
+    /// A pose block's position (its first 3 numbers).
+    pub const fn position(block: Range<usize>) -> Range<usize> {
+        block.start..block.start + 3
+    }
+
+    /// A pose block's 6D rotation (its last 6 numbers).
+    pub const fn rotation(block: Range<usize>) -> Range<usize> {
+        block.start + 3..block.end
+    }
 }
 
 /// Why 29 numbers are not an executable action.

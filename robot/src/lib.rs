@@ -1,13 +1,12 @@
 //! Monte02, the wheel-based humanoid of the paper, and everything about it that needs no
 //! device: its description and the assets built from it (`assets`, the only file I/O here),
-//! the math, the deployment loop, the messages.
+//! the math, the messages (the deployment loop is `asa-deploy`).
 //!
 //! This crate sits at the bottom of the workspace: the simulator, the recorder and the server
 //! all speak in its types, so it carries no native dependency and builds in seconds.
 
 pub mod action_space;
 pub mod assets;
-pub mod autonomy;
 #[cfg(feature = "bench")]
 pub mod bench_ik;
 pub mod chain;

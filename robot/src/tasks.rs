@@ -92,6 +92,29 @@ pub struct Task {
     pub configs: Vec<TaskConfig>,
     #[serde(default)]
     pub perturbation: Perturbation,
+    /// The sub-task whose start starts the search time (0: the episode's start; can disposal
+    /// searches for the bin once the cans are grasped).
+    #[serde(default)]
+    pub search_starts_at_subtask: usize,
+    /// The object the paper's robustness runs (§6.6) take away once it is first centred, for
+    /// a task that has them.
+    #[serde(default)]
+    pub robustness_target: Option<String>,
+    /// For a task whose scene and protocol are left-right symmetric: how its episodes are
+    /// mirrored (training data, and the mirror side of a deployment).
+    #[serde(default)]
+    pub mirror: Option<MirrorRule>,
+}
+
+/// A left-right symmetric task's mirror: its episodes, reflected through the base's xz-plane,
+/// are episodes of the same task.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MirrorRule {
+    /// How far the head must turn toward a side (rad, its yaw in B) after the first sub-task
+    /// for an episode to be taken as that side's (croissant search: the croissant is sighted
+    /// at ±1.3 rad, the plate at 0).
+    pub side_yaw: f64,
 }
 
 impl Task {

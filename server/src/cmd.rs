@@ -12,6 +12,7 @@ pub mod export;
 pub mod policy;
 pub mod replay;
 pub mod review;
+pub mod serve;
 pub mod sim;
 pub mod tasks;
 pub mod train;
@@ -24,4 +25,18 @@ pub fn print<T: serde::Serialize + std::fmt::Display>(value: &T, json: bool) -> 
         println!("{value}");
     }
     Ok(())
+}
+
+/// Where certificates, the token and episodes live when `--data` is not given (`asa serve`,
+/// `asa collect`, `asa export`, `asa review`, `asa episodes` alike): `$XDG_DATA_HOME/asa`,
+/// else `~/.local/share/asa`, else `./asa-data`.
+pub fn default_data_dir() -> std::path::PathBuf {
+    use std::path::PathBuf;
+    if let Some(d) = std::env::var_os("XDG_DATA_HOME").filter(|d| !d.is_empty()) {
+        return PathBuf::from(d).join("asa");
+    }
+    if let Some(h) = std::env::var_os("HOME").filter(|h| !h.is_empty()) {
+        return PathBuf::from(h).join(".local/share/asa");
+    }
+    PathBuf::from("asa-data")
 }

@@ -1,9 +1,10 @@
-//! The `asa` binary's library: the command line now; the teleop server, the episode workflow,
-//! the robot link and autonomous mode as they land.
+//! The `asa` binary's library: the command line, the teleop server, the episode workflow,
+//! recording, replay and review, and hosting a policy for autonomous mode.
 
 pub mod cli;
 pub mod cmd;
 pub mod episode;
+pub mod policy_spec;
 pub mod replay;
 pub mod review;
 pub mod serve;

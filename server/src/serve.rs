@@ -31,16 +31,16 @@ use asa_robot::robot::{CameraFrame, Robot};
 use asa_sim::sim_robot::{SimRobot, SimRobotOptions};
 
 use crate::episode::{EpisodeFlow, FlowOptions};
-pub use autonomy::AutonomyOptions;
 use session::{ClientEntry, Counters, Role};
 pub use status::Status;
 
 /// Options of `asa serve` (see `asa serve --help`).
-#[derive(Debug, Clone)]
 pub struct ServeOptions {
     pub bind: IpAddr,
     pub port: u16,
     pub token: Option<String>,
+    /// Make a new token (kept in the data directory) in place of the kept one.
+    pub new_token: bool,
     pub data: PathBuf,
     pub task: String,
     pub cert: Option<(PathBuf, PathBuf)>,
@@ -59,12 +59,9 @@ pub struct ServeOptions {
     /// The CPU wake-up latency to ask the kernel for while serving (µs; `None`: no request).
     /// See [`cpu_latency`].
     pub cpu_latency_us: Option<i32>,
-    /// A policy to host for autonomous mode (`ws://HOST:PORT`, an openpi server).
-    pub policy: Option<String>,
-    /// Renamed observation keys for that policy (a JSON file).
-    pub policy_keys: Option<PathBuf>,
-    /// How autonomous mode deploys that policy.
-    pub autonomy: AutonomyOptions,
+    /// A policy hosted for autonomous mode (its address and the loaded policy with its
+    /// deployment).
+    pub autonomy: Option<(String, crate::policy_spec::Hosted)>,
 }
 
 /// Which robot `asa serve` drives.
@@ -224,7 +221,7 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
     let catalog = asa_robot::tasks::TaskCatalog::builtin()?;
     catalog.task(&opts.task)?;
     std::fs::create_dir_all(&opts.data).with_context(|| format!("creating {}", opts.data.display()))?;
-    let token = auth::token_or_random(opts.token.as_deref())?;
+    let token = auth::stored_token(&opts.data, opts.token.as_deref(), opts.new_token)?;
 
     let robot: Box<dyn Robot> = match &opts.robot {
         RobotChoice::Sim => {
@@ -255,36 +252,16 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
         }
     }
     let task = catalog.task(&opts.task)?.clone();
-    if opts.autonomy.mirror_side.is_some() && !opts.policy.as_deref().is_some_and(|p| p.starts_with("model:")) {
-        anyhow::bail!("--mirror-side mirrors a policy trained by asa train (--policy model:DIR)");
-    }
-    let autonomy = match &opts.policy {
+    let autonomy = match opts.autonomy {
         None => None,
-        Some(url) if url.starts_with("ws://") => {
-            let keys = match &opts.policy_keys {
-                Some(f) => asa_policy::deploy::ObservationKeys::from_json_file(f).map_err(anyhow::Error::msg)?,
-                None => Default::default(),
-            };
-            let remote = asa_policy::deploy::RemotePolicy::new(url, Default::default(), keys)?;
-            tracing::info!(%url, "hosting a policy for autonomous mode (POST /api/autonomy/start)");
-            Some(autonomy::Autonomy::new(Box::new(remote), task.subtasks.clone(), opts.autonomy)?)
+        Some((spec, hosted)) => {
+            tracing::info!(
+                policy = %spec,
+                deployed = %hosted.deployed,
+                "hosting a policy for autonomous mode (POST /api/autonomy/start)"
+            );
+            Some(autonomy::Autonomy::new(hosted.policy, task.subtasks.clone(), hosted.deployed)?)
         }
-        Some(spec) if spec.starts_with("onnx:") => {
-            let path = std::path::Path::new(&spec["onnx:".len()..]);
-            let model = asa_policy::onnx::OnnxPolicy::load(path).map_err(anyhow::Error::msg)?;
-            tracing::info!(%spec, "hosting an in-process ONNX policy for autonomous mode (POST /api/autonomy/start)");
-            Some(autonomy::Autonomy::new(Box::new(model), task.subtasks.clone(), opts.autonomy)?)
-        }
-        Some(spec) if spec.starts_with("model:") => {
-            let model = asa_train::ModelPolicy::load(std::path::Path::new(&spec["model:".len()..]))?
-                .with_mirror_side(opts.autonomy.mirror_side);
-            tracing::info!(%spec, "hosting an in-process trained policy for autonomous mode (POST /api/autonomy/start)");
-            Some(autonomy::Autonomy::new(Box::new(model), task.subtasks.clone(), opts.autonomy)?)
-        }
-        Some(other) => anyhow::bail!(
-            "--policy {other}: expected ws://HOST:PORT (an openpi websocket policy server), onnx:PATH (an ONNX \
-             model) or model:DIR (a policy trained by asa train)"
-        ),
     };
     let autonomy_hosted = autonomy.is_some();
     let mut flow_opts = FlowOptions::new(opts.data.clone(), task, robot.name().to_owned());

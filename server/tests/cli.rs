@@ -11,7 +11,10 @@ fn help_describes_every_subcommand() {
     let out = asa(&["--help"]);
     assert!(out.status.success());
     let help = String::from_utf8_lossy(&out.stdout);
-    for sub in ["serve", "sim", "episodes", "replay", "review", "export", "collect", "eval", "bench", "tasks"] {
+    for sub in [
+        "serve", "sim", "episodes", "replay", "review", "export", "train", "collect", "eval", "policy", "bench",
+        "tasks",
+    ] {
         let line =
             help.lines().find(|l| l.trim_start().starts_with(sub)).unwrap_or_else(|| panic!("{sub} missing:\n{help}"));
         assert!(line.trim_start().len() > sub.len() + 10, "{sub} has no description: {line:?}");
@@ -41,67 +44,93 @@ fn a_usage_error_is_reported_by_clap() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("--port"));
 }
 
-/// The head/chassis threshold is an angle above zero, on `asa eval` and `asa serve` alike.
+/// Every subcommand (and every subcommand of those) answers `--help`, with its options
+/// described: a user finds what each one takes without the README.
 #[test]
-fn a_chassis_turn_threshold_that_is_not_a_positive_angle_is_refused() {
-    for args in [
-        &["eval", "--chassis-turn-above=-1"][..],
-        &["eval", "--chassis-turn-above", "nan"],
-        &["serve", "--policy", "model:nowhere", "--chassis-turn-above", "0"],
+fn every_subcommand_has_help() {
+    fn commands(help: &str) -> Vec<String> {
+        let Some(at) = help.find("Commands:") else { return vec![] };
+        help[at..]
+            .lines()
+            .skip(1)
+            .take_while(|l| l.starts_with("  "))
+            .filter_map(|l| l.split_whitespace().next())
+            .filter(|c| *c != "help")
+            .map(str::to_owned)
+            .collect()
+    }
+    let mut todo: Vec<Vec<String>> =
+        commands(&String::from_utf8_lossy(&asa(&["--help"]).stdout)).into_iter().map(|c| vec![c]).collect();
+    let mut seen = 0;
+    while let Some(path) = todo.pop() {
+        let mut args: Vec<&str> = path.iter().map(String::as_str).collect();
+        args.push("--help");
+        let out = asa(&args);
+        assert!(out.status.success(), "asa {}: {}", args.join(" "), String::from_utf8_lossy(&out.stderr));
+        let help = String::from_utf8_lossy(&out.stdout);
+        assert!(help.contains("Usage: asa ") && help.lines().count() > 4, "asa {}:\n{help}", args.join(" "));
+        for sub in commands(&help) {
+            let mut p = path.clone();
+            p.push(sub);
+            todo.push(p);
+        }
+        seen += 1;
+    }
+    assert!(seen >= 20, "only {seen} commands found");
+    let bench = String::from_utf8_lossy(&asa(&["bench", "--help"]).stdout).into_owned();
+    for b in ["ik", "record", "sim", "teleop", "export", "policy", "review"] {
+        assert!(commands(&bench).iter().any(|c| c == b), "asa bench --help lacks {b}:\n{bench}");
+    }
+    let eval = String::from_utf8_lossy(&asa(&["eval", "--help"]).stdout).into_owned();
+    assert!(eval.contains("--json") && eval.contains("Print the report as one JSON object"), "{eval}");
+}
+
+/// The deployment flags a parser can check alone are refused by it, naming the flag, on `asa
+/// eval` and `asa serve` alike: a threshold that is not a positive angle, a grip action out
+/// of (0, 1), a side that is no side, a chunk that executes nothing.
+#[test]
+fn a_deployment_flag_out_of_its_range_is_refused_by_the_parser() {
+    for (args, flag) in [
+        (&["eval", "--chassis-turn-above=-1"][..], "--chassis-turn-above"),
+        (&["eval", "--chassis-turn-above", "nan"], "--chassis-turn-above"),
+        (&["serve", "--policy", "model:nowhere", "--chassis-turn-above", "0"], "--chassis-turn-above"),
+        (&["eval", "--grip-close-below", "0"], "--grip-close-below"),
+        (&["eval", "--grip-close-below", "nan"], "--grip-close-below"),
+        (&["serve", "--policy", "model:nowhere", "--grip-open-above", "1.5"], "--grip-open-above"),
+        (&["eval", "--mirror-side", "up"], "--mirror-side"),
+        (&["serve", "--policy", "model:nowhere", "--mirror-side", "both"], "--mirror-side"),
+        (&["eval", "--execute", "0"], "--execute"),
+        (&["eval", "--camera-fps", "100"], "--camera-fps"),
+        (&["train", "--out", "x", "--temporal-ensemble=-1"], "--temporal-ensemble"),
     ] {
         let out = asa(args);
         assert_eq!(out.status.code(), Some(2), "{args:?}");
         let err = String::from_utf8_lossy(&out.stderr);
-        assert!(err.contains("--chassis-turn-above") && err.contains("positive angle"), "{args:?}: {err}");
+        assert!(err.contains(flag) && !err.contains("panicked"), "{args:?}: {err}");
     }
 }
 
-/// The grip close threshold lies between 0 and the open threshold (0.7), so the hysteresis
-/// keeps a band, on `asa eval` and `asa serve` alike.
+/// What only the policy can tell (its chunk's length, its kind) is checked when it is loaded,
+/// before a trial runs or a port is bound, naming the deploy block's field.
 #[test]
-fn a_grip_close_threshold_outside_the_hysteresis_band_is_refused() {
-    for args in [
-        &["eval", "--grip-close-below", "0"][..],
-        &["eval", "--grip-close-below", "0.7"],
-        &["eval", "--grip-close-below", "nan"],
-        &["serve", "--policy", "model:nowhere", "--grip-close-below", "0.9"],
+fn a_deployment_the_policy_cannot_take_is_refused_before_anything_runs() {
+    let remote = "ws://127.0.0.1:9";
+    for (args, says) in [
+        (&["eval", "--task", "croissant_search", "--policy", remote, "--execute", "31"][..], "deploy.execute"),
+        (&["serve", "--policy", remote, "--port", "0", "--execute", "31"], "deploy.execute"),
+        (
+            &["eval", "--task", "croissant_search", "--policy", remote, "--grip-close-below", "0.8"],
+            "deploy.grip_close_below",
+        ),
+        (&["eval", "--task", "croissant_search", "--policy", remote, "--mirror-side", "left"], "mirror_side"),
+        (&["eval", "--task", "croissant_search", "--policy", "scripted", "--mirror-side", "left"], "--mirror-side"),
+        (&["serve", "--port", "0", "--camera-fps", "10", "--execute", "5"], "--execute"),
     ] {
         let out = asa(args);
-        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        assert_eq!(out.status.code(), Some(1), "{args:?}");
+        assert!(out.stdout.is_empty(), "{args:?}: nothing ran");
         let err = String::from_utf8_lossy(&out.stderr);
-        assert!(err.contains("--grip-close-below"), "{args:?}: {err}");
-    }
-}
-
-/// A mirror side is a side, and mirrors only a policy trained here: any other is refused
-/// before a trial runs, naming the flag.
-#[test]
-fn a_mirror_side_is_a_side_of_a_trained_policy() {
-    for (args, code) in [
-        (&["eval", "--mirror-side", "up"][..], 2),
-        (&["serve", "--policy", "model:nowhere", "--mirror-side", "both"], 2),
-        (&["eval", "--task", "croissant_search", "--policy", "scripted", "--mirror-side", "left"], 1),
-    ] {
-        let out = asa(args);
-        assert_eq!(out.status.code(), Some(code), "{args:?}");
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert!(err.contains("--mirror-side") && !err.contains("panicked"), "{args:?}: {err}");
-    }
-}
-
-/// A chunk executes at least one action and at most the whole chunk, on `asa eval` and `asa
-/// serve` alike (refused before a policy is loaded or a port bound).
-#[test]
-fn an_execute_count_outside_the_chunk_is_refused() {
-    let eval: &[&str] = &["eval", "--task", "croissant_search"];
-    let serve: &[&str] = &["serve", "--policy", "model:nowhere", "--port", "0"];
-    for (n, args) in [("0", eval), ("31", eval), ("0", serve), ("31", serve)] {
-        let mut all = args.to_vec();
-        all.extend(["--execute", n]);
-        let out = asa(&all);
-        assert_eq!(out.status.code(), Some(1), "{args:?} --execute {n}");
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert!(err.contains("--execute must be between 1 and the chunk's 30") && !err.contains("panicked"), "{err}");
+        assert!(err.contains(says) && !err.contains("panicked"), "{args:?}: {err}");
     }
 }
 
@@ -110,8 +139,9 @@ fn an_execute_count_outside_the_chunk_is_refused() {
 #[test]
 fn an_unknown_policy_kind_is_refused_naming_the_known_ones() {
     let out = asa(&["eval", "--task", "croissant_search", "--policy", "scripted", "--policy", "modle:/tmp/p"]);
-    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(out.status.code(), Some(2));
     assert!(out.stdout.is_empty(), "no trial ran");
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("--policy modle:/tmp/p") && err.contains("model:DIR") && !err.contains("panicked"), "{err}");
+    assert!(err.contains("--policy") && err.contains("modle:/tmp/p") && err.contains("model:DIR"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
 }

@@ -73,7 +73,7 @@ fn an_exported_episode_served_over_the_openpi_protocol_solves_its_scene_again() 
     assert!(p["scan_rate_while_away"].as_f64().is_some(), "{p}");
     // (`--clock wall` is not run here: on the wall clock a plan slower than 10 control steps
     // is a fault by design, and a loaded debug build can be that slow. The loop's wall-clock
-    // logic is tested step by step in `robot::autonomy::deploy`.)
+    // logic is tested step by step in `asa_deploy::deployment`.)
     drop(server);
 
     // The Python peer, speaking openpi-client's encoding, replaying the same dataset episode.

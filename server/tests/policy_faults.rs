@@ -8,9 +8,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
+use asa_deploy::deployment::{DeployOptions, Deployment};
 use asa_policy::deploy::RemotePolicy;
 use asa_policy::{ClientOptions, Field, Handler, Message, NdArray, PolicyServer};
-use asa_robot::autonomy::deploy::{DeployOptions, Deployment};
 use asa_robot::kinematics::Monte02;
 use asa_robot::limits::Limits;
 use asa_robot::robot::{Action, ChassisTwist, Robot};

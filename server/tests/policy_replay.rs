@@ -3,8 +3,8 @@
 //! decomposition, chassis controller, IK, gripper hysteresis) into a fresh twin set up with
 //! the episode's config and seed solve the task again.
 
+use asa_deploy::deployment::{DeployOptions, ReplayPolicy};
 use asa_robot::action_space::EgocentricAction;
-use asa_robot::autonomy::deploy::{DeployOptions, ReplayPolicy};
 use asa_robot::tasks::TaskCatalog;
 use asa_sim::eval::{Planner, run_policy_episode};
 use asa_sim::expert::ExpertKit;

@@ -22,7 +22,7 @@ fn episode() -> &'static Path {
             let args = asa_server::cmd::collect::CollectArgs {
                 task: "croissant_search".into(),
                 episodes: 1,
-                data: dir.path().to_path_buf(),
+                data: Some(dir.path().to_path_buf()),
                 seed: Some(3),
                 configs: vec!["left".into()],
                 camera_fps: 5.0,

@@ -5,7 +5,8 @@ use std::collections::BTreeMap;
 use asa_robot::tasks::TaskCatalog;
 use serde::Serialize;
 
-use asa_robot::autonomy::deploy::{BackgroundPolicy, DeployOptions, DeployStatus, Deployment, Policy};
+use asa_deploy::DeployConfig;
+use asa_deploy::deployment::{BackgroundPolicy, DeployOptions, DeployStatus, Deployment, Policy};
 
 use crate::expert::io::{self, Io};
 use crate::expert::{self, EpisodeResult, ExpertError, ExpertKit};
@@ -63,11 +64,6 @@ impl std::str::FromStr for Perturbation {
     }
 }
 
-/// The target of the robustness runs, per task (the paper runs them on croissant search).
-pub fn perturbation_target(task: &str) -> Option<&'static str> {
-    (task == "croissant_search").then_some("croissant")
-}
-
 /// Seconds a removed target stays away before it is put back.
 pub const ABSENT_S: f64 = 5.0;
 
@@ -89,14 +85,14 @@ pub struct PerturbationResult {
 /// The perturbation's state during a run.
 struct Perturber {
     kind: Perturbation,
-    target: &'static str,
+    target: String,
     original: Option<[f64; 3]>,
     result: PerturbationResult,
     away_yaw: Vec<(f64, f64)>,
 }
 
 impl Perturber {
-    fn new(kind: Perturbation, target: &'static str) -> Self {
+    fn new(kind: Perturbation, target: String) -> Self {
         Self {
             kind,
             target,
@@ -121,21 +117,21 @@ impl Perturber {
     fn after_step(&mut self, io: &mut Io<'_>) {
         let t = io.time();
         let world = io.scene_for_perturbation();
-        let centred = crate::predicates::sight(world, self.target).is_some_and(|s| s.centred());
+        let centred = crate::predicates::sight(world, &self.target).is_some_and(|s| s.centred());
         let searching = self.result.at_s.is_some() && self.result.reacquired_after_s.is_none();
         match (self.result.at_s, self.result.back_at_s) {
             (None, _) if centred => {
-                let Some((p, _)) = world.object_pose(self.target) else { return };
+                let Some((p, _)) = world.object_pose(&self.target) else { return };
                 self.original = Some(p);
                 self.result.at_s = Some(t);
                 match self.kind {
                     // Far out of the room, on the floor.
                     Perturbation::Disappear => {
-                        world.place_object(self.target, [40.0, 40.0, 0.3]);
+                        world.place_object(&self.target, [40.0, 40.0, 0.3]);
                     }
                     // The table's other side (mirrored across the robot's start heading).
                     Perturbation::Relocate => {
-                        world.place_object(self.target, [p[0], -p[1], p[2] + 0.01]);
+                        world.place_object(&self.target, [p[0], -p[1], p[2] + 0.01]);
                         self.result.back_at_s = Some(t);
                     }
                 }
@@ -145,7 +141,7 @@ impl Perturber {
                 if t - at >= ABSENT_S
                     && let Some(p) = self.original
                 {
-                    world.place_object(self.target, [p[0], p[1], p[2] + 0.01]);
+                    world.place_object(&self.target, [p[0], p[1], p[2] + 0.01]);
                     self.result.back_at_s = Some(t);
                 }
             }
@@ -172,18 +168,69 @@ impl Perturber {
 /// An autonomous evaluation's settings besides [`EvalOptions`].
 #[derive(Debug, Clone)]
 pub struct PolicyEvalOptions {
-    pub deploy: DeployOptions,
-    /// Head-camera frames per simulated second (default 3: one per plan at 10 of 30 Hz, so
-    /// that each plan sees a frame at most one control step old).
-    pub camera_fps: f64,
-    /// A robustness perturbation (croissant search only); the run then goes on to the time
-    /// limit or success.
+    /// How the policy is deployed, and where that came from.
+    pub deploy: Deployed,
+    /// A robustness perturbation (a task with a robustness target); the run then goes on to
+    /// the time limit or success.
     pub perturb: Option<Perturbation>,
 }
 
-impl Default for PolicyEvalOptions {
-    fn default() -> Self {
-        Self { deploy: DeployOptions::default(), camera_fps: 3.0, perturb: None }
+/// A deploy block as a run used it: the settings, the chunk length they were checked
+/// against, where they came from and which fields the command line overrode. What `asa eval`'s
+/// report and `asa serve`'s `/api/status` show.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Deployed {
+    pub settings: DeployConfig,
+    /// Actions per chunk the policy gives.
+    pub horizon: usize,
+    /// Where the settings came from: a policy folder's `config.json`, a sidecar, a `--deploy`
+    /// file, or the paper's deployment.
+    pub source: String,
+    /// The fields a flag set, in place of the source's.
+    pub overridden: Vec<String>,
+}
+
+impl Deployed {
+    /// The paper's deployment, for chunks of 30 (what a policy without a block gets).
+    pub fn paper() -> Self {
+        Self {
+            settings: DeployConfig::paper(),
+            horizon: 30,
+            source: "the paper's deployment".into(),
+            overridden: vec![],
+        }
+    }
+
+    /// The deployment loop's settings.
+    pub fn options(&self) -> DeployOptions {
+        self.settings.options(self.horizon)
+    }
+}
+
+impl std::fmt::Display for Deployed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let d = &self.settings;
+        let blend = d.temporal_ensemble.0.map_or("replaced".to_owned(), |k| format!("blended (decay {k})"));
+        write!(
+            f,
+            "{} of {} actions a plan, chunks {blend}, chassis turns above {} rad, grips close below {} and open above {}, \
+             camera {} fps, history {} at {} s, plans asked {} steps early on the wall clock, mirror side {}",
+            d.execute,
+            self.horizon,
+            d.chassis_turn_above,
+            d.grip_close_below,
+            d.grip_open_above,
+            d.camera_fps,
+            d.history_length,
+            d.history_spacing_s,
+            d.request_lead,
+            d.mirror_side
+        )?;
+        write!(f, " (from {}", self.source)?;
+        if !self.overridden.is_empty() {
+            write!(f, "; overridden: {}", self.overridden.join(", "))?;
+        }
+        f.write_str(")")
     }
 }
 
@@ -208,36 +255,8 @@ pub struct EvalReport {
     pub inference: Option<InferenceFigures>,
     /// How a policy was deployed, so that a figure says what it was measured with.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub deployment: Option<DeploymentSettings>,
+    pub deployment: Option<Deployed>,
     pub episodes: Vec<EpisodeResult>,
-}
-
-/// The deployment settings a policy's figures were measured with.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct DeploymentSettings {
-    pub horizon: usize,
-    pub execute: usize,
-    /// Temporal ensembling's decay (absent: chunks replaced, the paper's).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub temporal_ensemble: Option<f64>,
-    pub chassis_turn_above: f64,
-    /// The executor's close threshold on a grip action (the paper's 0.3 unless changed).
-    pub grip_close_below: f64,
-    pub camera_fps: f64,
-}
-
-impl DeploymentSettings {
-    fn of(popts: &PolicyEvalOptions) -> Self {
-        let chunk = popts.deploy.chunk;
-        Self {
-            horizon: chunk.horizon,
-            execute: chunk.execute,
-            temporal_ensemble: chunk.ensemble,
-            chassis_turn_above: popts.deploy.executor.decomposition.yaw_threshold,
-            grip_close_below: popts.deploy.executor.gripper.close_below,
-            camera_fps: popts.camera_fps,
-        }
-    }
 }
 
 /// Inference times the policy reported, over all plans of a run.
@@ -345,9 +364,9 @@ pub fn run_policy_episode(
         None => None,
         Some(kind) => Some(Perturber::new(
             kind,
-            perturbation_target(&task.name).ok_or_else(|| {
+            task.robustness_target.clone().ok_or_else(|| {
                 ExpertError::Setup(format!(
-                    "--perturb is defined for croissant_search (as in the paper), not {}",
+                    "--perturb takes away a task's robustness target (catalog.json); {} has none",
                     task.name
                 ))
             })?,
@@ -439,7 +458,8 @@ pub fn run_policy(
     let catalog = TaskCatalog::builtin().map_err(|e| ExpertError::Setup(e.to_string()))?;
     let task = catalog.task(&opts.task).map_err(|e| ExpertError::Setup(e.to_string()))?;
     let kit = ExpertKit::load()?;
-    let lockstep = LockstepOptions { camera_fps: popts.camera_fps, ..Default::default() };
+    let lockstep = LockstepOptions { camera_fps: popts.deploy.settings.camera_fps, ..Default::default() };
+    let deploy = popts.deploy.options();
     let mut robot = LockstepSim::new(task, lockstep).map_err(|e| ExpertError::Setup(e.to_string()))?;
     let trials = trials(task, opts)?;
     let total = trials.len();
@@ -448,25 +468,13 @@ pub fn run_policy(
     for (config, seed) in &trials {
         let (config, seed) = (config.as_str(), *seed);
         robot.reset(config, seed).map_err(|e| ExpertError::Setup(e.to_string()))?;
-        let (r, status) = run_policy_episode(
-            &mut robot,
-            &kit,
-            config,
-            seed,
-            opts.max_time,
-            &mut planner,
-            &popts.deploy,
-            popts.perturb,
-        )?;
+        let (r, status) =
+            run_policy_episode(&mut robot, &kit, config, seed, opts.max_time, &mut planner, &deploy, popts.perturb)?;
         progress(&r, &status, episodes.len() + 1, total);
         inference = InferenceFigures::add(inference, &status);
         episodes.push(r);
     }
-    Ok(EvalReport {
-        inference,
-        deployment: Some(DeploymentSettings::of(popts)),
-        ..report(task, planner.describe(), episodes)
-    })
+    Ok(EvalReport { inference, deployment: Some(popts.deploy.clone()), ..report(task, planner.describe(), episodes) })
 }
 
 fn report(task: &asa_robot::tasks::Task, policy: String, episodes: Vec<EpisodeResult>) -> EvalReport {
@@ -510,12 +518,7 @@ impl std::fmt::Display for EvalReport {
             writeln!(f, "  inference: {:.1} ms mean, {:.1} ms worst, over {} plans", i.mean_ms, i.worst_ms, i.plans)?;
         }
         if let Some(d) = &self.deployment {
-            let blend = d.temporal_ensemble.map_or("replaced".to_owned(), |k| format!("blended (decay {k})"));
-            writeln!(
-                f,
-                "  deployed: {} of {} actions a plan, chunks {blend}, chassis turns above {} rad, grips close below {}, camera {} fps",
-                d.execute, d.horizon, d.chassis_turn_above, d.grip_close_below, d.camera_fps
-            )?;
+            writeln!(f, "  deployed: {d}")?;
         }
         for e in self.episodes.iter().filter(|e| !e.success) {
             writeln!(f, "  failed: {} seed {}: {}", e.config, e.seed, e.abort.as_deref().unwrap_or("did not finish"))?;

@@ -1,16 +1,26 @@
-//! What a trained policy is: the network's shape, the memory variant, the normalization it
-//! was trained with and how it was trained — `config.json` beside `model.safetensors`, all a
-//! policy folder needs to be loaded again.
+//! What a trained policy is: how it was trained ([`TrainConfig`], which is also `asa train`'s
+//! flags), the network's shape ([`ModelConfig`]), how it is deployed (the deploy block), the
+//! normalization it was trained with and what training measured ([`TrainingRecord`]) —
+//! `config.json` beside `model.safetensors`, all a policy folder needs to be loaded again,
+//! deployed as it was measured, or trained again (`asa train --config`).
+//!
+//! The flags' defaults are the recipe: the settings that trained the best measured
+//! croissant_search policy (`docs/research/training.md`). They are written once, in the
+//! `#[arg]` attributes; `Default` parses an empty command line.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use asa_robot::action_space::ACTION_DIM;
+use asa_deploy::DeployConfig;
+use asa_deploy::config::defaults;
+use asa_robot::action_space::{ACTION_DIM, layout};
 use serde::{Deserialize, Serialize};
 
 use crate::TrainError;
+use crate::noise::StateNoise;
 
-/// Version of `config.json` (3: the cognitive head reads the pooled image features only).
-pub const CONFIG_FORMAT: u32 = 3;
+/// Version of `config.json` (4: the training configuration, the deploy block and the record
+/// apart; 3: the cognitive head reads the pooled image features only).
+pub const CONFIG_FORMAT: u32 = 4;
 /// The weights' file in a policy folder.
 pub const WEIGHTS_FILE: &str = "model.safetensors";
 /// The configuration's file in a policy folder.
@@ -56,6 +66,12 @@ impl Memory {
     }
 }
 
+impl std::fmt::Display for Memory {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 impl std::str::FromStr for Memory {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
@@ -92,13 +108,20 @@ impl ActionTargets {
         match self {
             Self::Absolute => false,
             Self::Delta => true,
-            Self::Mixed => VIEWPOINT_ROTATION.contains(&i),
+            Self::Mixed => layout::rotation(layout::VIEWPOINT).contains(&i),
         }
     }
 }
 
-/// The viewpoint rotation's dimensions in the 29-D layout (after its position).
-const VIEWPOINT_ROTATION: std::ops::Range<usize> = 3..9;
+impl std::fmt::Display for ActionTargets {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::Absolute => "absolute",
+            Self::Delta => "delta",
+            Self::Mixed => "mixed",
+        })
+    }
+}
 
 impl std::str::FromStr for ActionTargets {
     type Err = String;
@@ -112,71 +135,66 @@ impl std::str::FromStr for ActionTargets {
     }
 }
 
-/// The network's shape. Defaults: the paper's inputs scaled down to what trains on two CPU
-/// cores in minutes.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+/// The network's shape: the paper's inputs scaled down to what trains on two CPU cores in
+/// minutes.
+#[derive(Debug, Clone, PartialEq, clap::Args, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct ModelConfig {
+    /// The paper's memory variant: none, visual (history frames), proprio (history states),
+    /// dual (both).
+    #[arg(long, default_value = "dual")]
     pub memory: Memory,
-    /// Side of the square head frames the network sees (default 64: the dataset's frames,
+    /// Side of the square head frames the network sees (px; the dataset's frames,
     /// area-downsampled).
+    #[arg(long, value_name = "PX", default_value_t = 64, help_heading = NETWORK)]
     pub image_size: u32,
-    /// Side (in pixels of the dataset's frames) of the centre of the current head frame the
-    /// network also sees at full resolution (default 0: none). The head's gaze is what active
-    /// perception controls: a target the head has centred is in this fovea, 15×10 pixels
-    /// where the downsampled frame shows 4×3; 64 of the export's 224 is the central 29 % of
-    /// the view, about the region the search criterion calls centred. Off by default: with
-    /// it (64) a training step took twice as long, and it did not by itself stop the
-    /// cognitive head's false positives (`docs/training.md`).
-    #[serde(default)]
+    /// Side (px of the dataset's frames) of the centre of the current head frame the network
+    /// also sees at full resolution (0: none). The head's gaze is what active perception
+    /// controls: a target the head has centred is in this fovea, 15×10 pixels where the
+    /// downsampled frame shows 4×3. Off: with it (64) a training step took twice as long,
+    /// and it did not by itself stop the cognitive head's false positives.
+    #[arg(long, value_name = "PX", default_value_t = 0, help_heading = NETWORK)]
     pub fovea: u32,
-    /// Whether the cognitive head reads the current frame alone, through its own two
-    /// convolutions (default false: the stacked frames' features, history included). Done
-    /// is a property of what the camera sees now. Reading the stack, with the late samples
-    /// (the table without the croissant, after the pick) among its negatives, the head
-    /// still declared the croissant found on the empty side; reading the current frame, it
-    /// did not (`docs/training.md`, M3 and M4). The history may be what told them apart.
-    #[serde(default)]
+    /// The cognitive head reads the current frame alone, through its own two convolutions,
+    /// not the stacked frames with their history. Done is a property of what the camera
+    /// sees now: reading the stack, the head declared the croissant found on the empty side.
+    #[arg(long, value_name = "BOOL", default_value_t = true, action = clap::ArgAction::Set, help_heading = NETWORK)]
     pub cognitive_current: bool,
-    /// History frames and states besides the current ones (default 5, one per second: the
-    /// paper's window), where the memory variant takes them.
+    /// History frames and states besides the current ones, where the memory variant takes
+    /// them (the paper's 5).
+    #[arg(long, value_name = "N", default_value_t = 5, help_heading = NETWORK)]
     pub history: usize,
-    /// Frames between two history samples (default 30: 1 s at the dataset's 30 Hz).
+    /// Frames between two history samples (30: 1 s at the dataset's 30 Hz).
+    #[arg(long, value_name = "FRAMES", default_value_t = 30, help_heading = NETWORK)]
     pub history_stride: usize,
-    /// Actions per chunk (default 30).
+    /// Actions per chunk.
+    #[arg(long, value_name = "N", default_value_t = 30, help_heading = NETWORK)]
     pub chunk: usize,
-    /// What the chunk holds (default: absolute actions).
+    /// What the chunk holds: `absolute` actions (poses in B), `delta`s from the current
+    /// state, or `mixed` (the viewpoint's rotation as deltas, the rest absolute).
+    #[arg(long, default_value = "mixed", help_heading = NETWORK)]
     pub targets: ActionTargets,
-    /// Candidate chunks the network proposes (default 3; see `net`): enough for a
-    /// demonstration that branches two ways, with one to spare.
+    /// Candidate chunks the network proposes, with a logit each (1: plain regression): enough
+    /// for a demonstration that branches two ways, with one to spare.
+    #[arg(long, value_name = "N", default_value_t = 3, help_heading = NETWORK)]
     pub modes: usize,
-    /// Sub-task indices the instruction embedding knows (default 8; a higher one is clamped).
+    /// Sub-task indices the instruction embedding knows (a higher one is clamped).
+    #[arg(long, value_name = "N", default_value_t = 8, help_heading = NETWORK)]
     pub max_subtasks: usize,
-    /// Width of the sub-task embedding (default 16).
+    /// Width of the sub-task embedding.
+    #[arg(long, value_name = "N", default_value_t = 16, help_heading = NETWORK)]
     pub subtask_dim: usize,
-    /// Width of the image and state encoders' outputs (default 128).
+    /// Width of the image and state encoders' outputs.
+    #[arg(long, value_name = "N", default_value_t = 128, help_heading = NETWORK)]
     pub feature_dim: usize,
-    /// Width of the trunk's two hidden layers (default 256).
+    /// Width of the trunk's two hidden layers.
+    #[arg(long, value_name = "N", default_value_t = 256, help_heading = NETWORK)]
     pub hidden_dim: usize,
 }
 
 impl Default for ModelConfig {
     fn default() -> Self {
-        Self {
-            memory: Memory::Dual,
-            image_size: 64,
-            fovea: 0,
-            cognitive_current: false,
-            history: 5,
-            history_stride: 30,
-            chunk: 30,
-            targets: ActionTargets::Absolute,
-            modes: 3,
-            max_subtasks: 8,
-            subtask_dim: 16,
-            feature_dim: 128,
-            hidden_dim: 256,
-        }
+        defaults()
     }
 }
 
@@ -270,55 +288,187 @@ impl Normalization {
     }
 }
 
-/// How a policy was trained, for the record (and `asa eval`'s report).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// How a policy is trained: `asa train`'s flags and `config.json`'s `train` block, one field
+/// each. Its defaults are the recipe, so `--dataset --out --task [--memory] [--steps]
+/// [--seed]` is all a run needs.
+#[derive(Debug, Clone, PartialEq, clap::Args, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrainConfig {
+    /// The dataset: a folder written by `asa export`.
+    #[arg(long, value_name = "DIR")]
+    pub dataset: Option<PathBuf>,
+    /// Train on this task's episodes only, or `all`.
+    #[arg(long, default_value = "all")]
+    pub task: String,
+    /// Optimizer steps.
+    #[arg(long, value_name = "N", default_value_t = 6800)]
+    pub steps: usize,
+    /// Seeds the weights, the validation split and the batches: a seed (with the same thread
+    /// count) gives the same policy.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    #[command(flatten)]
+    pub model: ModelConfig,
+    /// Samples per step.
+    #[arg(long, value_name = "N", default_value_t = 32, help_heading = RECIPE)]
+    pub batch_size: usize,
+    /// AdamW's peak learning rate, decayed by a cosine to a tenth of it.
+    #[arg(long, value_name = "LR", default_value_t = 1e-3, help_heading = RECIPE)]
+    pub lr: f64,
+    /// Share of the episodes held out for the validation loss (at least one).
+    #[arg(long, value_name = "SHARE", default_value_t = 0.15, help_heading = RECIPE)]
+    pub val_fraction: f64,
+    /// Frames at the start of each sub-task also learnt under the previous instruction,
+    /// labelled done: what a deployment sees while its switch waits for three confident
+    /// replies 10 steps apart. Also the most by which a later sub-task's memory is made to
+    /// start late (drawn per sample).
+    #[arg(long, value_name = "FRAMES", default_value_t = 60, help_heading = RECIPE)]
+    pub overrun: usize,
+    /// Whether the overrun samples' actions are learnt as well as their label. They are the
+    /// next sub-task's first motions under the previous instruction: a policy that learnt
+    /// them raised the arm while still searching.
+    #[arg(long, value_name = "BOOL", default_value_t = false, action = clap::ArgAction::Set, help_heading = RECIPE)]
+    pub overrun_actions: bool,
+    /// Frames before each sub-task switch labelled done in place of the dataset's labels
+    /// (`dataset` keeps those; the last sub-task keeps its own). A twin's predicates mark a
+    /// sub-task the instant its goal is reached, and the dataset's 3 s window before the mark
+    /// covers frames where nothing has been found yet.
+    #[arg(long, value_name = "FRAMES|dataset", default_value = "15", help_heading = RECIPE)]
+    pub cognitive_window: CognitiveWindow,
+    /// The last N frames of each sub-task after the first also learnt under the previous
+    /// instruction as not done (the cognitive head alone): the view once the next goal is
+    /// reached, e.g. the table without the croissant once it is on the plate.
+    #[arg(long, value_name = "FRAMES", default_value_t = 150, help_heading = RECIPE)]
+    pub late: usize,
+    /// Each training sample's states moved by up to POSITION metres (hands, viewpoint) and
+    /// ANGLE radians (head yaw and pitch), uniformly, the targets left as demonstrated, so a
+    /// chunk learns to bring a displaced state back: `POSITION,ANGLE`, or 0 for none.
+    #[arg(long, value_name = "POSITION,ANGLE", default_value = "0,0.08", help_heading = RECIPE)]
+    pub state_noise: StateNoise,
+    /// The most frames by which each sample's grips lag its other states (drawn per sample
+    /// from 0): the fingers as a deployment that replans every 10 steps sees them, behind the
+    /// hand, so that a late close is not deferred again.
+    #[arg(long, value_name = "FRAMES", default_value_t = 10, help_heading = RECIPE)]
+    pub grip_lag: usize,
+    /// Half the training samples taken as their mirror images (the head frame flipped left to
+    /// right, every pose reflected through the base's xz-plane, the arms and grips swapped),
+    /// for a task whose scene and protocol are left-right symmetric (one with a `mirror` rule in
+    /// `catalog.json`); ignored for a task that is not.
+    #[arg(long, value_name = "BOOL", default_value_t = true, action = clap::ArgAction::Set, help_heading = RECIPE)]
+    pub mirror: bool,
+    /// The focal loss's α, the positive label's weight (Lin et al.'s 0.25): a false positive
+    /// switches sub-tasks early, which costs a deployment more than a late switch.
+    #[arg(long, value_name = "A", default_value_t = 0.25, help_heading = RECIPE)]
+    pub focal_alpha: f32,
+    /// The focal loss's γ (Lin et al.'s 2).
+    #[arg(long, value_name = "G", default_value_t = 2.0, help_heading = RECIPE)]
+    pub focal_gamma: f32,
+    /// λ_t, the cognitive loss's weight against the action loss.
+    #[arg(long, value_name = "W", default_value_t = 1.0, help_heading = RECIPE)]
+    pub cognitive_weight: f32,
+    /// ε: the share of the action loss the candidate chunks that were not the closest get.
+    #[arg(long, value_name = "E", default_value_t = 0.05, help_heading = RECIPE)]
+    pub mode_relax: f32,
+    /// Steps between validation losses and checkpoints.
+    #[arg(long, value_name = "N", default_value_t = 100, help_heading = RUN)]
+    pub eval_every: usize,
+    /// Worker threads for the tensor kernels.
+    #[arg(long, value_name = "N", default_value_t = 2, help_heading = RUN)]
+    pub threads: usize,
+}
+
+const NETWORK: &str = "Network (research knobs)";
+const RECIPE: &str = "Training recipe (research knobs)";
+const RUN: &str = "Run";
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        defaults()
+    }
+}
+
+impl TrainConfig {
+    /// The dataset's folder (empty when none is given; [`TrainConfig::check`] refuses that).
+    pub fn dataset(&self) -> &Path {
+        self.dataset.as_deref().unwrap_or(Path::new(""))
+    }
+
+    /// The tasks to train on (`None`: every task in the dataset).
+    pub fn tasks(&self) -> Option<Vec<String>> {
+        (self.task != "all").then(|| vec![self.task.clone()])
+    }
+
+    /// A clear error for settings no run can train with, naming the field.
+    pub fn check(&self) -> Result<(), TrainError> {
+        let bad = |why: String| Err(TrainError::Config(why));
+        if self.dataset.is_none() {
+            return bad("no dataset: give --dataset DIR (a folder written by asa export)".into());
+        }
+        for (field, v) in [("steps", self.steps), ("batch_size", self.batch_size), ("eval_every", self.eval_every)] {
+            if v == 0 {
+                return bad(format!("{field} must be positive"));
+            }
+        }
+        if self.threads == 0 {
+            return bad("threads must be positive".into());
+        }
+        if !(self.val_fraction > 0.0 && self.val_fraction < 1.0) {
+            return bad(format!("val_fraction {} is not between 0 and 1", self.val_fraction));
+        }
+        if !(self.lr.is_finite() && self.lr > 0.0) {
+            return bad(format!("lr {} is not a positive learning rate", self.lr));
+        }
+        self.model.check()
+    }
+}
+
+/// `--cognitive-window`: `None` keeps the dataset's labels, `Some(n)` labels the last `n`
+/// frames before each switch. In JSON a number or `null`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct CognitiveWindow(pub Option<usize>);
+
+impl std::str::FromStr for CognitiveWindow {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        if s == "dataset" {
+            return Ok(Self(None));
+        }
+        s.parse().map(|n| Self(Some(n))).map_err(|_| format!("{s:?} is neither `dataset` nor a frame count"))
+    }
+}
+
+impl std::fmt::Display for CognitiveWindow {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.0 {
+            None => f.write_str("dataset"),
+            Some(n) => write!(f, "{n}"),
+        }
+    }
+}
+
+/// What training measured, for the record (and `asa eval`'s report).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct TrainingRecord {
-    pub dataset: String,
+    /// The `asa` that trained it.
+    pub asa_version: String,
+    /// The tasks whose episodes it learnt.
     pub tasks: Vec<String>,
     pub train_episodes: usize,
     pub val_episodes: usize,
     pub train_samples: usize,
-    pub steps: usize,
-    pub batch_size: usize,
-    pub learning_rate: f64,
-    pub seed: u64,
-    pub threads: usize,
-    /// Frames at the start of each sub-task also learnt as the previous sub-task's, done.
-    pub overrun: usize,
-    /// Frames before each switch labelled done (`None`: the dataset's labels).
-    pub cognitive_window: Option<usize>,
-    /// The state noise's bounds: metres (hands, viewpoint) and radians (head yaw, pitch).
-    #[serde(default)]
-    pub state_noise: [f32; 2],
-    /// Late samples per sub-task after the first (learnt as not done under the previous one).
-    #[serde(default)]
-    pub late: usize,
-    /// Whether the overrun samples' actions were learnt (older records: they were).
-    #[serde(default = "yes")]
-    pub overrun_actions: bool,
-    /// The most frames a sample's grips lagged its other states (older records: none).
-    #[serde(default)]
-    pub grip_lag: usize,
-    /// Whether the last sub-task was labelled done from its release on (older records: no).
-    #[serde(default)]
-    pub done_after_release: bool,
-    /// Whether half the training samples were taken as their mirror images (older records: no).
-    #[serde(default)]
-    pub mirror: bool,
+    /// Whether the samples were mirrored (the config asked for it and every task is symmetric).
+    pub mirrored: bool,
     pub seconds: f64,
     /// (step, training loss averaged since the previous entry).
     pub train_loss: Vec<(usize, f32)>,
     /// (step, validation loss over the held-out episodes).
     pub val_loss: Vec<(usize, f32)>,
     /// The same validation losses in their parts, to tell which one stalls.
-    #[serde(default)]
     pub val_parts: Vec<LossParts>,
     /// The step whose weights were kept (the lowest validation loss).
     pub best_step: usize,
-}
-
-fn yes() -> bool {
-    true
 }
 
 /// A validation loss in its three parts (they sum to it).
@@ -335,9 +485,13 @@ pub struct LossParts {
 
 /// `config.json`: everything but the weights.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct PolicyConfig {
     pub format_version: u32,
-    pub model: ModelConfig,
+    /// How it was trained (with the network's shape): `asa train --config` trains it again.
+    pub train: TrainConfig,
+    /// How it is deployed: `asa eval` and `asa serve` run it so, with no flags.
+    pub deploy: DeployConfig,
     /// The dataset's square frame size (frames are decoded to it, then downsampled to
     /// [`ModelConfig::image_size`], in training and deployment alike).
     pub source_image_size: u32,
@@ -347,34 +501,48 @@ pub struct PolicyConfig {
     pub state: Normalization,
     /// The normalization of what the network predicts ([`ModelConfig::targets`]).
     pub target: Normalization,
-    /// The focal loss's balance and focus (α, γ) and the weight of the cognitive loss.
-    pub focal_alpha: f32,
-    pub focal_gamma: f32,
-    pub cognitive_weight: f32,
-    /// ε, the share of the action loss the candidates that were not the closest get.
-    pub mode_relax: f32,
-    pub training: TrainingRecord,
+    /// What training measured.
+    pub record: TrainingRecord,
 }
 
 impl PolicyConfig {
+    /// The network's shape.
+    pub fn model(&self) -> &ModelConfig {
+        &self.train.model
+    }
+
     /// Reads `dir/config.json`, with an error that says what is wrong.
     pub fn load(dir: &Path) -> Result<Self, TrainError> {
         let path = dir.join(CONFIG_FILE);
         let text = std::fs::read_to_string(&path).map_err(|e| TrainError::io(&path, e))?;
-        let c: PolicyConfig =
-            serde_json::from_str(&text).map_err(|e| TrainError::Config(format!("{}: {e}", path.display())))?;
-        if c.format_version != CONFIG_FORMAT {
-            return Err(TrainError::Config(format!(
-                "{}: format_version {} (this asa reads {CONFIG_FORMAT})",
-                path.display(),
-                c.format_version
-            )));
-        }
-        c.model.check()?;
+        let c: PolicyConfig = parse_versioned(&text, &path)?;
+        c.model().check()?;
         if c.state.mean.len() != ACTION_DIM || c.target.mean.len() != ACTION_DIM {
             return Err(TrainError::Config(format!("{}: normalization is not {ACTION_DIM}-D", path.display())));
         }
+        c.check_deploy(&c.deploy).map_err(|e| TrainError::Config(format!("{}: {e}", path.display())))?;
         Ok(c)
+    }
+
+    /// Whether `deploy` can run this model: its checks, and the history the network was
+    /// trained with (length and spacing), or a clear error naming the field.
+    pub fn check_deploy(&self, deploy: &DeployConfig) -> Result<(), String> {
+        let m = self.model();
+        deploy.check(m.chunk)?;
+        if deploy.history_length != m.history {
+            return Err(format!(
+                "deploy.history_length is {} but the network was trained on {} history frames and states",
+                deploy.history_length, m.history
+            ));
+        }
+        let spacing = m.history_stride as f64 / f64::from(self.fps.max(1));
+        if (deploy.history_spacing_s - spacing).abs() > 1e-6 {
+            return Err(format!(
+                "deploy.history_spacing_s is {} s but the network was trained on history {} frames apart at {} fps ({spacing} s)",
+                deploy.history_spacing_s, m.history_stride, self.fps
+            ));
+        }
+        Ok(())
     }
 
     /// Writes `dir/config.json` atomically (a temp file renamed over it).
@@ -385,6 +553,60 @@ impl PolicyConfig {
         std::fs::write(&tmp, text).map_err(|e| TrainError::io(&tmp, e))?;
         std::fs::rename(&tmp, &path).map_err(|e| TrainError::io(&path, e))
     }
+}
+
+/// A recipe to train from (`asa train --config FILE`): a policy folder's `config.json`, or a
+/// hand-written file with the same `format_version` and any of its `train` and `deploy`
+/// blocks (a field left out keeps its default).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Recipe {
+    pub format_version: u32,
+    #[serde(default)]
+    pub train: TrainConfig,
+    #[serde(default)]
+    pub deploy: DeployConfig,
+    // What a policy folder's config.json has besides: read and left alone.
+    #[serde(default, skip_serializing)]
+    source_image_size: Option<serde::de::IgnoredAny>,
+    #[serde(default, skip_serializing)]
+    fps: Option<serde::de::IgnoredAny>,
+    #[serde(default, skip_serializing)]
+    state: Option<serde::de::IgnoredAny>,
+    #[serde(default, skip_serializing)]
+    target: Option<serde::de::IgnoredAny>,
+    #[serde(default, skip_serializing)]
+    record: Option<serde::de::IgnoredAny>,
+}
+
+impl Recipe {
+    /// Reads a recipe file, with an error naming an unknown field or another format version.
+    pub fn load(path: &Path) -> Result<Self, TrainError> {
+        let text = std::fs::read_to_string(path).map_err(|e| TrainError::io(path, e))?;
+        parse_versioned(&text, path)
+    }
+}
+
+/// `text` as a `T`, once its `format_version` is this asa's.
+fn parse_versioned<T: serde::de::DeserializeOwned>(text: &str, path: &Path) -> Result<T, TrainError> {
+    let value: serde_json::Value =
+        serde_json::from_str(text).map_err(|e| TrainError::Config(format!("{}: {e}", path.display())))?;
+    match value.get("format_version").and_then(serde_json::Value::as_u64) {
+        Some(v) if v == u64::from(CONFIG_FORMAT) => {}
+        Some(v) => {
+            return Err(TrainError::Config(format!(
+                "{}: format_version {v}; this asa reads {CONFIG_FORMAT} (a policy from another asa: train it again)",
+                path.display()
+            )));
+        }
+        None => {
+            return Err(TrainError::Config(format!(
+                "{}: no format_version (this asa writes and reads {CONFIG_FORMAT})",
+                path.display()
+            )));
+        }
+    }
+    serde_json::from_value(value).map_err(|e| TrainError::Config(format!("{}: {e}", path.display())))
 }
 
 #[cfg(test)]

@@ -9,11 +9,14 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 
 use asa_export::read::{self, EpisodeVideo};
-use asa_export::video::resize_area;
+use asa_image::resize_area;
 use asa_robot::action_space::{ACTION_DIM, layout};
 
 use crate::TrainError;
+use std::borrow::Cow;
+
 use crate::config::{ActionTargets, ModelConfig, Normalization};
+use crate::inputs::{Inputs, Sample};
 use crate::mirror;
 use crate::noise::Offset;
 
@@ -297,28 +300,6 @@ pub fn relabel_before_switches(e: &mut Episode, n: usize) {
     }
 }
 
-/// Labels the last sub-task of `e` done only from the frame its last release ended (a grip
-/// that had been below the executor's open threshold reaching it) on; an episode whose last
-/// sub-task lets nothing go keeps its labels. Why: in episodes collected before the twin's
-/// success predicates required the object out of the hand, a place is marked done as soon as
-/// the object is over its goal, while the hand still holds it, and a switch past the last
-/// sub-task stops the robot — a policy that learnt that window stopped with the croissant in
-/// its fingers.
-pub fn relabel_last_after_release(e: &mut Episode) {
-    let Some(&last) = e.subtasks.iter().max() else { return };
-    let Some(first) = e.subtasks.iter().position(|&s| s == last) else { return };
-    // Past the executor's open threshold a hand counts as open.
-    let open = asa_robot::control::gripper::GripperParams::default().open_above as f32;
-    let opens = |f: &usize| {
-        [layout::LEFT_GRIP, layout::RIGHT_GRIP].iter().any(|&g| e.states[f - 1][g] < open && e.states[*f][g] >= open)
-    };
-    let released = (first + 1..e.len()).rev().find(opens);
-    let Some(released) = released else { return };
-    for f in first..e.len() {
-        e.labels[f] = if f >= released { 1.0 } else { 0.0 };
-    }
-}
-
 /// A sample's sub-task, the first frame of its memory, and its cognitive label.
 fn context(e: &Episode, r: &SampleRef) -> (usize, usize, f32) {
     let start = e.subtask_start[r.frame];
@@ -333,42 +314,43 @@ fn context(e: &Episode, r: &SampleRef) -> (usize, usize, f32) {
     }
 }
 
-/// The frames of a sample's history (oldest first, the current one last), `count` in all,
-/// as a deployment keeps them: one at the sub-task's first frame and one every `stride`
-/// frames after it, the newest `count - 1` of those before now, then the present; where there
-/// are fewer, the oldest is repeated (memory is cleared at a sub-task switch).
-pub fn history(frame: usize, start: usize, count: usize, stride: usize) -> Vec<usize> {
-    let past: Vec<usize> = (start..frame).step_by(stride.max(1)).collect();
-    let mut v: Vec<usize> = past[past.len().saturating_sub(count.saturating_sub(1))..].to_vec();
+/// The frames of a sample's history as a deployment keeps them, oldest first and the
+/// present last: one at the sub-task's first frame and one every `stride` frames after it
+/// before now, then the present (memory is cleared at a sub-task switch). The network's
+/// inputs take the newest of them ([`crate::inputs`]).
+pub fn history(frame: usize, start: usize, stride: usize) -> Vec<usize> {
+    let mut v: Vec<usize> = (start..frame).step_by(stride.max(1)).collect();
     v.push(frame);
-    let pad = count.saturating_sub(v.len());
-    let oldest = v[0];
-    v.splice(0..0, std::iter::repeat_n(oldest, pad));
-    v.truncate(count.max(1));
     v
 }
 
 /// Normalizations fitted on training episodes: the state, and what the network predicts —
 /// an action, or an action minus the state it was taken from (over every action of every
-/// chunk); with `mirrored`, over the episodes' mirror images as well, which training then
-/// draws half its samples from.
-pub fn fit_normalization(episodes: &[Episode], model: &ModelConfig, mirrored: bool) -> (Normalization, Normalization) {
-    let views = |x: &[f32; ACTION_DIM]| {
-        let mut v = vec![*x];
-        if mirrored {
-            v.push(mirror::reflect(x));
+/// chunk); for the episodes `mirrored` marks, over their mirror images as well, which
+/// training then draws half their samples from.
+pub fn fit_normalization(
+    episodes: &[Episode],
+    model: &ModelConfig,
+    mirrored: &[bool],
+) -> (Normalization, Normalization) {
+    let mirrored = |i: usize| mirrored.get(i).copied().unwrap_or(false);
+    let mut states: Vec<[f32; ACTION_DIM]> = Vec::new();
+    for (i, e) in episodes.iter().enumerate() {
+        for x in &e.states {
+            states.push(*x);
+            if mirrored(i) {
+                states.push(mirror::reflect(x));
+            }
         }
-        v
-    };
-    let states: Vec<[f32; ACTION_DIM]> = episodes.iter().flat_map(|e| e.states.iter().flat_map(views)).collect();
+    }
     let state = Normalization::fit(states.iter().map(|s| s.as_slice()), ACTION_DIM, 1e-3);
     let mut targets: Vec<[f32; ACTION_DIM]> = Vec::new();
-    for e in episodes {
+    for (i, e) in episodes.iter().enumerate() {
         for t in 0..e.len() {
             for k in 0..model.chunk {
                 let a = &e.actions[(t + k).min(e.len() - 1)];
                 targets.push(target(a, &e.states[t], model.targets));
-                if mirrored {
+                if mirrored(i) {
                     targets.push(target(&mirror::reflect(a), &mirror::reflect(&e.states[t]), model.targets));
                 }
             }
@@ -383,18 +365,10 @@ fn target(action: &[f32; ACTION_DIM], now: &[f32; ACTION_DIM], kind: ActionTarge
     std::array::from_fn(|i| if kind.relative(i) { action[i] - now[i] } else { action[i] })
 }
 
-/// A batch in the network's layout, as flat row-major buffers.
+/// A batch: the network's inputs and what it learns to give for them.
 #[derive(Debug, Clone, Default)]
 pub struct Batch {
-    pub size: usize,
-    /// `[size, 3 * frames, S, S]`, in [-0.5, 0.5].
-    pub images: Vec<f32>,
-    /// `[size, 3, fovea, fovea]`, in [-0.5, 0.5]: the current frame's centre (empty without).
-    pub fovea: Vec<f32>,
-    /// `[size, states * 29]`, normalized.
-    pub states: Vec<f32>,
-    /// `[size]`.
-    pub subtasks: Vec<i64>,
+    pub inputs: Inputs,
     /// `[size, chunk * 29]`: the chunk's targets ([`ModelConfig::targets`]), normalized.
     pub targets: Vec<f32>,
     /// `[size, 1]`: the cognitive label at the sample's frame.
@@ -403,56 +377,71 @@ pub struct Batch {
     pub acting: usize,
 }
 
-/// Builds the network inputs and targets for `refs`.
+impl Batch {
+    pub fn size(&self) -> usize {
+        self.inputs.size
+    }
+}
+
+/// Builds the network inputs and targets for `refs`: each sample's histories as a deployment
+/// would have kept them, through the same [`Inputs::push`] as a deployed policy.
 pub fn batch(
     episodes: &[Episode],
     refs: &[SampleRef],
     model: &ModelConfig,
     state_norm: &Normalization,
     target_norm: &Normalization,
-) -> Batch {
-    let s = model.image_size as usize;
-    let px = s * s;
-    let mut b = Batch { size: refs.len(), acting: refs.iter().take_while(|r| r.acts).count(), ..Default::default() };
+) -> Result<Batch, TrainError> {
+    let px = (model.image_size * model.image_size * 3) as usize;
+    let fb = (model.fovea * model.fovea * 3) as usize;
+    let mut b = Batch { acting: refs.iter().take_while(|r| r.acts).count(), ..Default::default() };
     debug_assert!(refs[b.acting..].iter().all(|r| !r.acts), "samples without actions come last in a batch");
-    b.images.reserve(refs.len() * model.frames() * 3 * px);
-    let mut flipped = Vec::new();
+    b.inputs.images.reserve(refs.len() * model.frames() * 3 * px);
+    let keep = model.frames().max(model.states());
     for r in refs {
         let e = &episodes[r.episode];
         let (subtask, start, label) = context(e, r);
-        let mut image = |out: &mut Vec<f32>, rgb: &[u8], side: u32| {
-            if r.mirrored {
-                mirror::flip(rgb, side as usize, &mut flipped);
-                push_image(out, &flipped);
+        let mut hist = history(r.frame, start, model.history_stride);
+        hist.drain(..hist.len().saturating_sub(keep));
+        fn seen(rgb: &[u8], side: u32, mirrored: bool) -> Cow<'_, [u8]> {
+            if mirrored {
+                let mut out = Vec::with_capacity(rgb.len());
+                mirror::flip(rgb, side as usize, &mut out);
+                Cow::Owned(out)
             } else {
-                push_image(out, rgb);
+                Cow::Borrowed(rgb)
             }
-        };
-        for f in history(r.frame, start, model.frames(), model.history_stride) {
-            image(&mut b.images, &e.frames[f * px * 3..(f + 1) * px * 3], model.image_size);
         }
-        let fb = (model.fovea * model.fovea * 3) as usize;
-        if fb > 0 {
-            image(&mut b.fovea, &e.foveas[r.frame * fb..(r.frame + 1) * fb], model.fovea);
-        }
-        let seen = |x: [f32; ACTION_DIM]| if r.mirrored { mirror::reflect(&x) } else { x };
-        for f in history(r.frame, start, model.states(), model.history_stride) {
-            let mut x = seen(lagged_state(e, f, r.grip_lag));
+        let frames: Vec<Cow<'_, [u8]>> =
+            hist.iter().map(|&f| seen(&e.frames[f * px..(f + 1) * px], model.image_size, r.mirrored)).collect();
+        let fovea = (fb > 0).then(|| seen(&e.foveas[r.frame * fb..(r.frame + 1) * fb], model.fovea, r.mirrored));
+        let state = |f: usize| {
+            let mut x = lagged_state(e, f, r.grip_lag);
+            if r.mirrored {
+                x = mirror::reflect(&x);
+            }
             r.offset.apply(&mut x);
-            state_norm.apply(&mut x);
-            b.states.extend_from_slice(&x);
-        }
-        b.subtasks.push(subtask.min(model.max_subtasks - 1) as i64);
-        let mut now = seen(lagged_state(e, r.frame, r.grip_lag));
-        r.offset.apply(&mut now);
+            x
+        };
+        let states: Vec<[f32; ACTION_DIM]> = hist.iter().map(|&f| state(f)).collect();
+        let views: Vec<&[u8]> = frames.iter().map(|f| f.as_ref()).collect();
+        let sample = Sample { frames: &views, fovea: fovea.as_deref(), states: &states, subtask };
+        b.inputs
+            .push(model, state_norm, &sample)
+            .map_err(|why| TrainError::Data(format!("episode {} frame {}: {why}", e.index, r.frame)))?;
+        let now = state(r.frame);
         for k in 0..model.chunk {
-            let mut d = target(&seen(e.actions[(r.frame + k).min(e.len() - 1)]), &now, model.targets);
+            let mut a = e.actions[(r.frame + k).min(e.len() - 1)];
+            if r.mirrored {
+                a = mirror::reflect(&a);
+            }
+            let mut d = target(&a, &now, model.targets);
             target_norm.apply(&mut d);
             b.targets.extend_from_slice(&d);
         }
         b.labels.push(label);
     }
-    b
+    Ok(b)
 }
 
 /// The state at `frame` with its grips as they were `lag` frames before (or at the first).
@@ -467,24 +456,16 @@ fn lagged_state(e: &Episode, frame: usize, lag: usize) -> [f32; ACTION_DIM] {
     x
 }
 
-/// One HWC RGB frame appended as CHW planes in [-0.5, 0.5].
-pub fn push_image(out: &mut Vec<f32>, rgb: &[u8]) {
-    for c in 0..3 {
-        out.extend(rgb.chunks_exact(3).map(|p| f32::from(p[c]) / 255.0 - 0.5));
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
-    fn history_is_strided_clamped_to_the_subtask_and_padded_with_the_oldest() {
-        assert_eq!(history(100, 0, 3, 30), vec![60, 90, 100]);
-        assert_eq!(history(100, 50, 4, 30), vec![50, 50, 80, 100]);
-        assert_eq!(history(90, 0, 3, 30), vec![30, 60, 90]);
-        assert_eq!(history(5, 5, 3, 30), vec![5, 5, 5]);
-        assert_eq!(history(7, 0, 1, 30), vec![7]);
+    fn history_is_strided_from_the_subtasks_start() {
+        assert_eq!(history(100, 0, 30), vec![0, 30, 60, 90, 100]);
+        assert_eq!(history(100, 50, 30), vec![50, 80, 100]);
+        assert_eq!(history(90, 0, 30), vec![0, 30, 60, 90]);
+        assert_eq!(history(5, 5, 30), vec![5]);
     }
 
     /// The centre of a 4×4 frame (each pixel's bytes its row and column) is rows and columns
@@ -532,17 +513,17 @@ mod tests {
             ..Default::default()
         };
         let id = Normalization::identity(ACTION_DIM);
-        let b = batch(&eps, &[SampleRef::new(0, 8, SampleKind::Demonstrated)], &model, &id, &id);
-        assert_eq!(b.images.len(), 3 * 3 * 16 * 16);
+        let b = batch(&eps, &[SampleRef::new(0, 8, SampleKind::Demonstrated)], &model, &id, &id).expect("batch");
+        assert_eq!(b.inputs.images.len(), 3 * 3 * 16 * 16);
         // Frames 3, 6 (kept from the sub-task's start every 3), then 8, the present; their
         // bytes are their index.
-        assert_eq!(b.images[0], 3.0 / 255.0 - 0.5);
-        assert_eq!(b.images[2 * 3 * 256], 8.0 / 255.0 - 0.5);
+        assert_eq!(b.inputs.images[0], 3.0 / 255.0 - 0.5);
+        assert_eq!(b.inputs.images[2 * 3 * 256], 8.0 / 255.0 - 0.5);
         // The fovea: the present frame's only.
-        assert_eq!(b.fovea.len(), 3 * 8 * 8);
-        assert_eq!(b.fovea[0], 108.0 / 255.0 - 0.5);
-        assert_eq!(b.states.len(), 3 * ACTION_DIM);
-        assert_eq!(b.states[0], 3.0);
+        assert_eq!(b.inputs.fovea.len(), 3 * 8 * 8);
+        assert_eq!(b.inputs.fovea[0], 108.0 / 255.0 - 0.5);
+        assert_eq!(b.inputs.states.len(), 3 * ACTION_DIM);
+        assert_eq!(b.inputs.states[0], 3.0);
         // Actions 9, 10 minus state 8, then the last action (10) repeated.
         let firsts: Vec<f32> = b.targets.chunks(ACTION_DIM).map(|c| c[0]).collect();
         assert_eq!(firsts, vec![1.0, 2.0, 2.0, 2.0]);
@@ -573,8 +554,11 @@ mod tests {
         let plain = SampleRef::new(0, 8, SampleKind::Demonstrated);
         let mirrored = SampleRef { mirrored: true, ..plain };
         let eps = vec![e];
-        let (p, m) = (batch(&eps, &[plain], &model, &id, &id), batch(&eps, &[mirrored], &model, &id, &id));
-        for (ps, ms) in p.states.chunks(ACTION_DIM).zip(m.states.chunks(ACTION_DIM)) {
+        let (p, m) = (
+            batch(&eps, &[plain], &model, &id, &id).expect("batch"),
+            batch(&eps, &[mirrored], &model, &id, &id).expect("batch"),
+        );
+        for (ps, ms) in p.inputs.states.chunks(ACTION_DIM).zip(m.inputs.states.chunks(ACTION_DIM)) {
             assert_eq!(mirror::reflect(&ps.try_into().unwrap()).as_slice(), ms);
         }
         for (pt, mt) in p.targets.chunks(ACTION_DIM).zip(m.targets.chunks(ACTION_DIM)) {
@@ -582,11 +566,12 @@ mod tests {
             assert!(want.iter().zip(mt).all(|(a, b)| (a - b).abs() < 1e-6), "{want:?} against {mt:?}");
         }
         // The first plane's first row: columns 0..4 plain, 3..0 mirrored.
-        let row = |b: &Batch| b.images[..size].iter().map(|v| ((v + 0.5) * 255.0).round() as u8).collect::<Vec<_>>();
+        let row =
+            |b: &Batch| b.inputs.images[..size].iter().map(|v| ((v + 0.5) * 255.0).round() as u8).collect::<Vec<_>>();
         assert_eq!(row(&p), vec![0, 1, 2, 3]);
         assert_eq!(row(&m), vec![3, 2, 1, 0]);
-        assert_eq!((p.labels, p.subtasks), (m.labels, m.subtasks));
-        assert_ne!(p.states, m.states);
+        assert_eq!((p.labels, p.inputs.subtasks), (m.labels, m.inputs.subtasks));
+        assert_ne!(p.inputs.states, m.inputs.states);
     }
 
     #[test]
@@ -603,8 +588,8 @@ mod tests {
             ModelConfig { image_size: 8, fovea: 0, history: 1, history_stride: 3, chunk: 1, ..Default::default() };
         let id = Normalization::identity(ACTION_DIM);
         let at = |frame, late| SampleRef::new(0, frame, if late { SampleKind::Late } else { SampleKind::Demonstrated });
-        let b = batch(std::slice::from_ref(&e), &[at(8, false), at(8, true)], &model, &id, &id);
-        assert_eq!((b.subtasks, b.labels, b.acting), (vec![1, 0], vec![1.0, 0.0], 1));
+        let b = batch(std::slice::from_ref(&e), &[at(8, false), at(8, true)], &model, &id, &id).expect("batch");
+        assert_eq!((b.inputs.subtasks, b.labels, b.acting), (vec![1, 0], vec![1.0, 0.0], 1));
     }
 
     #[test]
@@ -633,30 +618,6 @@ mod tests {
         assert_eq!(e.labels, vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0]);
     }
 
-    /// The place's mark comes while the hand still holds the croissant: the last sub-task is
-    /// done from its release on, and one that lets nothing go keeps its labels.
-    #[test]
-    fn the_last_subtask_is_done_from_its_release() {
-        let mut e = episode(10, 4);
-        e.subtasks = vec![0, 0, 0, 1, 1, 1, 1, 1, 1, 1];
-        e.subtask_start = starts(&e.subtasks);
-        e.labels = vec![0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 1.0, 1.0, 1.0, 1.0];
-        let grips = [1.0, 1.0, 0.46, 0.46, 0.46, 0.46, 0.5, 0.9, 1.0, 1.0];
-        for (s, g) in e.states.iter_mut().zip(grips) {
-            s[layout::RIGHT_GRIP] = g;
-            s[layout::LEFT_GRIP] = 1.0;
-        }
-        let mut held = e.clone();
-        relabel_last_after_release(&mut e);
-        assert_eq!(e.labels, vec![0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0]);
-        for s in held.states.iter_mut() {
-            s[layout::RIGHT_GRIP] = 0.46;
-        }
-        let before = held.labels.clone();
-        relabel_last_after_release(&mut held);
-        assert_eq!(held.labels, before, "nothing let go: the labels as they were");
-    }
-
     /// Frames 6 and 7 start sub-task 1: as overrun samples they are sub-task 0's, with its
     /// memory (from frame 0) and the label 1.
     #[test]
@@ -675,12 +636,12 @@ mod tests {
             ..SampleRef::new(0, frame, if overrun { SampleKind::Overrun } else { SampleKind::Demonstrated })
         };
         let r = [at(7, true, 0), at(7, false, 0), at(9, false, 2)];
-        let b = batch(std::slice::from_ref(&e), &r, &model, &id, &id);
-        assert_eq!(b.subtasks, vec![0, 1, 1]);
+        let b = batch(std::slice::from_ref(&e), &r, &model, &id, &id).expect("batch");
+        assert_eq!(b.inputs.subtasks, vec![0, 1, 1]);
         assert_eq!(b.labels, vec![1.0, 0.0, 1.0], "the episode's own label for frame 9");
         // Memory: frames 3, 6 then 7 from sub-task 0's start; 6, 6, 7 from sub-task 1's;
         // 8, 8, 9 when it starts 2 frames late.
-        let firsts = |k: usize| (0..3).map(|j| b.states[(k * 3 + j) * ACTION_DIM]).collect::<Vec<_>>();
+        let firsts = |k: usize| (0..3).map(|j| b.inputs.states[(k * 3 + j) * ACTION_DIM]).collect::<Vec<_>>();
         assert_eq!(firsts(0), vec![3.0, 6.0, 7.0]);
         assert_eq!(firsts(1), vec![6.0, 6.0, 7.0]);
         assert_eq!(firsts(2), vec![8.0, 8.0, 9.0]);
@@ -702,14 +663,14 @@ mod tests {
         };
         let id = Normalization::identity(ACTION_DIM);
         let r = SampleRef { grip_lag: 4, ..SampleRef::new(0, 8, SampleKind::Demonstrated) };
-        let b = batch(std::slice::from_ref(&e), &[r], &model, &id, &id);
-        let states: Vec<&[f32]> = b.states.chunks(ACTION_DIM).collect();
+        let b = batch(std::slice::from_ref(&e), &[r], &model, &id, &id).expect("batch");
+        let states: Vec<&[f32]> = b.inputs.states.chunks(ACTION_DIM).collect();
         // History frames 6 and 8: grips from frames 2 and 4.
         assert_eq!((states[0][0], states[0][27], states[0][28]), (6.0, 2.0, 2.0));
         assert_eq!((states[1][26], states[1][27], states[1][28]), (8.0, 4.0, 4.0));
         assert_eq!(b.targets, vec![9.0; ACTION_DIM]);
         let early = SampleRef { grip_lag: 4, ..SampleRef::new(0, 2, SampleKind::Demonstrated) };
-        let b = batch(std::slice::from_ref(&e), &[early], &model, &id, &id);
-        assert_eq!(b.states[ACTION_DIM + 27], 0.0, "a lag past the episode's start takes its first frame");
+        let b = batch(std::slice::from_ref(&e), &[early], &model, &id, &id).expect("batch");
+        assert_eq!(b.inputs.states[ACTION_DIM + 27], 0.0, "a lag past the episode's start takes its first frame");
     }
 }

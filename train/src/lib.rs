@@ -15,12 +15,14 @@
 //!   the cognitive label ([`fit`]);
 //! - `--memory none|visual|proprio|dual`: the paper's memory ablation ([`config::Memory`]).
 //!
-//! A policy folder holds `model.safetensors` and `config.json` (shape, memory variant,
-//! normalization, the training record with its loss curves).
+//! A policy folder holds `model.safetensors` and `config.json`: how it was trained (the
+//! flags of `asa train`, whose defaults are the recipe), how it is deployed (the deploy block
+//! `asa eval` and `asa serve` run it with), the normalization and what training measured.
 
 pub mod config;
 pub mod data;
 pub mod fit;
+pub mod inputs;
 pub mod mirror;
 pub mod net;
 pub mod noise;
@@ -28,8 +30,8 @@ pub mod policy;
 
 use std::path::{Path, PathBuf};
 
-pub use config::{ActionTargets, Memory, ModelConfig, PolicyConfig};
-pub use fit::{TrainOptions, TrainProgress, TrainReport, train};
+pub use config::{ActionTargets, Memory, ModelConfig, PolicyConfig, Recipe, TrainConfig};
+pub use fit::{TrainProgress, TrainReport, train};
 pub use policy::ModelPolicy;
 
 /// What goes wrong in training or loading a policy.

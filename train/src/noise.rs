@@ -5,11 +5,13 @@
 //! wherever it is. Without it the demonstrations never show a displaced state, and a deployed
 //! policy's small bias per plan adds up: the head's pitch went from 0.80 to 0.59 in 20 plans.
 
-use asa_robot::action_space::ACTION_DIM;
+use asa_robot::action_space::{ACTION_DIM, layout};
 use asa_robot::rng::SplitMix64;
 
-/// How far a sample's states are moved, uniformly in ±each (0: not at all).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+/// How far a sample's states are moved, uniformly in ±each (0: not at all). In JSON
+/// `[POSITION, ANGLE]`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(from = "[f32; 2]", into = "[f32; 2]")]
 pub struct StateNoise {
     /// Metres, on each axis of both hands' positions and the viewpoint's.
     pub position: f32,
@@ -33,6 +35,18 @@ impl StateNoise {
             left: [u(self.position), u(self.position), u(self.position)],
             right: [u(self.position), u(self.position), u(self.position)],
         }
+    }
+}
+
+impl From<[f32; 2]> for StateNoise {
+    fn from([position, angle]: [f32; 2]) -> Self {
+        Self { position, angle }
+    }
+}
+
+impl From<StateNoise> for [f32; 2] {
+    fn from(n: StateNoise) -> Self {
+        [n.position, n.angle]
     }
 }
 
@@ -65,22 +79,22 @@ impl Offset {
     /// turned by the yaw and pitch offsets and written back as a rotation (its first two
     /// columns), so a moved state is one a robot can be in.
     pub fn apply(&self, x: &mut [f32; ACTION_DIM]) {
-        for (i, d) in self.viewpoint.iter().enumerate() {
-            x[i] += d;
-        }
-        for (i, d) in self.left.iter().enumerate() {
-            x[9 + i] += d;
-        }
-        for (i, d) in self.right.iter().enumerate() {
-            x[18 + i] += d;
+        for (block, d) in [(layout::VIEWPOINT, self.viewpoint), (layout::LEFT, self.left), (layout::RIGHT, self.right)]
+        {
+            for (x, d) in x[layout::position(block)].iter_mut().zip(d) {
+                *x += d;
+            }
         }
         if self.yaw != 0.0 || self.pitch != 0.0 {
-            let yaw = x[4].atan2(x[3]) + self.yaw;
-            let pitch = (-x[5]).atan2(x[3].hypot(x[4])) + self.pitch;
+            // The viewpoint's forward axis: the first column of its rotation.
+            let r = layout::rotation(layout::VIEWPOINT);
+            let f = [x[r.start], x[r.start + 1], x[r.start + 2]];
+            let yaw = f[1].atan2(f[0]) + self.yaw;
+            let pitch = (-f[2]).atan2(f[0].hypot(f[1])) + self.pitch;
             // R = Rz(yaw)·Ry(pitch): the head has no roll.
             let (sy, cy) = yaw.sin_cos();
             let (sp, cp) = pitch.sin_cos();
-            x[3..9].copy_from_slice(&[cp * cy, cp * sy, -sp, -sy, cy, 0.0]);
+            x[r].copy_from_slice(&[cp * cy, cp * sy, -sp, -sy, cy, 0.0]);
         }
     }
 }

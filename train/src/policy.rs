@@ -12,17 +12,17 @@ use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use asa_export::video::resize_area;
-use asa_policy::deploy::FrameCache;
+use asa_deploy::deployment::{Plan, PlanRequest, Policy};
+use asa_image::{FrameCache, resize_area};
 use asa_robot::action_space::{ACTION_DIM, EgocentricAction, layout};
-use asa_robot::autonomy::deploy::{Plan, PlanRequest, Policy};
 use asa_robot::kinematics::Side;
 use burn::store::{ModuleSnapshot, SafetensorsStore};
-use burn::tensor::{Device, Int, Tensor, TensorData};
+use burn::tensor::Device;
 
 use crate::TrainError;
 use crate::config::{PolicyConfig, WEIGHTS_FILE};
-use crate::data::{centre_crop, push_image};
+use crate::data::centre_crop;
+use crate::inputs::{Inputs, Sample};
 use crate::mirror;
 use crate::net::PolicyNet;
 
@@ -38,17 +38,16 @@ pub struct ModelPolicy {
     mirror: Option<MirrorSide>,
 }
 
-/// How far the head must turn toward a side (rad, its yaw in B) for the episode's side to be
-/// taken as that one: the croissant's two sightings are at ±1.3 and the plate at 0.
-pub const MIRROR_SWITCH_YAW: f32 = 0.3;
-
 /// Whether an episode's plans are made on the mirror image. The search (the first sub-task)
-/// looks both ways and is never mirrored; after it, the first turn of the head past
-/// [`MIRROR_SWITCH_YAW`] decides for the rest of the episode (toward `side`: mirrored), so
-/// that neither the carry's look back at the plate nor an overshoot changes a pick's side.
+/// looks both ways and is never mirrored; after it, the first turn of the head past the
+/// task's side yaw (`catalog.json`'s `mirror.side_yaw`) decides for the rest of the episode
+/// (toward `side`: mirrored), so that neither the carry's look back at its goal nor an
+/// overshoot changes a pick's side.
 #[derive(Debug, Clone, Copy)]
 struct MirrorSide {
     side: Side,
+    /// How far the head must turn toward a side (rad, its yaw in B) to decide the episode.
+    side_yaw: f32,
     /// The episode's decision, once the head has turned past the switch yaw after the search.
     mirrored: Option<bool>,
     /// Plans made on the mirror image so far.
@@ -56,8 +55,8 @@ struct MirrorSide {
 }
 
 impl MirrorSide {
-    fn new(side: Side) -> Self {
-        Self { side, mirrored: None, plans: 0 }
+    fn new(side: Side, side_yaw: f32) -> Self {
+        Self { side, side_yaw, mirrored: None, plans: 0 }
     }
 
     /// Whether the plan in sub-task `subtask` with the head's yaw `yaw` is made on the mirror
@@ -68,7 +67,7 @@ impl MirrorSide {
             return false;
         }
         let toward = if self.side == Side::Left { yaw } else { -yaw };
-        if self.mirrored.is_none() && toward.abs() > MIRROR_SWITCH_YAW {
+        if self.mirrored.is_none() && toward.abs() > self.side_yaw {
             self.mirrored = Some(toward > 0.0);
         }
         let mirrored = self.mirrored == Some(true);
@@ -82,15 +81,14 @@ impl ModelPolicy {
     /// does not fit.
     pub fn load(dir: &Path) -> Result<Self, TrainError> {
         let config = PolicyConfig::load(dir)?;
-        config.model.check()?;
-        crate::config::check_fovea(config.model.fovea, config.source_image_size)
+        crate::config::check_fovea(config.model().fovea, config.source_image_size)
             .map_err(|e| TrainError::Config(format!("{}: {e}", dir.display())))?;
         let weights = dir.join(WEIGHTS_FILE);
         if !weights.is_file() {
             return Err(TrainError::Weights(format!("{}: no such file (train one with asa train)", weights.display())));
         }
         let device = Device::flex();
-        let mut net = PolicyNet::new(&config.model, &device);
+        let mut net = PolicyNet::new(config.model(), &device);
         let mut store = SafetensorsStore::from_file(&weights);
         let applied =
             net.load_from(&mut store).map_err(|e| TrainError::Weights(format!("{}: {e}", weights.display())))?;
@@ -111,19 +109,36 @@ impl ModelPolicy {
     }
 
     /// After the search, an episode whose head first turns to `side` is planned on the
-    /// observation's mirror image (the frames flipped, the states reflected, as `asa train
-    /// --mirror` took its samples), its chunks reflected back: for a seed that solves one side
-    /// of a symmetric task, the other side is planned as that one. Only a policy trained with `--mirror` has seen
-    /// the mirrored hands' orientations (see [`crate::mirror`]); for any other it is logged.
-    pub fn with_mirror_side(mut self, side: Option<Side>) -> Self {
-        if side.is_some() && !self.config.training.mirror {
+    /// observation's mirror image (the frames flipped, the states reflected, as training
+    /// mirrored its samples), its chunks reflected back: for a policy that solves one side of
+    /// a symmetric task, the other side is planned as that one. The side yaw is the task's
+    /// (`catalog.json`); a policy of a task with no mirror rule is refused.
+    pub fn with_mirror_side(mut self, side: Option<Side>) -> Result<Self, TrainError> {
+        let Some(side) = side else {
+            self.mirror = None;
+            return Ok(self);
+        };
+        let catalog = asa_robot::tasks::TaskCatalog::builtin().map_err(|e| TrainError::Config(e.to_string()))?;
+        let tasks = &self.config.record.tasks;
+        let rule = match tasks.as_slice() {
+            [task] => catalog.task(task).ok().and_then(|t| t.mirror),
+            _ => None,
+        };
+        let Some(rule) = rule else {
+            return Err(TrainError::Config(format!(
+                "deploy.mirror_side: {} was trained on {}, which has no mirror rule in catalog.json",
+                self.dir.display(),
+                tasks.join(", ")
+            )));
+        };
+        if !self.config.record.mirrored {
             tracing::warn!(
-                "{}: trained without --mirror; its mirrored plans start from hand orientations it never saw",
+                "{}: trained without mirrored samples; its mirrored plans start from hand orientations it never saw",
                 self.dir.display()
             );
         }
-        self.mirror = side.map(MirrorSide::new);
-        self
+        self.mirror = Some(MirrorSide::new(side, rule.side_yaw as f32));
+        Ok(self)
     }
 
     /// How many plans were made on the mirror image since it was loaded.
@@ -143,41 +158,12 @@ impl ModelPolicy {
         states: &[[f32; ACTION_DIM]],
         subtask: usize,
     ) -> Result<(Vec<[f32; ACTION_DIM]>, f32), String> {
-        let m = &self.config.model;
-        let s = m.image_size as usize;
+        let m = self.config.model();
         let current = *states.last().ok_or("no proprioceptive state")?;
-        let mut images = Vec::with_capacity(m.frames() * 3 * s * s);
-        let gray = vec![128u8; s * s * 3];
-        let picked = pad_oldest(frames, m.frames());
-        for f in picked {
-            let f: &[u8] = f.copied().unwrap_or(gray.as_slice());
-            if f.len() != s * s * 3 {
-                return Err(format!("a frame of {} bytes, not {s}×{s}×3", f.len()));
-            }
-            push_image(&mut images, f);
-        }
-        let v = m.fovea as usize;
-        let mut centre = Vec::with_capacity(v * v * 3);
-        if v > 0 {
-            let f = fovea.ok_or("the network takes a fovea; none was given")?;
-            if f.len() != v * v * 3 {
-                return Err(format!("a fovea of {} bytes, not {v}×{v}×3", f.len()));
-            }
-            push_image(&mut centre, f);
-        }
-        let mut flat = Vec::with_capacity(m.states() * ACTION_DIM);
-        for st in pad_oldest(states, m.states()) {
-            let mut x = *st.unwrap_or(&current);
-            self.config.state.apply(&mut x);
-            flat.extend_from_slice(&x);
-        }
-        let sub = subtask.min(m.max_subtasks - 1) as i64;
+        let inputs = self.network_inputs(frames, fovea, states, subtask)?;
         let d = &self.device;
         let out = self.pool.install(|| {
-            let images = Tensor::<4>::from_data(TensorData::new(images, [1, 3 * m.frames(), s, s]), d);
-            let states = Tensor::<2>::from_data(TensorData::new(flat, [1, m.states() * ACTION_DIM]), d);
-            let subtasks = Tensor::<1, Int>::from_data(TensorData::new(vec![sub], [1]), d);
-            let fovea = (v > 0).then(|| Tensor::<4>::from_data(TensorData::new(centre, [1, 3, v, v]), d));
+            let (images, fovea, states, subtasks) = inputs.tensors(m, d);
             self.net.forward(images, fovea, states, subtasks)
         });
         let all: Vec<f32> = out.actions.into_data().try_to_vec::<f32>().map_err(|e| format!("actions: {e:?}"))?;
@@ -212,24 +198,39 @@ impl ModelPolicy {
                 best,
                 score = 1.0 / (1.0 + (-logit).exp()),
                 yaw_now = head_yaw(&current),
-                pitch_now = (-current[5]).atan2(current[3].hypot(current[4])),
-                pitch_end = (-end[5]).atan2(end[3].hypot(end[4])),
+                pitch_now = head_pitch(&current),
+                pitch_end = head_pitch(&end),
                 yaw_end = head_yaw(&end),
                 yaw_path = ?[0usize, 3, 6, 9].map(|k| head_yaw(&actions[k.min(actions.len() - 1)])),
-                left_now = ?&current[9..12],
-                right_now = ?&current[18..21],
-                right_end = ?&end[18..21],
-                left_end = ?&end[9..12],
-                left_rot_now = ?&current[12..18],
-                left_rot_next = ?&next[12..18],
-                right_rot_now = ?&current[21..27],
-                grips_now = ?&current[27..29],
-                grips_next = ?&next[27..29],
-                grips_end = ?&end[27..29],
+                left_now = ?&current[layout::position(layout::LEFT)],
+                right_now = ?&current[layout::position(layout::RIGHT)],
+                right_end = ?&end[layout::position(layout::RIGHT)],
+                left_end = ?&end[layout::position(layout::LEFT)],
+                left_rot_now = ?&current[layout::rotation(layout::LEFT)],
+                left_rot_next = ?&next[layout::rotation(layout::LEFT)],
+                right_rot_now = ?&current[layout::rotation(layout::RIGHT)],
+                grips_now = ?&current[layout::GRIPS],
+                grips_next = ?&next[layout::GRIPS],
+                grips_end = ?&end[layout::GRIPS],
                 "plan"
             );
         }
         Ok((actions, 1.0 / (1.0 + (-logit).exp())))
+    }
+
+    /// The network's inputs for one plan, built as training builds a sample's
+    /// ([`Inputs::push`]): `frames`, `fovea`, `states` and `subtask` as [`ModelPolicy::infer`]
+    /// takes them.
+    pub fn network_inputs(
+        &self,
+        frames: &[&[u8]],
+        fovea: Option<&[u8]>,
+        states: &[[f32; ACTION_DIM]],
+        subtask: usize,
+    ) -> Result<Inputs, String> {
+        let mut inputs = Inputs::default();
+        inputs.push(self.config.model(), &self.config.state, &Sample { frames, fovea, states, subtask })?;
+        Ok(inputs)
     }
 
     /// A request's head frame decoded at the dataset's size, downsampled to the network's,
@@ -237,11 +238,11 @@ impl ModelPolicy {
     fn frame(&mut self, f: &asa_robot::robot::CameraFrame) -> Result<(Vec<u8>, Vec<u8>), String> {
         let src = self.config.source_image_size;
         let rgb = self.cache.get(f, src)?;
-        let s = self.config.model.image_size;
+        let s = self.config.model().image_size;
         let mut out = Vec::with_capacity((s * s * 3) as usize);
         resize_area(&rgb, src, src, s, s, &mut out);
         let mut centre = Vec::new();
-        centre_crop(&rgb, src, self.config.model.fovea, &mut centre);
+        centre_crop(&rgb, src, self.config.model().fovea, &mut centre);
         Ok((out, centre))
     }
 }
@@ -249,20 +250,19 @@ impl ModelPolicy {
 /// The head's yaw in B (rad) of a 29-D state or action: its viewpoint's forward axis, the
 /// rotation's first column.
 fn head_yaw(a: &[f32; ACTION_DIM]) -> f32 {
-    a[layout::VIEWPOINT.start + 4].atan2(a[layout::VIEWPOINT.start + 3])
+    let r = layout::rotation(layout::VIEWPOINT).start;
+    a[r + 1].atan2(a[r])
 }
 
-/// The last `n` of `items` (oldest first), with the oldest repeated in front where there are
-/// fewer; all `None` when there are none.
-fn pad_oldest<T>(items: &[T], n: usize) -> Vec<Option<&T>> {
-    let kept = &items[items.len().saturating_sub(n)..];
-    let pad = n - kept.len();
-    std::iter::repeat_n(kept.first(), pad).chain(kept.iter().map(Some)).collect()
+/// The head's pitch in B (rad, down positive) of a 29-D state or action.
+fn head_pitch(a: &[f32; ACTION_DIM]) -> f32 {
+    let r = layout::rotation(layout::VIEWPOINT).start;
+    (-a[r + 2]).atan2(a[r].hypot(a[r + 1]))
 }
 
 impl Policy for ModelPolicy {
     fn plan(&mut self, r: &PlanRequest<'_>) -> Result<Plan, String> {
-        let n = self.config.model.frames();
+        let n = self.config.model().frames();
         let from = r.frames.len().saturating_sub(n);
         let decoded: Vec<(Vec<u8>, Vec<u8>)> =
             r.frames[from..].iter().map(|f| self.frame(f)).collect::<Result<_, _>>()?;
@@ -271,7 +271,7 @@ impl Policy for ModelPolicy {
         let mirrored = self.mirror.as_mut().is_some_and(|m| m.decide(r.subtask_index, yaw));
         let t = Instant::now();
         let (decoded, states) = if mirrored {
-            let (s, v) = (self.config.model.image_size as usize, self.config.model.fovea as usize);
+            let (s, v) = (self.config.model().image_size as usize, self.config.model().fovea as usize);
             let flip = |rgb: &[u8], side: usize| {
                 let mut out = Vec::with_capacity(rgb.len());
                 mirror::flip(rgb, side, &mut out);
@@ -302,7 +302,7 @@ impl Policy for ModelPolicy {
             Some(Side::Right) => ", the right mirrored",
             None => "",
         };
-        format!("model:{} ({} memory{mirror})", self.dir.display(), self.config.model.memory.name())
+        format!("model:{} ({} memory{mirror})", self.dir.display(), self.config.model().memory.name())
     }
 }
 
@@ -310,21 +310,12 @@ impl Policy for ModelPolicy {
 mod tests {
     use super::*;
 
-    #[test]
-    fn histories_keep_the_last_and_pad_with_the_oldest() {
-        let v = [1, 2, 3];
-        assert_eq!(pad_oldest(&v, 2), vec![Some(&2), Some(&3)]);
-        assert_eq!(pad_oldest(&v, 5), vec![Some(&1), Some(&1), Some(&1), Some(&2), Some(&3)]);
-        let none: [i32; 0] = [];
-        assert_eq!(pad_oldest(&none, 2), vec![None, None]);
-    }
-
     /// The search is never mirrored, whichever way it looks; after it, the first turn past the
     /// switch yaw decides the episode, a look back at the plate or past it the other way keeps
     /// the decision, and a new episode (sub-task 0 again) decides again.
     #[test]
     fn the_first_turn_after_the_search_decides_the_mirror() {
-        let mut m = MirrorSide::new(Side::Left);
+        let mut m = MirrorSide::new(Side::Left, 0.3);
         let seen: Vec<bool> = [(0, 0.0), (0, 1.3), (1, 0.2), (1, 0.9), (1, 0.0), (2, -0.6)]
             .iter()
             .map(|&(subtask, yaw)| m.decide(subtask, yaw))
@@ -334,7 +325,7 @@ mod tests {
         assert!(!m.decide(0, 0.0), "a new episode searches unmirrored");
         assert!(!m.decide(1, -1.3) && !m.decide(1, 1.3), "the right decided first: a later left turn keeps it");
         assert_eq!(m.plans, 3);
-        let mut r = MirrorSide::new(Side::Right);
+        let mut r = MirrorSide::new(Side::Right, 0.3);
         assert!(!r.decide(0, -1.3) && r.decide(1, -1.3) && r.decide(1, 0.5));
     }
 }

@@ -280,7 +280,7 @@ pub fn run(args: &BenchPolicyArgs) -> anyhow::Result<BenchPolicyReport> {
 
 /// Median µs to build the observation from six 640×480 JPEG head frames.
 fn jpeg_observation_times(n: usize) -> anyhow::Result<f64> {
-    use asa_robot::autonomy::deploy::PlanRequest;
+    use asa_deploy::deployment::PlanRequest;
     use asa_robot::robot::CameraFrame;
     let rgb = pattern(640 * 480 * 3, 3);
     let mut jpeg = Vec::new();
@@ -289,7 +289,7 @@ fn jpeg_observation_times(n: usize) -> anyhow::Result<f64> {
         .context("encoding a test frame")?;
     let jpeg = Arc::new(jpeg);
     let frame = |k: u64| CameraFrame { jpeg: jpeg.clone(), width: 640, height: 480, capture_time_ns: k, sequence: k };
-    let mut cache = asa_policy::deploy::FrameCache::default();
+    let mut cache = asa_image::FrameCache::default();
     let mut times = Vec::new();
     for k in 0..n as u64 + 5 {
         // Plan k: history frames k..k+5 (seen before), the current one k+5 new.

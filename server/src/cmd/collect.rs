@@ -34,9 +34,10 @@ pub struct CollectArgs {
     /// Episodes to record.
     #[arg(long, default_value_t = 10)]
     pub episodes: usize,
-    /// Where episodes go: DIR/episodes/<task>/, as `asa serve --data DIR` records them.
+    /// Where episodes go: DIR/episodes/<task>/, as `asa serve --data DIR` records them
+    /// (default: the data directory `asa serve` uses).
     #[arg(long, value_name = "DIR")]
-    pub data: PathBuf,
+    pub data: Option<PathBuf>,
     /// Seed of the permuted-block sequence of draws (default: from the clock; recorded in
     /// every episode). A saved sequence of the same seed is continued.
     #[arg(long)]
@@ -149,7 +150,8 @@ pub fn run(args: &CollectArgs) -> anyhow::Result<ExitCode> {
     let mut robot = LockstepSim::new(&task, lockstep)?;
     robot.connect()?;
 
-    let mut opts = FlowOptions::new(args.data.clone(), task.clone(), robot.name().to_owned());
+    let data = args.data.clone().unwrap_or_else(super::default_data_dir);
+    let mut opts = FlowOptions::new(data.clone(), task.clone(), robot.name().to_owned());
     if let Some(seed) = args.seed {
         opts.seed = seed;
         opts.seed_given = true;
@@ -184,7 +186,7 @@ pub fn run(args: &CollectArgs) -> anyhow::Result<ExitCode> {
         flow.scene_set_up("sim", true);
         flow.ready(robot.world().clock_ns())?;
         let meta = flow.begin_start(robot.world().clock_ns())?;
-        let writer = EpisodeWriter::create(&args.data, &meta, &writer_opts).map_err(|e| e.to_string());
+        let writer = EpisodeWriter::create(&data, &meta, &writer_opts).map_err(|e| e.to_string());
         flow.finish_start(writer, meta, robot.world().clock_ns())?;
 
         let mut rec = Recording {

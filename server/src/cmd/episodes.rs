@@ -66,7 +66,7 @@ fn parse_outcome(s: &str) -> Result<Outcome, String> {
 pub fn run(c: EpisodesCommand) -> anyhow::Result<ExitCode> {
     match c {
         EpisodesCommand::List { target, data, json } => {
-            let target = target.or(data).unwrap_or_else(crate::cli::default_data_dir);
+            let target = target.or(data).unwrap_or_else(super::default_data_dir);
             let list = asa_recorder::list(&target).with_context(|| format!("listing {}", target.display()))?;
             super::print(&list, json)?;
         }
@@ -137,7 +137,7 @@ pub fn run(c: EpisodesCommand) -> anyhow::Result<ExitCode> {
             let reports = match file {
                 Some(f) => vec![asa_recorder::recover_file(&f).with_context(|| format!("recovering {}", f.display()))?],
                 None => {
-                    let data = data.unwrap_or_else(crate::cli::default_data_dir);
+                    let data = data.unwrap_or_else(super::default_data_dir);
                     let mut ok = Vec::new();
                     let mut failed = 0;
                     for r in asa_recorder::recover_all(&data) {

@@ -13,7 +13,8 @@ pub struct ExportArgs {
     /// The dataset format (LeRobot v3.0, what LeRobot 0.6 reads).
     #[arg(long, default_value = "lerobot", value_parser = ["lerobot"])]
     pub format: String,
-    /// Episodes to export: every episode under DIR/episodes/ (unless FILES are given).
+    /// Episodes to export: every episode under DIR/episodes/ (default, when no FILES are
+    /// given: the data directory `asa serve` and `asa collect` record into).
     #[arg(long, value_name = "DIR")]
     pub data: Option<PathBuf>,
     /// The dataset folder: created, or an earlier export of this command, which gains the
@@ -42,11 +43,16 @@ fn parse_outcome(s: &str) -> Result<Outcome, String> {
 
 pub fn run(args: &ExportArgs) -> anyhow::Result<ExitCode> {
     let mut files = args.files.clone();
-    if let Some(data) = &args.data {
+    let data = args.data.clone().or_else(|| files.is_empty().then(super::default_data_dir));
+    if let Some(data) = &data {
         let list = asa_recorder::list(data).with_context(|| format!("listing {}", data.display()))?;
         files.extend(list.episodes.into_iter().map(|e| e.path));
     }
-    anyhow::ensure!(!files.is_empty(), "no episodes to export: give --data DIR or episode files");
+    anyhow::ensure!(
+        !files.is_empty(),
+        "no episodes to export{}: give --data DIR or episode files",
+        data.map(|d| format!(" in {}", d.display())).unwrap_or_default()
+    );
     let catalog = TaskCatalog::builtin().context("the task catalog")?;
     let mut opts = asa_export::ExportOptions::new(args.out.clone());
     opts.fps = args.fps;

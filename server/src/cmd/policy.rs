@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::Context;
 use asa_policy::PolicyServer;
-use asa_policy::deploy::ReplayHandler;
+use asa_policy::deploy::{ReplayHandler, ReplayedEpisode};
 
 #[derive(Debug, clap::Subcommand)]
 pub enum PolicyCommand {
@@ -88,6 +88,13 @@ pub fn run(c: &PolicyCommand) -> anyhow::Result<ExitCode> {
     let _ = out.flush();
     drop(out);
     let horizon = args.horizon;
+    let episode = ReplayedEpisode {
+        episode_index: episode.episode_index,
+        task: episode.task,
+        config: episode.config,
+        seed: episode.seed,
+        actions: episode.actions,
+    };
     server.serve(move || ReplayHandler { episode: episode.clone(), horizon }, stop)?;
     Ok(ExitCode::SUCCESS)
 }

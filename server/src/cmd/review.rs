@@ -23,7 +23,8 @@ pub struct ReviewArgs {
     /// Address to listen on.
     #[arg(long, default_value = "0.0.0.0")]
     pub bind: std::net::IpAddr,
-    /// Access token required on every URL (default: a random one per run).
+    /// Access token required on every URL (default: the one kept in the data directory, as
+    /// `asa serve` keeps it).
     #[arg(long)]
     pub token: Option<String>,
     /// Your own TLS certificate (PEM); needs --key.
@@ -44,9 +45,9 @@ pub fn run(args: &ReviewArgs) -> anyhow::Result<ExitCode> {
     #[allow(deprecated)]
     let _ = rustls::crypto::ring::default_provider().install_default();
     anyhow::ensure!(!args.no_tls || args.bind.is_loopback(), "--no-tls is allowed only on a loopback address");
-    let data = args.data.clone().unwrap_or_else(crate::cli::default_data_dir);
+    let data = args.data.clone().unwrap_or_else(super::default_data_dir);
     anyhow::ensure!(data.is_dir(), "--data {}: no such folder", data.display());
-    let token = serve::auth::token_or_random(args.token.as_deref())?;
+    let token = serve::auth::stored_token(&data, args.token.as_deref(), false)?;
     let app = serve::pages::review_router(token.clone(), serve::pages::dist_dir())
         .merge(crate::review::router(crate::review::Review::new(data.clone(), token.clone(), !args.no_replay)));
     let listen = Listen {

@@ -6,9 +6,10 @@
 
 use std::time::{Duration, Instant};
 
-use asa_robot::autonomy::deploy::{BackgroundPolicy, DeployOptions, DeployStatus, Deployment, Policy};
+use asa_deploy::deployment::{BackgroundPolicy, DeployStatus, Deployment, Policy};
 use asa_robot::kinematics::Monte02;
 use asa_robot::robot::{Action, Observation};
+use asa_sim::eval::Deployed;
 use serde::Serialize;
 
 /// The control period of the deployment loop (the paper's 30 Hz).
@@ -18,6 +19,8 @@ const PERIOD: Duration = Duration::from_millis(33);
 #[derive(Debug, Clone, Serialize)]
 pub struct AutonomyStatus {
     pub policy: String,
+    /// How it is deployed: the settings, where they came from, the fields a flag overrode.
+    pub deployment: Deployed,
     /// The policy drives the robot now.
     pub engaged: bool,
     /// The loop's state since it was last started: instruction, sub-task, cognitive score,
@@ -29,44 +32,12 @@ pub struct AutonomyStatus {
     pub interventions: u64,
 }
 
-/// How autonomous mode deploys a policy, where a policy's demonstrations call for other than
-/// the paper's settings.
-#[derive(Debug, Clone, Copy)]
-pub struct AutonomyOptions {
-    /// A viewpoint yawed more than this (rad) from the chassis turns the chassis (default:
-    /// the paper's 0.7).
-    pub chassis_turn_above: f64,
-    /// Actions executed from each chunk before the next plan takes over (default: the
-    /// paper's 10).
-    pub execute: usize,
-    /// Temporal ensembling's decay (default: off, the paper's receding horizon); see
-    /// [`ChunkParams::ensemble`](asa_robot::autonomy::chunk::ChunkParams::ensemble).
-    pub ensemble: Option<f64>,
-    /// The executor closes a gripper on an action below this (default: the paper's 0.3).
-    pub grip_close_below: f64,
-    /// A `model:` policy plans this side on the mirror image (default: neither); see
-    /// `ModelPolicy::with_mirror_side`.
-    pub mirror_side: Option<asa_robot::kinematics::Side>,
-}
-
-impl Default for AutonomyOptions {
-    fn default() -> Self {
-        Self {
-            chassis_turn_above: asa_robot::control::head::HeadDecompositionParams::default().yaw_threshold,
-            execute: asa_robot::autonomy::chunk::ChunkParams::default().execute,
-            ensemble: None,
-            grip_close_below: asa_robot::control::gripper::GripperParams::default().close_below,
-            mirror_side: None,
-        }
-    }
-}
-
 /// A policy hosted for autonomous mode.
 pub struct Autonomy {
     kin: &'static Monte02,
     policy: BackgroundPolicy,
     subtasks: Vec<String>,
-    opts: AutonomyOptions,
+    deployed: Deployed,
     deployment: Option<Deployment<'static>>,
     engaged: bool,
     last: Option<(Action, Instant)>,
@@ -77,15 +48,15 @@ pub struct Autonomy {
 }
 
 impl Autonomy {
-    /// Hosts `policy` for a task with these sub-task instructions, deployed as `opts` says.
-    pub fn new(policy: Box<dyn Policy + Send>, subtasks: Vec<String>, opts: AutonomyOptions) -> anyhow::Result<Self> {
+    /// Hosts `policy` for a task with these sub-task instructions, deployed as `deployed` says.
+    pub fn new(policy: Box<dyn Policy + Send>, subtasks: Vec<String>, deployed: Deployed) -> anyhow::Result<Self> {
         // One model for the process: the deployment borrows it for as long as it runs.
         let kin: &'static Monte02 = Box::leak(Box::new(Monte02::load()?));
         Ok(Self {
             kin,
             policy: BackgroundPolicy::spawn(policy),
             subtasks,
-            opts,
+            deployed,
             deployment: None,
             engaged: false,
             last: None,
@@ -106,19 +77,9 @@ impl Autonomy {
     /// Starts an autonomous run from the robot as `obs` shows it (its chassis pose is the
     /// episode base frame B).
     pub fn start(&mut self, obs: &Observation) {
-        let mut opts = DeployOptions {
-            // Inference overlaps execution: the next plan is asked 5 steps before the
-            // executed part of the current one ends.
-            chunk: asa_robot::autonomy::chunk::ChunkParams {
-                request_lead: 5,
-                execute: self.opts.execute,
-                ensemble: self.opts.ensemble,
-                ..Default::default()
-            },
-            ..Default::default()
-        };
-        opts.executor.decomposition.yaw_threshold = self.opts.chassis_turn_above;
-        opts.executor.gripper.close_below = self.opts.grip_close_below;
+        // On the wall clock, as `asa eval --clock wall` deploys it: inference overlaps
+        // execution by the block's request lead.
+        let opts = self.deployed.options();
         self.policy.resetter().reset();
         self.deployment = Some(Deployment::start(self.kin, obs, self.subtasks.clone(), opts));
         self.engaged = true;
@@ -188,6 +149,7 @@ impl Autonomy {
     pub fn status(&self) -> AutonomyStatus {
         AutonomyStatus {
             policy: self.policy.describe().to_owned(),
+            deployment: self.deployed.clone(),
             engaged: self.engaged,
             deploy: self.deployment.as_ref().map(|d| d.status.clone()),
             last_end: self.last_end.clone(),

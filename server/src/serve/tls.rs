@@ -40,7 +40,8 @@ pub fn load(cert: &Path, key: &Path) -> anyhow::Result<CertPair> {
     })
 }
 
-fn write_private(path: &Path, data: &[u8]) -> anyhow::Result<()> {
+/// Writes `data` to `path` readable by this user alone (a key, a token).
+pub(crate) fn write_private(path: &Path, data: &[u8]) -> anyhow::Result<()> {
     use std::io::Write as _;
     let mut opts = std::fs::OpenOptions::new();
     opts.write(true).create(true).truncate(true);

@@ -65,7 +65,7 @@ impl<'a> Io<'a> {
     /// An episode on `robot` as it stands (its scene already set up).
     pub fn new(robot: &'a mut LockstepSim, kin: &'a Monte02, max_time: f64) -> Self {
         let targets = robot.world().observation().joint_positions;
-        let started = if robot.world().task().name == "can_disposal" { None } else { Some(0.0) };
+        let started = (robot.world().task().search_starts_at_subtask == 0).then_some(0.0);
         Self {
             robot,
             observer: None,
@@ -152,7 +152,10 @@ impl<'a> Io<'a> {
                 eprintln!("t={t:.3}: sub-task {} done ({p:?})", self.subtask_times.len());
             }
         }
-        if self.search_started_at.is_none() && self.world().task().name == "can_disposal" && p.subtasks_done >= 1 {
+        if self.search_started_at.is_none()
+            && p.subtasks_done >= self.world().task().search_starts_at_subtask
+            && self.world().task().search_starts_at_subtask > 0
+        {
             self.search_started_at = Some(t);
         }
         if p.search_criterion && self.search_done_at.is_none() && self.search_started_at.is_some() {

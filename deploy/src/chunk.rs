@@ -14,7 +14,7 @@
 //! later actions are now. When the executed part of the newest chunk is used up and no newer
 //! one has come, there is no action: the robot holds.
 
-use crate::action_space::{ACTION_DIM, EgocentricAction};
+use asa_robot::action_space::{ACTION_DIM, EgocentricAction};
 
 /// Defaults: the paper's K = 30 and 10 executed, no early request, no blending.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -118,10 +118,16 @@ impl ChunkQueue {
     /// `request_lead` steps of the executed part's end). The caller keeps one request in
     /// flight at a time.
     pub fn wants_plan(&self, now: u64) -> bool {
+        self.wants_plan_with_lead(now, self.params.request_lead)
+    }
+
+    /// [`ChunkQueue::wants_plan`] with another lead: 0 where a plan takes no time (the sim
+    /// clock), so that every chunk runs its whole executed part.
+    pub fn wants_plan_with_lead(&self, now: u64, lead: usize) -> bool {
         let Some(at) = self.observed_at() else {
             return true;
         };
-        now + self.params.request_lead as u64 >= at + self.params.execute as u64
+        now + lead as u64 >= at + self.params.execute as u64
     }
 
     /// Forgets the chunks (a sub-task switch, a takeover, a fault): nothing stale runs after

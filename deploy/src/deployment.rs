@@ -11,12 +11,12 @@
 
 use std::collections::VecDeque;
 
-use crate::action_space::{ACTION_DIM, EgocentricAction};
-use crate::autonomy::chunk::{ChunkParams, ChunkQueue};
-use crate::autonomy::executor::{ActionExecutor, ExecutorParams};
-use crate::autonomy::switch::{CognitiveParams, CognitiveSwitch, ConsistencyParams, ConsistencySwitch};
-use crate::kinematics::Monte02;
-use crate::robot::{Action, CameraFrame, Observation};
+use crate::chunk::{ChunkParams, ChunkQueue};
+use crate::executor::{ActionExecutor, ExecutorParams};
+use crate::switch::{CognitiveParams, CognitiveSwitch, ConsistencyParams, ConsistencySwitch};
+use asa_robot::action_space::{ACTION_DIM, EgocentricAction};
+use asa_robot::kinematics::Monte02;
+use asa_robot::robot::{Action, CameraFrame, Observation};
 
 /// What a policy is asked for a plan.
 #[derive(Debug, Clone)]
@@ -126,11 +126,65 @@ pub struct DeployStatus {
     pub switches: Vec<u64>,
 }
 
-/// The head frames and states kept for the policy's memory.
-#[derive(Debug, Default)]
-struct Memory {
+/// The policy's memory: head frames (`F`: a camera frame here, anything in a test) and
+/// states, one per spacing since the sub-task started, and the present on top. What a plan
+/// request carries, and what training rebuilds from a dataset (`asa_train::data::history`).
+#[derive(Debug, Clone)]
+pub struct History<F> {
     /// (time_ns, frame, state), oldest first, one per spacing.
-    kept: VecDeque<(u64, Option<CameraFrame>, [f32; ACTION_DIM])>,
+    kept: VecDeque<(u64, Option<F>, [f32; ACTION_DIM])>,
+    length: usize,
+    spacing_ns: u64,
+}
+
+impl<F: Clone> History<F> {
+    /// A memory of `length` samples besides the present, `spacing_s` apart.
+    pub fn new(length: usize, spacing_s: f64) -> Self {
+        Self { kept: VecDeque::new(), length, spacing_ns: (spacing_s * 1e9).round() as u64 }
+    }
+
+    /// Takes the sample at `time_ns` when one spacing has passed since the newest kept (or
+    /// none is kept), forgetting the oldest beyond the length.
+    pub fn remember(&mut self, time_ns: u64, frame: Option<&F>, state: [f32; ACTION_DIM]) {
+        let due = self.kept.back().is_none_or(|(t, _, _)| time_ns >= t + self.spacing_ns);
+        if due {
+            self.kept.push_back((time_ns, frame.cloned(), state));
+            while self.kept.len() > self.length + 1 {
+                self.kept.pop_front();
+            }
+        }
+    }
+
+    /// Forgets everything (a sub-task switch).
+    pub fn clear(&mut self) {
+        self.kept.clear();
+    }
+
+    /// The frames and states of a request at `time_ns`, oldest first and the present last:
+    /// the kept ones (the present only once, when it was just kept), then `frame` and `state`.
+    pub fn request(
+        &self,
+        time_ns: u64,
+        frame: Option<&F>,
+        state: [f32; ACTION_DIM],
+    ) -> (Vec<F>, Vec<[f32; ACTION_DIM]>) {
+        let (mut frames, mut states) = (Vec::new(), Vec::new());
+        let newest_kept = self.kept.back().map(|k| k.0);
+        for (t, f, s) in &self.kept {
+            if Some(*t) == newest_kept && *t == time_ns {
+                continue; // the present is added below
+            }
+            if let Some(f) = f {
+                frames.push(f.clone());
+            }
+            states.push(*s);
+        }
+        if let Some(f) = frame {
+            frames.push(f.clone());
+        }
+        states.push(state);
+        (frames, states)
+    }
 }
 
 /// One autonomous episode.
@@ -141,7 +195,7 @@ pub struct Deployment<'k> {
     cognitive: CognitiveSwitch,
     consistency: ConsistencySwitch,
     subtasks: Vec<String>,
-    memory: Memory,
+    memory: History<CameraFrame>,
     /// Counts sub-task switches and resumes: an answer to a request of an older epoch is stale.
     epoch: u64,
     pub status: DeployStatus,
@@ -291,7 +345,7 @@ impl<'k> Deployment<'k> {
             cognitive: CognitiveSwitch::new(options.cognitive),
             consistency: ConsistencySwitch::new(options.consistency),
             subtasks,
-            memory: Memory::default(),
+            memory: History::new(options.history, options.history_spacing_s),
             epoch: 0,
             status: DeployStatus {
                 step: 0,
@@ -337,14 +391,7 @@ impl<'k> Deployment<'k> {
     }
 
     fn remember(&mut self, obs: &Observation, state: [f32; ACTION_DIM]) {
-        let spacing = (self.options.history_spacing_s * 1e9) as u64;
-        let due = self.memory.kept.back().is_none_or(|(t, _, _)| obs.time_ns >= t + spacing);
-        if due {
-            self.memory.kept.push_back((obs.time_ns, obs.head_camera.clone(), state));
-            while self.memory.kept.len() > self.options.history + 1 {
-                self.memory.kept.pop_front();
-            }
-        }
+        self.memory.remember(obs.time_ns, obs.head_camera.as_ref(), state);
     }
 
     fn next_subtask(&mut self, reset: &mut dyn FnMut()) {
@@ -352,7 +399,7 @@ impl<'k> Deployment<'k> {
         self.queue.clear();
         self.cognitive.reset();
         self.consistency.reset();
-        self.memory.kept.clear();
+        self.memory.clear();
         self.epoch += 1;
         reset();
         if self.status.subtask_index + 1 >= self.subtasks.len() {
@@ -365,22 +412,7 @@ impl<'k> Deployment<'k> {
 
     /// The request for step `step`: the kept history (oldest first) and the present.
     fn request(&self, step: u64, obs: &Observation, state: [f32; ACTION_DIM]) -> OwnedRequest {
-        let mut frames: Vec<CameraFrame> = Vec::new();
-        let mut proprio: Vec<[f32; ACTION_DIM]> = Vec::new();
-        let newest_kept = self.memory.kept.back().map(|k| k.0);
-        for (t, f, s) in &self.memory.kept {
-            if Some(*t) == newest_kept && *t == obs.time_ns {
-                continue; // the present is added below
-            }
-            if let Some(f) = f {
-                frames.push(f.clone());
-            }
-            proprio.push(*s);
-        }
-        if let Some(f) = &obs.head_camera {
-            frames.push(f.clone());
-        }
-        proprio.push(state);
+        let (frames, proprio) = self.memory.request(obs.time_ns, obs.head_camera.as_ref(), state);
         OwnedRequest {
             step,
             time_ns: obs.time_ns,
@@ -458,9 +490,11 @@ impl<'k> Deployment<'k> {
         }
         let state = self.executor.state(obs).as_f32();
         self.remember(obs, state);
-        // A switch on a reply asks again at once, for the next sub-task.
+        // A switch on a reply asks again at once, for the next sub-task. The policy answers
+        // before the step goes on, so no plan is asked early (the request lead is the wall
+        // clock's).
         for _ in 0..2 {
-            if !self.queue.wants_plan(step) {
+            if !self.queue.wants_plan_with_lead(step, 0) {
                 break;
             }
             let request = self.request(step, obs, state);
@@ -552,11 +586,11 @@ impl Policy for ReplayPolicy {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::autonomy::chunk::ChunkParams;
-    use crate::robot::{ChassisState, NUM_JOINTS};
+    use crate::chunk::ChunkParams;
+    use asa_robot::robot::{ChassisState, NUM_JOINTS};
 
     fn observation(t: u64) -> Observation {
-        let mut q = crate::monte02::home();
+        let mut q = asa_robot::monte02::home();
         q[21] = 0.05;
         q[22] = 0.05;
         Observation {

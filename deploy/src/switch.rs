@@ -4,7 +4,7 @@
 //! actions over a 20-step window below 0.15). Either switch moves on to the next sub-task
 //! instruction; the caller then clears the policy's memory.
 
-use crate::action_space::ACTION_DIM;
+use asa_robot::action_space::ACTION_DIM;
 
 /// The cognitive switch's settings; defaults are the paper's.
 #[derive(Debug, Clone, Copy, PartialEq)]

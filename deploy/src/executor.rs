@@ -9,15 +9,15 @@
 
 use nalgebra::SVector;
 
-use crate::action_space::{ActionSpaceError, EgocentricAction, RobotEpisode, RobotSample};
-use crate::control::chassis::{ChassisController, ChassisParams, PlanarPose};
-use crate::control::gripper::{GripperParams, gripper_command};
-use crate::control::head::HeadDecompositionParams;
-use crate::ik::{self, IkParams};
-use crate::kinematics::{Monte02, Side};
-use crate::robot::{Action, ChassisTwist, NUM_JOINTS, Observation};
+use asa_robot::action_space::{ActionSpaceError, EgocentricAction, RobotEpisode, RobotSample};
+use asa_robot::control::chassis::{ChassisController, ChassisParams, PlanarPose};
+use asa_robot::control::gripper::{GripperParams, gripper_command};
+use asa_robot::control::head::HeadDecompositionParams;
+use asa_robot::ik::{self, IkParams};
+use asa_robot::kinematics::{Monte02, Side};
+use asa_robot::robot::{Action, ChassisTwist, NUM_JOINTS, Observation};
 
-use crate::monte02::{
+use asa_robot::monte02::{
     GRIPPER_JOINTS as GRIPPERS, HEAD_PITCH_JOINT as HEAD_PITCH, HEAD_YAW_JOINT as HEAD_YAW, WAIST_JOINTS as WAIST,
     arm_joints as arm,
 };
@@ -143,7 +143,7 @@ impl<'k> ActionExecutor<'k> {
             Some(goal) => {
                 let moved = self.chassis.target.is_none_or(|g| {
                     (g.x - goal.x).hypot(g.y - goal.y) > self.params.retarget_distance
-                        || crate::se3::wrap_angle(g.theta - goal.theta).abs() > self.params.retarget_angle
+                        || asa_robot::se3::wrap_angle(g.theta - goal.theta).abs() > self.params.retarget_angle
                 });
                 if moved {
                     self.chassis.set_target(goal);
@@ -191,7 +191,7 @@ impl<'k> ActionExecutor<'k> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::robot::ChassisState;
+    use asa_robot::robot::ChassisState;
 
     fn observation(q: [f64; NUM_JOINTS], chassis: ChassisState) -> Observation {
         Observation {
@@ -205,7 +205,7 @@ mod tests {
     }
 
     fn home() -> [f64; NUM_JOINTS] {
-        let mut q = crate::monte02::home();
+        let mut q = asa_robot::monte02::home();
         q[GRIPPERS[0]] = 0.05;
         q[GRIPPERS[1]] = 0.05;
         q
