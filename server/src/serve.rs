@@ -13,7 +13,7 @@ mod status;
 mod tls;
 
 use std::net::{IpAddr, SocketAddr};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, RwLock};
 
@@ -211,7 +211,7 @@ async fn api_status(State(state): State<Arc<AppState>>, Query(q): Query<Access>,
 
 /// Starts the robot, the control loop and the server; returns when the process is asked to
 /// stop (Ctrl-C).
-pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
+pub fn run(mut opts: ServeOptions) -> anyhow::Result<()> {
     // ring is the one crypto provider built in (aws-lc-rs would need a C toolchain build).
     #[allow(deprecated)]
     let _ = rustls::crypto::ring::default_provider().install_default();
@@ -223,7 +223,20 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
     std::fs::create_dir_all(&opts.data).with_context(|| format!("creating {}", opts.data.display()))?;
     let token = auth::stored_token(&opts.data, opts.token.as_deref(), opts.new_token)?;
 
-    let robot: Box<dyn Robot> = match &opts.robot {
+    let robot = start_robot(&opts)?;
+    recover_crashed_episodes(&opts.data);
+    let task = catalog.task(&opts.task)?.clone();
+    let autonomy = host_policy(opts.autonomy.take(), &task)?;
+    let flow = episode_flow(&opts, task, robot.name())?;
+    let (state, running) = start_control(robot, flow, autonomy, token.clone(), &opts)?;
+    let app = routes(state, &token, &opts.data);
+    serve_until_stopped(app, &opts, &token, running)
+}
+
+/// Starts the robot `opts` names: the twin in this process, or one on the zenoh link once its
+/// first state arrives.
+fn start_robot(opts: &ServeOptions) -> anyhow::Result<Box<dyn Robot>> {
+    Ok(match &opts.robot {
         RobotChoice::Sim => {
             let mut r = SimRobot::new(SimRobotOptions {
                 task: opts.task.clone(),
@@ -243,34 +256,63 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
             })?;
             Box::new(r)
         }
-    };
-    // Partial files left by a crash are made whole before anything new is written.
-    for report in asa_recorder::recover_all(&opts.data) {
+    })
+}
+
+/// Partial files left by a crash are made whole before anything new is written.
+fn recover_crashed_episodes(data: &Path) {
+    for report in asa_recorder::recover_all(data) {
         match report {
             Ok(r) => tracing::warn!("recovered a crashed episode: {r}"),
             Err(e) => tracing::error!("could not recover a crashed episode: {e}"),
         }
     }
-    let task = catalog.task(&opts.task)?.clone();
-    let autonomy = match opts.autonomy {
-        None => None,
-        Some((spec, hosted)) => {
-            tracing::info!(
-                policy = %spec,
-                deployed = %hosted.deployed,
-                "hosting a policy for autonomous mode (POST /api/autonomy/start)"
-            );
-            Some(autonomy::Autonomy::new(hosted.policy, task.subtasks.clone(), hosted.deployed)?)
-        }
-    };
-    let autonomy_hosted = autonomy.is_some();
-    let mut flow_opts = FlowOptions::new(opts.data.clone(), task, robot.name().to_owned());
+}
+
+/// The policy `--policy` hosts for autonomous mode, ready for `task`'s sub-tasks.
+fn host_policy(
+    hosted: Option<(String, crate::policy_spec::Hosted)>,
+    task: &asa_robot::tasks::Task,
+) -> anyhow::Result<Option<autonomy::Autonomy>> {
+    let Some((spec, hosted)) = hosted else { return Ok(None) };
+    tracing::info!(
+        policy = %spec,
+        deployed = %hosted.deployed,
+        "hosting a policy for autonomous mode (POST /api/autonomy/start)"
+    );
+    Ok(Some(autonomy::Autonomy::new(hosted.policy, task.subtasks.clone(), hosted.deployed)?))
+}
+
+/// The blind protocol's episode flow for `task` on the robot named `robot`.
+fn episode_flow(opts: &ServeOptions, task: asa_robot::tasks::Task, robot: &str) -> anyhow::Result<EpisodeFlow> {
+    let mut flow_opts = FlowOptions::new(opts.data.clone(), task, robot.to_owned());
     if let Some(seed) = opts.episode_seed {
         flow_opts.seed = seed;
         flow_opts.seed_given = true;
     }
     flow_opts.operator = opts.operator.clone();
-    let flow = EpisodeFlow::new(flow_opts)?;
+    Ok(EpisodeFlow::new(flow_opts)?)
+}
+
+/// What `run` holds while it serves and settles when the server stops.
+struct Running {
+    /// Joined once the server has stopped, to report how the loop ended.
+    control_thread: std::thread::JoinHandle<anyhow::Result<()>>,
+    /// Stops the control loop.
+    stop: Arc<AtomicBool>,
+    /// Held until `run` returns: the kernel drops the request with the file.
+    cpu_latency: Option<cpu_latency::CpuLatencyRequest>,
+}
+
+/// Starts the control loop on `robot` and builds the state the handlers share with it.
+fn start_control(
+    robot: Box<dyn Robot>,
+    flow: EpisodeFlow,
+    autonomy: Option<autonomy::Autonomy>,
+    token: String,
+    opts: &ServeOptions,
+) -> anyhow::Result<(Arc<AppState>, Running)> {
+    let autonomy_hosted = autonomy.is_some();
     let blind = flow.blind_flag();
     let flow = Arc::new(Mutex::new(flow));
     let requests = Arc::new(api::Requests::default());
@@ -278,17 +320,7 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
     let probes = Arc::new(Mutex::new(control::Probes::default()));
     let (frame_tx, frame_rx) = watch::channel(None);
     let (event_tx, _) = broadcast::channel(64);
-    // Held until `run` returns: the kernel drops the request with the file.
-    let cpu_latency = opts.cpu_latency_us.and_then(|us| match cpu_latency::CpuLatencyRequest::hold(us) {
-        Ok(r) => {
-            tracing::info!("holding a CPU wake-up latency request of {us} µs");
-            Some(r)
-        }
-        Err(e) => {
-            tracing::info!("no CPU latency request ({}: {e}); latency is the system's default", cpu_latency::DEVICE);
-            None
-        }
-    });
+    let cpu_latency = hold_cpu_latency(opts.cpu_latency_us);
     let status = Arc::new(RwLock::new(Status {
         tuning: status::Tuning {
             cpu_latency_request_us: cpu_latency.as_ref().map(|r| r.max_us()),
@@ -297,25 +329,22 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
         ..Default::default()
     }));
     let stop = Arc::new(AtomicBool::new(false));
-    let (control, control_thread) = {
-        let links = control::Links {
-            inputs: input_rx,
-            status: status.clone(),
-            frames: frame_tx,
-            events: event_tx.clone(),
-            flow: flow.clone(),
-            requests: requests.clone(),
-            probes: probes.clone(),
-            stop: stop.clone(),
-            task: opts.task.clone(),
-            realtime: opts.realtime,
-            autonomy,
-        };
-        control::spawn(robot, links, input_tx)?
+    let links = control::Links {
+        inputs: input_rx,
+        status: status.clone(),
+        frames: frame_tx,
+        events: event_tx.clone(),
+        flow: flow.clone(),
+        requests: requests.clone(),
+        probes: probes.clone(),
+        stop: stop.clone(),
+        task: opts.task.clone(),
+        realtime: opts.realtime,
+        autonomy,
     };
-
+    let (control, control_thread) = control::spawn(robot, links, input_tx)?;
     let state = Arc::new(AppState {
-        token: token.clone(),
+        token,
         control,
         probes,
         frames: frame_rx,
@@ -330,16 +359,41 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
         data: opts.data.clone(),
         operator_totals: session::Counters::default(),
     });
-    let app = Router::new()
+    Ok((state, Running { control_thread, stop, cpu_latency }))
+}
+
+/// The CPU wake-up latency request `--cpu-latency-us` asks for, where the system grants it.
+fn hold_cpu_latency(us: Option<i32>) -> Option<cpu_latency::CpuLatencyRequest> {
+    us.and_then(|us| match cpu_latency::CpuLatencyRequest::hold(us) {
+        Ok(r) => {
+            tracing::info!("holding a CPU wake-up latency request of {us} µs");
+            Some(r)
+        }
+        Err(e) => {
+            tracing::info!("no CPU latency request ({}: {e}); latency is the system's default", cpu_latency::DEVICE);
+            None
+        }
+    })
+}
+
+/// The server's routes: the operator's socket and page, the API, the other pages, review.
+fn routes(state: Arc<AppState>, token: &str, data: &Path) -> Router {
+    Router::new()
         .route("/", get(root))
         .route("/api/status", get(api_status))
         .route("/api/episode/{action}", post(api::episode_action))
         .route("/api/autonomy/{action}", post(api::autonomy_action))
         .route("/api/soft_stop", post(api::soft_stop))
         .route("/api/latency", get(api::latency))
-        .merge(pages::router(token.clone(), pages::dist_dir()))
-        .merge(crate::review::router(crate::review::Review::new(opts.data.clone(), token.clone(), true)))
-        .with_state(state);
+        .merge(pages::router(token.to_owned(), pages::dist_dir()))
+        .merge(crate::review::router(crate::review::Review::new(data.to_path_buf(), token.to_owned(), true)))
+        .with_state(state)
+}
+
+/// Serves `app` until Ctrl-C, then stops the control loop and waits for it.
+fn serve_until_stopped(app: Router, opts: &ServeOptions, token: &str, running: Running) -> anyhow::Result<()> {
+    // Declared before the runtime, so the CPU latency request outlives it, as in one function.
+    let Running { control_thread, stop, cpu_latency: _cpu_latency } = running;
     let realtime = opts.realtime;
     // The socket side of the input path gets real-time priority too (below the control loop):
     // its work per message is a read and a decode; the camera hand-off is a copy per client.
@@ -361,7 +415,7 @@ pub fn run(opts: ServeOptions) -> anyhow::Result<()> {
         hosts: certificate_hosts(opts.bind),
     };
     let result =
-        runtime.block_on(listen.serve(app, |http, ws, host, port, tls| print_urls(http, ws, host, port, &token, tls)));
+        runtime.block_on(listen.serve(app, |http, ws, host, port, tls| print_urls(http, ws, host, port, token, tls)));
     stop.store(true, Ordering::SeqCst);
     if let Ok(Err(e)) = control_thread.join() {
         tracing::error!("control loop: {e:#}");
