@@ -56,7 +56,7 @@ impl Default for ClientOptions {
             reply_timeout: Duration::from_secs(1),
             backoff_min: Duration::from_millis(100),
             backoff_max: Duration::from_secs(2),
-            action_dim: 29,
+            action_dim: asa_robot::action_space::ACTION_DIM,
         }
     }
 }

@@ -22,11 +22,20 @@ async fn the_policy_drives_until_the_operator_takes_over_and_the_episode_says_so
 
     let dir = tempfile::tempdir().expect("tmp");
     let port = free_port();
-    let _server = start_with(port, false, dir.path(), 5.0, &["--policy", &url, "--episode-seed", "7"]);
+    // The remote policy's deploy block from a file, one field of it overridden by a flag.
+    let deploy = dir.path().join("deploy.json");
+    std::fs::write(&deploy, r#"{"request_lead": 4, "execute": 12}"#).expect("deploy block");
+    let deploy = deploy.to_str().expect("utf-8");
+    let args = ["--policy", &url, "--episode-seed", "7", "--deploy", deploy, "--execute", "8"];
+    let _server = start_with(port, false, dir.path(), 5.0, &args);
     let st = wait_for(port, "the robot", Duration::from_secs(20), |s| {
         s["robot"]["name"].as_str().is_some_and(|n| !n.is_empty())
     });
     assert_eq!(st["autonomy"]["engaged"], false, "{}", st["autonomy"]);
+    let d = &st["autonomy"]["deployment"];
+    assert_eq!((d["settings"]["execute"].as_u64(), d["settings"]["request_lead"].as_u64()), (Some(8), Some(4)), "{d}");
+    assert_eq!(d["overridden"], serde_json::json!(["execute"]), "{d}");
+    assert_eq!(d["source"], deploy, "{d}");
 
     // A recorded episode, then the policy takes the robot.
     assert_eq!(post(port, "/api/episode/next", "").0, 200);

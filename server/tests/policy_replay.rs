@@ -34,13 +34,15 @@ fn a_collected_episode_replayed_through_the_executor_succeeds_again() {
 
     let kit = ExpertKit::load().expect("kit");
     let mut twin = LockstepSim::new(task, LockstepOptions { camera_fps: 0.0, ..Default::default() }).expect("twin");
-    twin.reset(&meta.config, meta.seed).expect("reset");
+    // The recorded scene: the draw's own seed, not the draw sequence's.
+    let scene = meta.scene_seed();
+    twin.reset(&meta.config, scene).expect("reset");
     let mut policy = ReplayPolicy { actions, horizon: 30, name: "replay".into() };
     let (r, status) = run_policy_episode(
         &mut twin,
         &kit,
         &meta.config,
-        meta.seed,
+        scene,
         90.0,
         &mut Planner::Sim(&mut policy),
         &DeployOptions::default(),

@@ -207,10 +207,22 @@ fn component_weights(k: usize) -> Vec<f32> {
     w
 }
 
-/// The five action components' dimensions in the 29-D layout (`ACTION_NAMES`).
-/// As (start, end) pairs.
-const COMPONENTS: [&[(usize, usize)]; 5] =
-    [&[(0, 3)], &[(3, 9)], &[(9, 12), (18, 21)], &[(12, 18), (21, 27)], &[(27, 29)]];
+/// The five action components' dimensions in the 29-D layout (`ACTION_NAMES`): the
+/// viewpoint's position and rotation, the hands' positions and rotations, the grips. As
+/// (start, end) pairs.
+const COMPONENTS: [&[(usize, usize)]; 5] = {
+    use asa_robot::action_space::layout::{GRIPS, LEFT, RIGHT, VIEWPOINT, position, rotation};
+    const fn pair(r: std::ops::Range<usize>) -> (usize, usize) {
+        (r.start, r.end)
+    }
+    [
+        &[pair(position(VIEWPOINT))],
+        &[pair(rotation(VIEWPOINT))],
+        &[pair(position(LEFT)), pair(position(RIGHT))],
+        &[pair(rotation(LEFT)), pair(rotation(RIGHT))],
+        &[pair(GRIPS)],
+    ]
+};
 
 /// The focal loss on the cognitive label (Lin et al.; the paper's L_cog), mean over the
 /// batch: `-α_t (1 - p_t)^γ log p_t` with `p = sigmoid(logit)`, from log-sigmoids for
