@@ -213,7 +213,8 @@ pub enum SampleKind {
     /// — which the search otherwise sees for a few frames per episode against the 60 with
     /// the croissant of the overrun samples. With a cognitive head on the stacked frames
     /// they did not stop a false "found" on the empty side; with one on the current frame
-    /// (`ModelConfig::cognitive_current`) as well, none came (`docs/training.md`, M3–M5).
+    /// (`ModelConfig::cognitive_current`) as well, none came (`docs/research/training.md`,
+    /// "The cognitive head and its labels").
     Late,
 }
 
