@@ -104,7 +104,7 @@ pub fn run(args: &EvalArgs, explicit: Vec<String>) -> anyhow::Result<ExitCode> {
     };
     let deploy_flags: Vec<&String> = explicit.iter().filter(|id| is_deploy_field(id)).collect();
     anyhow::ensure!(
-        args.policy.iter().all(|p| *p != PolicySpec::Scripted) || deploy_flags.is_empty(),
+        args.policy.iter().any(|p| *p != PolicySpec::Scripted) || deploy_flags.is_empty(),
         "--{} deploys a policy; the scripted expert is not deployed through the loop",
         deploy_flags.first().map_or(String::new(), |f| f.replace('_', "-"))
     );
