@@ -10,6 +10,7 @@
 //! the sim clock that pauses sim time while the policy thinks (the default for `asa eval`).
 
 use std::collections::VecDeque;
+use std::ops::ControlFlow;
 
 use crate::chunk::{ChunkParams, ChunkQueue};
 use crate::executor::{ActionExecutor, ExecutorParams};
@@ -478,18 +479,28 @@ impl<'k> Deployment<'k> {
         }
     }
 
-    /// One control step from `obs`, waiting for the policy when a plan is due: the command
-    /// to send (a hold when there is no action, the task is finished or the policy failed).
-    /// For the twin on the sim clock, whose time stands still meanwhile.
-    pub fn step(&mut self, obs: &Observation, policy: &mut dyn Policy) -> Action {
+    /// A control step begun: its number and the state in B, remembered for the policy's
+    /// memory; or, once finished or faulted, the hold to send.
+    fn begin(&mut self, obs: &Observation) -> ControlFlow<Action, (u64, [f32; ACTION_DIM])> {
         let step = self.status.step;
         self.status.step += 1;
         if self.status.finished || self.status.fault.is_some() {
             self.status.held_steps += 1;
-            return self.executor.hold();
+            return ControlFlow::Break(self.executor.hold());
         }
         let state = self.executor.state(obs).as_f32();
         self.remember(obs, state);
+        ControlFlow::Continue((step, state))
+    }
+
+    /// One control step from `obs`, waiting for the policy when a plan is due: the command
+    /// to send (a hold when there is no action, the task is finished or the policy failed).
+    /// For the twin on the sim clock, whose time stands still meanwhile.
+    pub fn step(&mut self, obs: &Observation, policy: &mut dyn Policy) -> Action {
+        let (step, state) = match self.begin(obs) {
+            ControlFlow::Continue(s) => s,
+            ControlFlow::Break(hold) => return hold,
+        };
         // A switch on a reply asks again at once, for the next sub-task. The policy answers
         // before the step goes on, so no plan is asked early (the request lead is the wall
         // clock's).
@@ -518,14 +529,10 @@ impl<'k> Deployment<'k> {
     /// holds while the first plan is on its way. A chunk that comes after its executed part is
     /// a fault.
     pub fn step_background(&mut self, obs: &Observation, policy: &mut BackgroundPolicy) -> Action {
-        let step = self.status.step;
-        self.status.step += 1;
-        if self.status.finished || self.status.fault.is_some() {
-            self.status.held_steps += 1;
-            return self.executor.hold();
-        }
-        let state = self.executor.state(obs).as_f32();
-        self.remember(obs, state);
+        let (step, state) = match self.begin(obs) {
+            ControlFlow::Continue(s) => s,
+            ControlFlow::Break(hold) => return hold,
+        };
         let resetter = policy.resetter();
         while let Some(answer) = policy.poll() {
             self.status.policy = answer.counters;

@@ -7,15 +7,9 @@ use asa_robot::action_space::ACTION_DIM;
 
 fn model() -> (tempfile::TempDir, std::path::PathBuf, serde_json::Value) {
     let dir = tempfile::tempdir().expect("tmp");
-    let out = asa_tests::interop_python()
-        .arg(asa_tests::repo_root().join("tests/python/make_onnx_policy.py"))
-        .arg(dir.path())
-        .output()
-        .expect("python");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let path = asa_tests::make_onnx_policy(dir.path());
     let reference =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("reference.json")).expect("read")).expect("json");
-    let path = dir.path().join("policy.onnx");
     (dir, path, reference)
 }
 

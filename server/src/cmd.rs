@@ -17,6 +17,21 @@ pub mod sim;
 pub mod tasks;
 pub mod train;
 
+/// How `asa serve` and `asa review` secure their port: a self-signed certificate kept in the
+/// data directory unless one is given.
+#[derive(Debug, clap::Args)]
+pub struct TlsArgs {
+    /// Your own TLS certificate (PEM); needs --key.
+    #[arg(long, requires = "key")]
+    pub cert: Option<std::path::PathBuf>,
+    /// The key of --cert (PEM).
+    #[arg(long, requires = "cert")]
+    pub key: Option<std::path::PathBuf>,
+    /// Plain HTTP and WS; only allowed with a loopback --bind (WebXR needs https elsewhere).
+    #[arg(long, conflicts_with_all = ["cert", "key"])]
+    pub no_tls: bool,
+}
+
 /// Prints a report as one JSON object or as its human-readable form.
 pub fn print<T: serde::Serialize + std::fmt::Display>(value: &T, json: bool) -> anyhow::Result<()> {
     if json {

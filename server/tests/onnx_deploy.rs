@@ -14,13 +14,8 @@ fn asa(args: &[&str]) -> std::process::Output {
 #[test]
 fn an_onnx_sidecar_carries_the_deployment() {
     let dir = tempfile::tempdir().expect("tmp");
-    let out = asa_tests::interop_python()
-        .arg(asa_tests::repo_root().join("tests/python/make_onnx_policy.py"))
-        .arg(dir.path())
-        .output()
-        .expect("python");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let (model, sidecar) = (dir.path().join("policy.onnx"), dir.path().join("policy.json"));
+    let model = asa_tests::make_onnx_policy(dir.path());
+    let sidecar = asa_policy::onnx::sidecar_path(&model);
     let policy = format!("onnx:{}", model.to_str().expect("utf-8"));
     let mut side: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&sidecar).expect("sidecar")).expect("json");
@@ -39,7 +34,10 @@ fn an_onnx_sidecar_carries_the_deployment() {
     let r = report(eval(&[]));
     let d = &r["deployment"];
     assert!(d["source"].as_str().is_some_and(|s| s.starts_with("the paper's")), "{d}");
-    assert_eq!((d["settings"]["chassis_turn_above"].as_f64(), d["settings"]["camera_fps"].as_f64()), (Some(0.7), Some(3.0)));
+    assert_eq!(
+        (d["settings"]["chassis_turn_above"].as_f64(), d["settings"]["camera_fps"].as_f64()),
+        (Some(0.7), Some(3.0))
+    );
 
     // A block in the sidecar, one field of it overridden.
     side["deploy"] = serde_json::json!({"execute": 6, "camera_fps": 5.0});
@@ -58,5 +56,8 @@ fn an_onnx_sidecar_carries_the_deployment() {
     assert_eq!(out.status.code(), Some(1));
     assert!(out.stdout.is_empty(), "no trial ran");
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("deploy.history_length") && err.contains("proprio_history") && !err.contains("panicked"), "{err}");
+    assert!(
+        err.contains("deploy.history_length") && err.contains("proprio_history") && !err.contains("panicked"),
+        "{err}"
+    );
 }

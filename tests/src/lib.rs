@@ -31,3 +31,13 @@ pub fn openpi_python() -> Command {
     );
     Command::new(python)
 }
+
+/// A small ONNX policy built by `onnx.helper` (`tests/python/make_onnx_policy.py`) in `dir`:
+/// `policy.onnx`, its sidecar `policy.json`, and onnxruntime's outputs on fixed inputs
+/// (`reference.json`). Returns the model's path.
+pub fn make_onnx_policy(dir: &std::path::Path) -> PathBuf {
+    let out =
+        interop_python().arg(repo_root().join("tests/python/make_onnx_policy.py")).arg(dir).output().expect("python");
+    assert!(out.status.success(), "make_onnx_policy.py: {}", String::from_utf8_lossy(&out.stderr));
+    dir.join("policy.onnx")
+}

@@ -27,15 +27,8 @@ pub struct ReviewArgs {
     /// `asa serve` keeps it).
     #[arg(long)]
     pub token: Option<String>,
-    /// Your own TLS certificate (PEM); needs --key.
-    #[arg(long, requires = "key")]
-    pub cert: Option<PathBuf>,
-    /// The key of --cert (PEM).
-    #[arg(long, requires = "cert")]
-    pub key: Option<PathBuf>,
-    /// Plain HTTP; only allowed with a loopback --bind.
-    #[arg(long, conflicts_with_all = ["cert", "key"])]
-    pub no_tls: bool,
+    #[command(flatten)]
+    pub tls: super::TlsArgs,
     /// Do not offer replays into the twin (each one is a MuJoCo twin in this process).
     #[arg(long)]
     pub no_replay: bool,
@@ -44,7 +37,7 @@ pub struct ReviewArgs {
 pub fn run(args: &ReviewArgs) -> anyhow::Result<ExitCode> {
     #[allow(deprecated)]
     let _ = rustls::crypto::ring::default_provider().install_default();
-    anyhow::ensure!(!args.no_tls || args.bind.is_loopback(), "--no-tls is allowed only on a loopback address");
+    anyhow::ensure!(!args.tls.no_tls || args.bind.is_loopback(), "--no-tls is allowed only on a loopback address");
     let data = args.data.clone().unwrap_or_else(super::default_data_dir);
     anyhow::ensure!(data.is_dir(), "--data {}: no such folder", data.display());
     let token = serve::auth::stored_token(&data, args.token.as_deref(), false)?;
@@ -53,8 +46,8 @@ pub fn run(args: &ReviewArgs) -> anyhow::Result<ExitCode> {
     let listen = Listen {
         bind: args.bind,
         port: args.port,
-        no_tls: args.no_tls,
-        cert: args.cert.clone().zip(args.key.clone()),
+        no_tls: args.tls.no_tls,
+        cert: args.tls.cert.clone().zip(args.tls.key.clone()),
         data: data.clone(),
         hosts: serve::certificate_hosts(args.bind),
     };

@@ -48,15 +48,8 @@ pub struct ServeArgs {
     /// The sim's task.
     #[arg(long, default_value = asa_robot::tasks::DEFAULT_TASK)]
     pub task: String,
-    /// Your own TLS certificate (PEM); needs --key.
-    #[arg(long, requires = "key")]
-    pub cert: Option<PathBuf>,
-    /// The key of --cert (PEM).
-    #[arg(long, requires = "cert")]
-    pub key: Option<PathBuf>,
-    /// Plain HTTP/WS; only allowed with a loopback --bind.
-    #[arg(long, conflicts_with_all = ["cert", "key"])]
-    pub no_tls: bool,
+    #[command(flatten)]
+    pub tls: super::TlsArgs,
     /// Head-camera frames per second streamed to the headset (and given to a hosted policy:
     /// at least its deploy block's camera rate).
     #[arg(long = "camera-fps", id = "stream_fps", value_name = "FPS", default_value_t = 30.0)]
@@ -143,8 +136,8 @@ pub fn run(args: ServeArgs, explicit: Vec<String>) -> anyhow::Result<ExitCode> {
         new_token: args.new_token,
         data,
         task: args.task,
-        cert: args.cert.zip(args.key),
-        no_tls: args.no_tls,
+        cert: args.tls.cert.zip(args.tls.key),
+        no_tls: args.tls.no_tls,
         camera_fps,
         wrist_camera_fps: args.wrist_camera_fps,
         robot: match args.robot {
