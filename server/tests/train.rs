@@ -153,6 +153,21 @@ fn a_policy_folder_carries_its_recipe_and_its_deployment() {
         assert!(err.contains(&format!("deploy.{field}")) && !err.contains("panicked"), "{err}");
     }
 
+    // A folder whose own block does not fit its network is refused when it is loaded.
+    let misfit = f.root.join("misfit");
+    std::fs::create_dir_all(&misfit).expect("dir");
+    std::fs::copy(f.policy.join("model.safetensors"), misfit.join("model.safetensors")).expect("weights");
+    let mut edited = c.clone();
+    edited["deploy"]["history_spacing_s"] = serde_json::json!(0.5);
+    std::fs::write(misfit.join("config.json"), edited.to_string()).expect("config");
+    let out = asa_out(&["eval", "--task", "croissant_search", "--policy", &format!("model:{}", s(&misfit))]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("deploy.history_spacing_s") && err.contains("config.json") && !err.contains("panicked"),
+        "{err}"
+    );
+
     // Trained again from its own config.json: the same record (but the time it took).
     let again = f.root.join("again");
     let config = f.policy.join("config.json");
