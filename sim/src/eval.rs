@@ -2,6 +2,7 @@
 
 use std::collections::BTreeMap;
 
+use asa_robot::stats;
 use asa_robot::tasks::TaskCatalog;
 use serde::Serialize;
 
@@ -237,7 +238,10 @@ impl std::fmt::Display for Deployed {
 #[derive(Debug, Clone, Serialize)]
 pub struct ConfigFigures {
     pub trials: usize,
+    pub successes: usize,
     pub success_rate: f64,
+    /// The success rate's 95 % Wilson interval: what this many trials can tell.
+    pub success_ci95: [f64; 2],
     /// Mean search time (s), failed trials counting 1000 s as in the paper.
     pub search_time_s: f64,
 }
@@ -247,7 +251,10 @@ pub struct EvalReport {
     pub task: String,
     pub policy: String,
     pub trials: usize,
+    pub successes: usize,
     pub success_rate: f64,
+    /// The success rate's 95 % Wilson interval.
+    pub success_ci95: [f64; 2],
     pub search_time_s: f64,
     pub per_config: BTreeMap<String, ConfigFigures>,
     /// The policy's inference times over every trial's plans (a policy that reports them).
@@ -285,11 +292,20 @@ impl InferenceFigures {
 
 fn figures(results: &[&EpisodeResult]) -> ConfigFigures {
     let n = results.len().max(1) as f64;
+    let successes = results.iter().filter(|r| r.success).count();
+    let (lo, hi) = stats::wilson(successes, results.len(), stats::Z95);
     ConfigFigures {
         trials: results.len(),
-        success_rate: results.iter().filter(|r| r.success).count() as f64 / n,
+        successes,
+        success_rate: successes as f64 / n,
+        success_ci95: [lo, hi],
         search_time_s: results.iter().map(|r| r.search_time_s).sum::<f64>() / n,
     }
+}
+
+/// A success rate with its interval, as the reports print it: `75.0% (60–86)`.
+fn rate(p: f64, ci: [f64; 2]) -> String {
+    format!("{:.1}% ({:.0}–{:.0})", p * 100.0, ci[0] * 100.0, ci[1] * 100.0)
 }
 
 /// Runs the scripted expert; `progress` is told after each episode (for a progress bar).
@@ -490,7 +506,9 @@ fn report(task: &asa_robot::tasks::Task, policy: String, episodes: Vec<EpisodeRe
         task: task.name.clone(),
         policy,
         trials: episodes.len(),
+        successes: overall.successes,
         success_rate: overall.success_rate,
+        success_ci95: overall.success_ci95,
         search_time_s: overall.search_time_s,
         per_config,
         inference: None,
@@ -502,18 +520,13 @@ fn report(task: &asa_robot::tasks::Task, policy: String, episodes: Vec<EpisodeRe
 impl std::fmt::Display for EvalReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         writeln!(f, "{} with the {} policy: {} trials", self.task, self.policy, self.trials)?;
-        writeln!(f, "  {:<12} {:>7} {:>9} {:>16}", "config", "trials", "success", "search time (s)")?;
+        writeln!(f, "  {:<12} {:>7} {:>20} {:>16}", "config", "trials", "success (95 % CI)", "search time (s)")?;
         for (name, c) in &self.per_config {
-            writeln!(f, "  {name:<12} {:>7} {:>8.1}% {:>16.1}", c.trials, c.success_rate * 100.0, c.search_time_s)?;
+            let r = rate(c.success_rate, c.success_ci95);
+            writeln!(f, "  {name:<12} {:>7} {r:>20} {:>16.1}", c.trials, c.search_time_s)?;
         }
-        writeln!(
-            f,
-            "  {:<12} {:>7} {:>8.1}% {:>16.1}",
-            "all",
-            self.trials,
-            self.success_rate * 100.0,
-            self.search_time_s
-        )?;
+        let r = rate(self.success_rate, self.success_ci95);
+        writeln!(f, "  {:<12} {:>7} {r:>20} {:>16.1}", "all", self.trials, self.search_time_s)?;
         if let Some(i) = &self.inference {
             writeln!(f, "  inference: {:.1} ms mean, {:.1} ms worst, over {} plans", i.mean_ms, i.worst_ms, i.plans)?;
         }
@@ -534,6 +547,49 @@ impl std::fmt::Display for EvalReport {
 #[derive(Debug, Clone, Serialize)]
 pub struct TableReport {
     pub rows: Vec<TableRow>,
+    /// Each task's success rate over the rows ([`TableReport::spread_of`]); empty for one row.
+    pub spread: Vec<Spread>,
+}
+
+/// Over the rows of a table (e.g. one policy per training seed): each task's success rates'
+/// mean, sample standard deviation and range, and the same for the rows' mean success rate.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Spread {
+    /// The task, or `mean` for the rows' mean over the tasks.
+    pub task: String,
+    pub mean: f64,
+    pub sd: f64,
+    pub min: f64,
+    pub max: f64,
+}
+
+impl TableReport {
+    /// A table of `rows`, with their spread.
+    pub fn new(rows: Vec<TableRow>) -> Self {
+        let spread = Self::spread_of(&rows);
+        Self { rows, spread }
+    }
+
+    /// The spread of each task's success rate over `rows` (empty for fewer than two rows).
+    pub fn spread_of(rows: &[TableRow]) -> Vec<Spread> {
+        if rows.len() < 2 {
+            return Vec::new();
+        }
+        let of = |task: String, xs: Vec<f64>| {
+            let (mean, sd) = stats::mean_sd(&xs).unwrap_or((f64::NAN, f64::NAN));
+            let min = xs.iter().copied().fold(f64::INFINITY, f64::min);
+            let max = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            Spread { task, mean, sd, min, max }
+        };
+        let tasks = rows[0].tasks.iter().map(|t| t.task.clone()).collect::<Vec<_>>();
+        let mut out: Vec<Spread> = tasks
+            .iter()
+            .enumerate()
+            .map(|(i, t)| of(t.clone(), rows.iter().filter_map(|r| r.tasks.get(i).map(|x| x.success_rate)).collect()))
+            .collect();
+        out.push(of("mean".into(), rows.iter().map(|r| r.mean_success_rate).collect()));
+        out
+    }
 }
 
 /// One policy's row of [`TableReport`].
@@ -591,6 +647,28 @@ impl std::fmt::Display for TableReport {
             }
             writeln!(f, " | {:>8.1}% {:>9.1}s", row.mean_success_rate * 100.0, row.mean_search_time_s)?;
         }
+        for row in &self.rows {
+            let cis: Vec<String> =
+                row.tasks.iter().map(|t| format!("{} {}", t.task, rate(t.success_rate, t.success_ci95))).collect();
+            writeln!(f, "  {}: {}", row.policy, cis.join(", "))?;
+        }
+        if !self.spread.is_empty() {
+            let parts: Vec<String> = self
+                .spread
+                .iter()
+                .map(|s| {
+                    format!(
+                        "{} {:.1}% ± {:.1} ({:.0}–{:.0})",
+                        s.task,
+                        s.mean * 100.0,
+                        s.sd * 100.0,
+                        s.min * 100.0,
+                        s.max * 100.0
+                    )
+                })
+                .collect();
+            writeln!(f, "  over the {} rows (mean ± sd, range): {}", self.rows.len(), parts.join(", "))?;
+        }
         Ok(())
     }
 }
@@ -623,9 +701,10 @@ mod table_tests {
             long.into(),
             vec![r("croissant_search", vec![ep(false), ep(true)]), r("ring_peg", vec![ep(false), ep(false)])],
         );
-        let s = TableReport { rows: vec![scripted, other] }.to_string();
+        let table = TableReport::new(vec![scripted, other]);
+        let s = table.to_string();
         let lines: Vec<&str> = s.lines().collect();
-        assert_eq!(lines.len(), 4, "a head, its second line and a row per policy: {s}");
+        assert_eq!(lines.len(), 7, "a head, its second line, a row per policy, their intervals, the spread: {s}");
         assert!(
             lines[0].contains("Croissant Search") && lines[0].contains("Ring Peg") && lines[0].contains("Mean"),
             "{s}"
@@ -638,6 +717,20 @@ mod table_tests {
         };
         assert_eq!(bar(lines[0]), bar(lines[2]), "{s}");
         assert_eq!(bar(lines[2]), bar(lines[3]), "{s}");
+        // Each row's success rates with their intervals, and the spread over the rows.
+        assert!(lines[4].contains("croissant_search 100.0% (34–100)"), "{s}");
+        assert!(lines[5].contains("ring_peg 0.0% (0–66)"), "{s}");
+        let croissant = &table.spread[0];
+        assert_eq!(
+            (croissant.task.as_str(), croissant.mean, croissant.min, croissant.max),
+            ("croissant_search", 0.75, 0.5, 1.0)
+        );
+        assert!((croissant.sd - 0.5f64.sqrt() / 2.0).abs() < 1e-12, "{croissant:?}");
+        assert_eq!(table.spread.last().map(|s| s.task.as_str()), Some("mean"));
+        assert!(
+            lines[6].contains("over the 2 rows") && lines[6].contains("croissant_search 75.0% ± 35.4 (50–100)"),
+            "{s}"
+        );
     }
 
     fn report_of(task: &str, episodes: Vec<EpisodeResult>) -> EvalReport {
@@ -647,7 +740,9 @@ mod table_tests {
             task: task.into(),
             policy: "scripted".into(),
             trials: episodes.len(),
+            successes: f.successes,
             success_rate: f.success_rate,
+            success_ci95: f.success_ci95,
             search_time_s: f.search_time_s,
             per_config: Default::default(),
             inference: None,

@@ -142,34 +142,64 @@ fn dist_xy(a: [f64; 3], b: [f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
 }
 
-fn at_rest(world: &SimWorld, name: &str) -> bool {
-    world.object_velocity(name).is_some_and(|v| v.iter().map(|x| x * x).sum::<f64>().sqrt() < 0.05)
+/// Below this speed (m/s) an object is not moving.
+pub const REST_SPEED: f64 = 0.05;
+/// Below this angular speed (rad/s) an object is not turning: a can rocking on its rim or a
+/// croissant rolling over has almost no linear speed.
+pub const REST_SPIN: f64 = 0.5;
+/// How long a task's final state must hold before it is a success (s of sim time): an object
+/// put down and then rolling off, or knocked off by the hand leaving it, was not placed.
+pub const PLACED_FOR_S: f64 = 1.0;
+
+fn norm(v: [f64; 3]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 
-/// The bodies of both hands that can hold an object: palms and fingers.
-const HAND_BODIES: [&str; 6] =
-    ["link_l_hand", "link_l_finger_a", "link_l_finger_b", "link_r_hand", "link_r_finger_a", "link_r_finger_b"];
+/// Whether `name` is at rest: neither moving nor turning.
+fn at_rest(world: &SimWorld, name: &str) -> bool {
+    world.object_velocity(name).is_some_and(|v| norm(v) < REST_SPEED)
+        && world.object_spin(name).is_some_and(|w| norm(w) < REST_SPIN)
+}
 
 /// Whether `object` touches any of `bodies` now (MuJoCo's contacts of the last step).
 fn touches(world: &SimWorld, object: &str, bodies: &[&str]) -> bool {
     let model = world.model();
-    let Some(body) = model.name_to_id(MjtObjBase::mjOBJ_BODY, object) else { return false };
     let others: Vec<usize> = bodies.iter().filter_map(|h| model.name_to_id(MjtObjBase::mjOBJ_BODY, h)).collect();
+    touches_any(world, object, |b| others.contains(&b))
+}
+
+/// Whether `object` touches a body for which `other` holds.
+fn touches_any(world: &SimWorld, object: &str, other: impl Fn(usize) -> bool) -> bool {
+    let model = world.model();
+    let Some(body) = model.name_to_id(MjtObjBase::mjOBJ_BODY, object) else { return false };
     let geom_body = model.geom_bodyid();
     let body_of = |g: i32| usize::try_from(g).ok().and_then(|g| geom_body.get(g)).map(|&b| b as usize);
     world.data().contact().iter().any(|c| {
         let (a, b) = (body_of(c.geom[0]), body_of(c.geom[1]));
-        let pair = |x: Option<usize>, y: Option<usize>| x == Some(body) && y.is_some_and(|y| others.contains(&y));
+        let pair = |x: Option<usize>, y: Option<usize>| x == Some(body) && y.is_some_and(&other);
         pair(a, b) || pair(b, a)
     })
 }
 
-/// Whether `object` touches either hand (a palm or a finger). An object held still where it
-/// belongs is not yet put there: without this, a croissant held 5 cm over the plate met the
-/// success predicate more than a second before the expert let go, a trial ended there as
-/// solved, and the demonstrations' last sub-task was marked done with the croissant in hand.
+/// The palms and fingers: where a hand holds an object (the other links count as well; see
+/// [`in_hand`]).
+#[cfg(test)]
+const HAND_LINKS: [&str; 6] =
+    ["link_l_hand", "link_l_finger_a", "link_l_finger_b", "link_r_hand", "link_r_finger_a", "link_r_finger_b"];
+
+/// The robot's root body in the scene: every link hangs under it.
+const ROBOT_ROOT: &str = "link_base";
+
+/// Whether `object` touches the robot anywhere — a finger, a palm, a forearm resting on it,
+/// the chassis. An object held still where it belongs is not yet put there: without this, a
+/// croissant held 5 cm over the plate met the success predicate more than a second before the
+/// expert let go; and an object propped against a wrist where the fingers let it go is not
+/// placed either.
 pub fn in_hand(world: &SimWorld, object: &str) -> bool {
-    touches(world, object, &HAND_BODIES)
+    let model = world.model();
+    let Some(root) = model.name_to_id(MjtObjBase::mjOBJ_BODY, ROBOT_ROOT) else { return false };
+    let roots = model.body_rootid();
+    touches_any(world, object, |b| roots.get(b).is_some_and(|&r| r as usize == root))
 }
 
 /// Table tops in the scenes are at this height (m).
@@ -189,7 +219,8 @@ pub const PEG_REACH: f64 = 0.8;
 pub struct Progress {
     /// How many sub-tasks are complete, in order.
     pub subtasks_done: usize,
-    /// The task succeeded (all sub-tasks done).
+    /// The task's final state holds ([`success`]): all sub-tasks done. An episode counts it
+    /// a success once it has held for [`PLACED_FOR_S`] (`expert::io`).
     pub success: bool,
     /// The search-time criterion holds now.
     pub search_criterion: bool,
@@ -393,10 +424,111 @@ mod tests {
         assert!(why.ends_with("at rest"), "{why}");
     }
 
+    /// The croissant put down on the plate's centre in a fresh scene: the final state holds
+    /// within a few steps.
+    fn croissant_on_the_plate() -> crate::lockstep::LockstepSim {
+        let catalog = TaskCatalog::builtin().expect("catalog");
+        let task = catalog.task("croissant_search").expect("task");
+        let mut robot = crate::lockstep::LockstepSim::new(task, Default::default()).expect("twin");
+        robot.reset("left", 3).expect("reset");
+        let p = body_position(robot.world(), "plate");
+        robot.world_mut().place_object("croissant", [p[0], p[1], p[2] + 0.03]);
+        robot
+    }
+
+    /// Success needs the final state held for a second: an object put down and gone again
+    /// within it is no success, and one that stays is one a second after it was put down.
+    /// (Without the hold the episode succeeds the step the predicate first holds.)
+    #[test]
+    fn success_needs_the_final_state_held_for_a_second() {
+        use crate::expert::io::{Io, StepObserver};
+        #[derive(Default)]
+        struct Watch {
+            /// The sim time of each step, whether the final state held, and the episode's success.
+            steps: Vec<(f64, bool, bool)>,
+            /// Knock the croissant off the plate at this time.
+            knock_at: Option<f64>,
+        }
+        impl StepObserver for Watch {
+            fn after_step(
+                &mut self,
+                robot: &mut crate::lockstep::LockstepSim,
+                _: &Action,
+                p: &Progress,
+            ) -> Result<(), String> {
+                let t = robot.world().time();
+                if self.knock_at.is_some_and(|k| t >= k) {
+                    self.knock_at = None;
+                    let c = pos(robot.world(), "croissant");
+                    robot.world_mut().place_object("croissant", [c[0] + 0.3, c[1], c[2] + 0.1]);
+                }
+                self.steps.push((t, success(robot.world()), p.success));
+                Ok(())
+            }
+        }
+        let kit = crate::expert::ExpertKit::load().expect("kit");
+        let run = |knock_at: Option<f64>| {
+            let mut robot = croissant_on_the_plate();
+            let mut watch = Watch { knock_at, ..Default::default() };
+            let mut io = Io::new(&mut robot, &kit.kin, 30.0);
+            io.observe(&mut watch);
+            io.wait(2.5).expect("steps");
+            drop(io);
+            watch.steps
+        };
+        let steps = run(None);
+        let placed = steps.iter().find(|s| s.1).map(|s| s.0).expect("the croissant rests on the plate");
+        let solved = steps.iter().find(|s| s.2).map(|s| s.0).expect("solved once held");
+        assert!((solved - placed - PLACED_FOR_S).abs() < 0.05, "placed at {placed:.3} s, solved at {solved:.3} s");
+        assert!(steps.iter().filter(|s| s.0 >= solved).all(|s| s.2), "a success that holds stays one");
+        // Knocked off half a second after it was put down: never a success.
+        let knocked = run(Some(placed + 0.5));
+        assert!(knocked.iter().any(|s| s.1), "it was placed first");
+        assert!(knocked.iter().all(|s| !s.2), "placed for half a second is no success");
+    }
+
+    /// Resting means neither moving nor turning: a croissant spinning in place on the plate
+    /// is not at rest (its linear speed alone says it is).
+    #[test]
+    fn a_spinning_object_is_not_at_rest() {
+        let mut robot = croissant_on_the_plate();
+        for _ in 0..60 {
+            robot.advance(1.0 / 30.0).expect("step");
+        }
+        assert!(at_rest(robot.world(), "croissant"), "the croissant settles on the plate");
+        assert!(success(robot.world()), "and lies there");
+        let w = robot.world_mut();
+        assert!(w.set_object_velocity("croissant", [0.0; 3], [0.0, 0.0, 3.0]));
+        assert!(w.object_velocity("croissant").is_some_and(|v| norm(v) < REST_SPEED), "no linear speed");
+        assert!(!at_rest(w, "croissant") && !success(w), "a spinning croissant is neither at rest nor placed");
+    }
+
+    /// Any link of the robot holding an object counts: a croissant lying on the robot's
+    /// chassis, touching no finger or palm, is in the hand as far as success goes.
+    #[test]
+    fn an_object_against_any_robot_link_is_in_the_hand() {
+        let catalog = TaskCatalog::builtin().expect("catalog");
+        let task = catalog.task("croissant_search").expect("task");
+        let mut robot = crate::lockstep::LockstepSim::new(task, Default::default()).expect("twin");
+        robot.reset("left", 3).expect("reset");
+        let base = body_position(robot.world(), "link_base");
+        robot.world_mut().place_object("croissant", [base[0], base[1], base[2] + 0.45]);
+        let mut touching = false;
+        for _ in 0..60 {
+            robot.advance(1.0 / 30.0).expect("step");
+            let w = robot.world();
+            let robot_contact = in_hand(w, "croissant");
+            let hand_contact = touches(w, "croissant", &HAND_LINKS);
+            assert!(!hand_contact, "the croissant is away from the hands");
+            touching |= robot_contact;
+        }
+        assert!(touching, "the croissant on the chassis touches the robot, and that counts as held");
+    }
+
     /// A croissant held still over the plate is not yet on it. In the expert's episode the
     /// placement alone (over the plate's spot, at rest) holds while the fingers still hold the
-    /// croissant, before they let go; success, and the last sub-task's mark, come only once it
-    /// lies on the plate out of the hand, in view.
+    /// croissant, before they let go; the last sub-task's mark comes only once it lies on the
+    /// plate out of the hand, in view, and success a second after that.
     #[test]
     fn a_croissant_held_over_the_plate_is_not_yet_placed() {
         use crate::expert::io::StepObserver;
@@ -434,7 +566,9 @@ mod tests {
         let (solved, on_plate) = watch.solved.expect("solved");
         assert!(on_plate, "solved at {solved:.2} s off the plate");
         assert!(held < solved, "held over the plate from {held:.2} s, solved at {solved:.2} s");
-        assert_eq!(r.subtask_times_s.last().copied(), Some(solved), "the place's mark comes with success");
+        // The place's mark comes when the final state first holds, success a second later.
+        let marked = r.subtask_times_s.last().copied().expect("the place marked");
+        assert!((solved - marked - PLACED_FOR_S).abs() < 0.05, "marked at {marked:.2} s, solved at {solved:.2} s");
         // The head looks at the plate for the place: what says it is done is in view. The
         // croissant, held without creeping, lands on the plate's centre and hides it from
         // `sight`; the centre must still be in the frame.

@@ -316,6 +316,23 @@ impl SimWorld {
         Some([v[0], v[1], v[2]])
     }
 
+    /// Sets a free object's linear and angular velocity (a test's push).
+    #[cfg(test)]
+    pub(crate) fn set_object_velocity(&mut self, name: &str, linear: [f64; 3], angular: [f64; 3]) -> bool {
+        let Some(obj) = self.objects.get(name).copied() else { return false };
+        let v = &mut self.data.qvel_mut()[obj.dof..obj.dof + 6];
+        v[..3].copy_from_slice(&linear);
+        v[3..].copy_from_slice(&angular);
+        true
+    }
+
+    /// A free object's angular velocity (rad/s, its free joint's last three velocities).
+    pub fn object_spin(&self, name: &str) -> Option<[f64; 3]> {
+        let obj = self.objects.get(name)?;
+        let v = self.data.qvel().get(obj.dof + 3..obj.dof + 6)?;
+        Some([v[0], v[1], v[2]])
+    }
+
     pub fn object_names(&self) -> impl Iterator<Item = &str> {
         self.objects.keys().map(String::as_str)
     }

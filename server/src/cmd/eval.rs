@@ -148,7 +148,7 @@ pub fn run(args: &EvalArgs, explicit: Vec<String>) -> anyhow::Result<ExitCode> {
     }
     if tasks.len() > 1 || rows.len() > 1 {
         let rows = rows.into_iter().map(|(name, reports)| eval::TableRow::new(name, reports)).collect();
-        super::print(&eval::TableReport { rows }, args.json)?;
+        super::print(&eval::TableReport::new(rows), args.json)?;
     } else if let Some(r) = rows.pop().and_then(|(_, mut reports)| reports.pop()) {
         super::print(&r, args.json)?;
     }

@@ -54,6 +54,8 @@ pub struct Io<'a> {
     /// Sim time (s) when the search started (task start, or the first sub-task for tasks
     /// whose search starts later, e.g. can disposal after the pick-up).
     pub search_started_at: Option<f64>,
+    /// Since when the task's final state has held without a break (sim time, s).
+    placed_since: Option<f64>,
     /// Sim times of sub-task completions.
     pub subtask_times: Vec<f64>,
     ik: IkParams,
@@ -76,6 +78,7 @@ impl<'a> Io<'a> {
             progress: Progress::default(),
             search_done_at: None,
             search_started_at: started,
+            placed_since: None,
             subtask_times: Vec::new(),
             ik: IkParams::default(),
             last_seen: Default::default(),
@@ -144,8 +147,12 @@ impl<'a> Io<'a> {
 
     fn update_progress(&mut self) {
         let before = self.progress.subtasks_done;
-        let p = predicates::progress(self.robot.world_mut(), before);
+        let mut p = predicates::progress(self.robot.world_mut(), before);
         let t = self.time();
+        // Success once the final state has held for a second; the last sub-task is done (and
+        // marked) when it first holds.
+        self.placed_since = if p.success { self.placed_since.or(Some(t)) } else { None };
+        p.success = self.placed_since.is_some_and(|since| t - since >= predicates::PLACED_FOR_S - 1e-9);
         for _ in before..p.subtasks_done {
             self.subtask_times.push(t);
             if std::env::var_os("ASA_EXPERT_TRACE").is_some() {
