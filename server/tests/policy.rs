@@ -159,4 +159,11 @@ fn an_exported_episode_served_over_the_openpi_protocol_solves_its_scene_again() 
     for k in ["ours_overhead_p50_us", "ours_overhead_p99_us", "python_overhead_p50_us", "speedup_p50"] {
         assert!(b[k].as_f64().is_some_and(|x| x > 0.0), "{k}: {b}");
     }
+    // Each row's two sides send the same payload: the state-only row no images on either.
+    let keys = |row: &serde_json::Value| -> Vec<String> {
+        row["keys"].as_array().expect("keys").iter().filter_map(|k| k.as_str().map(str::to_owned)).collect()
+    };
+    let small = keys(&b["python"]["state_only"]);
+    assert!(!small.iter().any(|k| k.contains("image")) && small.contains(&"observation/state".to_owned()), "{b}");
+    assert!(keys(&b["python"]["report"]).contains(&"observation/image".to_owned()), "{b}");
 }

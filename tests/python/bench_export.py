@@ -25,7 +25,9 @@ import pyarrow.parquet as pq  # noqa: E402
 from mcap.reader import make_reader  # noqa: E402
 from mcap_ros2.decoder import DecoderFactory  # noqa: E402
 
-from check_lerobot import CATALOG, W_MAX, Z_FIXED, grip_commands, marks_of, planar, read_streams, sample, state_of  # noqa: E402
+from check_lerobot import (  # noqa: E402
+    CATALOG, W_MAX, Z_FIXED, grip_commands, marks_of, planar, read_streams, sample, state_of, stream_times,
+)
 
 FPS = 30
 SIZE = 224
@@ -78,9 +80,10 @@ def main(out, files):
         last = min(streams[0][-1][0], streams[1][-1][0], streams[2][-1][0])
         n = int((last - first) * FPS // 1e9) + 1
         grid = [first + round(k * 1e9 / FPS) for k in range(n)]
-        s0 = sample(streams, grid[0])
+        times = stream_times(streams)
+        s0 = sample(streams, grid[0], times)
         base_inv = np.linalg.inv(planar(s0[1], s0[2], Z_FIXED))
-        states = np.array([state_of(base_inv, sample(streams, t)) for t in grid])
+        states = np.array([state_of(base_inv, sample(streams, t, times)) for t in grid])
         marks, end = meta["timestamps"]["marks_ns"], meta["timestamps"]["end_ns"]
         bounds = marks + [end] if len(marks) == len(subtasks) - 1 else marks
         which = [next((k for k, b in enumerate(bounds) if t < b), len(bounds) - 1) for t in grid]

@@ -123,16 +123,20 @@ def read_streams(path):
     return joints, odom, tcps
 
 
-def sample(streams, t):
+def stream_times(streams):
+    """The three streams' timestamps as arrays: built once per episode and passed to every
+    `sample` of its grid (rebuilt per grid frame, the work grows with the episode's square)."""
+    return tuple(np.array([x[0] for x in stream], dtype=np.int64) for stream in streams)
+
+
+def sample(streams, t, times=None):
     joints, odom, tcps = streams
-    jt = np.array([x[0] for x in joints], dtype=np.int64)
+    jt, ot, tt = times if times is not None else stream_times(streams)
     a, b, s = bracket(jt, t)
     q = {k: joints[a][1][k] + (joints[b][1][k] - joints[a][1][k]) * s for k in joints[a][1]}
-    ot = np.array([x[0] for x in odom], dtype=np.int64)
     a, b, s = bracket(ot, t)
     xy = odom[a][1] + (odom[b][1] - odom[a][1]) * s
     yaw = odom[a][2] + wrap(odom[b][2] - odom[a][2]) * s
-    tt = np.array([x[0] for x in tcps], dtype=np.int64)
     a, b, s = bracket(tt, t)
     hands = []
     for side in (1, 2):
@@ -272,10 +276,11 @@ def main(root):
         streams = read_streams(src["source"])
         t0 = src["first_time_ns"]
         grid = [t0 + round(k * 1e9 / fps) for k in range(ep["length"])]
-        s0 = sample(streams, grid[0])
+        times = stream_times(streams)
+        s0 = sample(streams, grid[0], times)
         base = planar(s0[1], s0[2], Z_FIXED)
         base_inv = np.linalg.inv(base)
-        states = np.array([state_of(base_inv, sample(streams, t)) for t in grid])
+        states = np.array([state_of(base_inv, sample(streams, t, times)) for t in grid])
         stored = np.array(rows["observation.state"][lo:hi], dtype=np.float64)
         actions = np.array(rows["action"][lo:hi], dtype=np.float64)
         err = np.abs(stored - states).max()

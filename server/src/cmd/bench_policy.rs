@@ -244,6 +244,15 @@ pub fn run(args: &BenchPolicyArgs) -> anyhow::Result<BenchPolicyReport> {
         };
         let r = peer(true)?;
         let small = peer(false)?;
+        // Both sides send the same payload in each row, or the ratio means nothing.
+        for (report, want) in [(&r, "images"), (&small, "state-only")] {
+            anyhow::ensure!(
+                report["payload"] == want,
+                "the Python peer sent {} where this row sends {want}: {}",
+                report["payload"],
+                script.display()
+            );
+        }
         (
             r["p50_us"].as_f64(),
             r["p99_us"].as_f64(),
