@@ -7,6 +7,7 @@
  * 409 and its reason is shown. The button the protocol expects next is highlighted.
  */
 import { apiUrl } from "./connection";
+import { sketchSvg } from "./sketch";
 import { debug, escapeHtml, renderEpisode, renderTelemetry, startCamera, startStatus, text } from "./panels";
 import { autonomyRows, countRows, type EpisodeStatus, type Status } from "./status";
 
@@ -115,6 +116,9 @@ function render(st: Status | null, rtt: number | null) {
   lastRtt = rtt;
   renderEpisode(st, { emptyPrompt: "No episode yet. Press Next for the next set-up." });
   renderCounts(st?.episode);
+  const sketch = document.getElementById("sketch");
+  const svg = sketchSvg(st?.episode?.placements);
+  if (sketch && sketch.innerHTML !== svg) sketch.innerHTML = svg;
   renderTelemetry(st, rtt);
   renderClients(st);
   renderAutonomy(st);

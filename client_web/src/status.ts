@@ -15,6 +15,8 @@ export interface EpisodeStatus {
   task?: string;
   config?: string | null;
   prompt?: string | null;
+  /** Where each object goes for the drawn config (the scene sketch). */
+  placements?: { object?: string; pos?: number[]; yaw?: number }[];
   blind?: boolean;
   recording?: boolean;
   elapsed_s?: number | null;

@@ -157,6 +157,10 @@ pub struct EpisodeMetadata {
     pub recovery: Option<RecoveryInfo>,
     #[serde(default)]
     pub labels: Vec<LabelChange>,
+    /// Where the scene's objects were put, drawn from [`EpisodeMetadata::scene_seed`]
+    /// (`Task::draw_placements`): what the twin set up, or the experimenter was shown.
+    #[serde(default)]
+    pub placements: Vec<asa_robot::tasks::DrawnPlacement>,
 }
 
 impl EpisodeMetadata {

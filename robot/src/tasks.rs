@@ -117,7 +117,41 @@ pub struct MirrorRule {
     pub side_yaw: f64,
 }
 
+/// Where one object goes in one episode's scene: its config's placement moved by the scene
+/// seed's perturbation. A function of the task, the config and the scene seed alone, so an
+/// episode's scene is rebuilt from its metadata, and the experimenter sees where everything
+/// goes before the twin (or a person) sets it up.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DrawnPlacement {
+    pub object: String,
+    /// World position (m); for free bodies the body origin.
+    pub pos: [f64; 3],
+    /// Rotation about world z (rad).
+    pub yaw: f64,
+}
+
 impl Task {
+    /// The placements of config `config` drawn with `scene_seed`: each object's position
+    /// moved by up to the task's `perturbation.xy` on x and y and its yaw by up to
+    /// `perturbation.yaw`, uniformly, objects in name order.
+    pub fn draw_placements(&self, config: &str, scene_seed: u64) -> Result<Vec<DrawnPlacement>, CatalogError> {
+        let cfg = self.config(config)?;
+        let mut rng = crate::rng::SplitMix64::new(scene_seed ^ 0x5eed_a5a0);
+        let p = self.perturbation;
+        Ok(cfg
+            .placements
+            .iter()
+            .map(|(name, at)| {
+                let (dx, dy, dyaw) = (rng.uniform(-p.xy, p.xy), rng.uniform(-p.xy, p.xy), rng.uniform(-p.yaw, p.yaw));
+                DrawnPlacement {
+                    object: name.clone(),
+                    pos: [at.pos[0] + dx, at.pos[1] + dy, at.pos[2]],
+                    yaw: at.yaw + dyaw,
+                }
+            })
+            .collect())
+    }
+
     pub fn config(&self, name: &str) -> Result<&TaskConfig, CatalogError> {
         self.configs.iter().find(|c| c.name == name).ok_or_else(|| CatalogError::UnknownConfig {
             task: self.name.clone(),
@@ -204,6 +238,29 @@ impl TaskCatalog {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A draw is a function of its seed: the same seed the same placements, two seeds two
+    /// scenes, each object inside its config's perturbation.
+    #[test]
+    fn placements_are_drawn_from_the_scene_seed_inside_the_perturbation() {
+        let catalog = TaskCatalog::builtin().expect("catalog");
+        for task in &catalog.tasks {
+            for cfg in &task.configs {
+                let a = task.draw_placements(&cfg.name, 11).expect("draw");
+                assert_eq!(a, task.draw_placements(&cfg.name, 11).expect("draw"), "{}/{}", task.name, cfg.name);
+                let b = task.draw_placements(&cfg.name, 12).expect("draw");
+                assert_ne!(a, b, "{}/{}: two seeds, one scene", task.name, cfg.name);
+                assert_eq!(a.len(), cfg.placements.len());
+                for d in a.iter().chain(&b) {
+                    let at = &cfg.placements[&d.object];
+                    let p = task.perturbation;
+                    assert!((d.pos[0] - at.pos[0]).abs() <= p.xy && (d.pos[1] - at.pos[1]).abs() <= p.xy, "{d:?}");
+                    assert!((d.yaw - at.yaw).abs() <= p.yaw && d.pos[2] == at.pos[2], "{d:?}");
+                }
+            }
+        }
+        assert!(catalog.tasks[0].draw_placements("nowhere", 1).is_err());
+    }
 
     #[test]
     fn the_builtin_catalog_has_the_papers_five_tasks_and_distributions() {

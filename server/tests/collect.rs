@@ -51,6 +51,20 @@ fn a_collected_episode_is_recorded_like_a_teleop_one() {
     let (start, end) =
         (meta["timestamps"]["start_ns"].as_u64().expect("start"), meta["timestamps"]["end_ns"].as_u64().expect("end"));
     assert!(marks.iter().all(|m| m.as_u64().is_some_and(|m| m > start && m <= end)), "{meta}");
+    // The scene rebuilds from the metadata exactly: its placements are the draw of its config
+    // and scene seed, and a twin reset to them puts the objects there.
+    let recorded: asa_recorder::EpisodeMetadata = serde_json::from_value(meta.clone()).expect("metadata");
+    let catalog = asa_robot::tasks::TaskCatalog::builtin().expect("catalog");
+    let task = catalog.task("croissant_search").expect("task");
+    assert!(!recorded.placements.is_empty(), "{meta}");
+    assert_eq!(
+        recorded.placements,
+        task.draw_placements(&recorded.config, recorded.scene_seed()).expect("draw"),
+        "the recorded placements are the scene seed's draw"
+    );
+    let mut twin = asa_sim::lockstep::LockstepSim::new(task, Default::default()).expect("twin");
+    twin.reset(&recorded.config, recorded.scene_seed()).expect("reset");
+    assert_eq!(twin.world().placements(), recorded.placements.as_slice(), "the twin sets up the recorded scene");
     let duration = info["duration_s"].as_f64().expect("duration");
     assert!((duration - ep["sim_s"].as_f64().expect("sim_s")).abs() < 0.2, "the file spans the episode's sim time");
     let rate = |topic: &str| {

@@ -68,6 +68,8 @@ pub struct SimWorld {
     twist: ChassisTwist,
     config: String,
     seed: u64,
+    /// Where the last reset put the config's objects (before they settled).
+    placements: Vec<asa_robot::tasks::DrawnPlacement>,
     /// Unix time (ns) of the scene's t = 0, so observations carry wall-clock-like stamps.
     epoch_ns: u64,
 }
@@ -141,6 +143,7 @@ impl SimWorld {
             twist: ChassisTwist::default(),
             config: String::new(),
             seed: 0,
+            placements: Vec::new(),
             epoch_ns: now_ns(),
         };
         let first = task.configs[0].name.clone();
@@ -162,24 +165,20 @@ impl SimWorld {
                 qpos[slot.qpos] = q;
             }
         }
-        let mut rng = asa_robot::rng::SplitMix64::new(seed ^ 0x5eed_a5a0);
-        let p = self.task.perturbation;
-        for (name, placement) in &cfg.placements {
-            let Some(obj) = self.objects.get(name).copied() else { continue };
-            let (dx, dy, dyaw) = (rng.uniform(-p.xy, p.xy), rng.uniform(-p.xy, p.xy), rng.uniform(-p.yaw, p.yaw));
-            let yaw = placement.yaw + dyaw;
+        let drawn = self.task.draw_placements(config, seed)?;
+        for d in &drawn {
+            let Some(obj) = self.objects.get(&d.object).copied() else { continue };
             let q0 = {
                 let q = &self.model.qpos0()[obj.qpos + 3..obj.qpos + 7];
                 [q[0], q[1], q[2], q[3]]
             };
-            let qz = [(yaw / 2.0).cos(), 0.0, 0.0, (yaw / 2.0).sin()];
+            let qz = [(d.yaw / 2.0).cos(), 0.0, 0.0, (d.yaw / 2.0).sin()];
             let q = quat_mul(qz, q0);
             let qpos = self.data.qpos_mut();
-            qpos[obj.qpos] = placement.pos[0] + dx;
-            qpos[obj.qpos + 1] = placement.pos[1] + dy;
-            qpos[obj.qpos + 2] = placement.pos[2];
+            qpos[obj.qpos..obj.qpos + 3].copy_from_slice(&d.pos);
             qpos[obj.qpos + 3..obj.qpos + 7].copy_from_slice(&q);
         }
+        self.placements = drawn;
         let targets = Action::hold(&home);
         self.apply(&targets);
         self.data.forward();
@@ -307,6 +306,12 @@ impl SimWorld {
         self.data.qvel_mut()[obj.dof..obj.dof + 6].fill(0.0);
         self.data.forward();
         true
+    }
+
+    /// Where the last reset put the config's objects, as drawn from its scene seed (the
+    /// episode's metadata records the same draw).
+    pub fn placements(&self) -> &[asa_robot::tasks::DrawnPlacement] {
+        &self.placements
     }
 
     /// A free object's linear velocity (m/s).

@@ -160,6 +160,9 @@ pub struct EpisodeView {
     pub config: Option<String>,
     /// What to set up, in plain words ("Place the croissant on the LEFT side of the table.").
     pub prompt: Option<String>,
+    /// Where each object goes for the drawn config, drawn from its scene seed: what the twin
+    /// sets up, and what the experimenter's sketch shows a person setting it up by hand.
+    pub placements: Vec<asa_robot::tasks::DrawnPlacement>,
     /// Whether the operator's view is blanked.
     pub blind: bool,
     pub recording: bool,
@@ -407,6 +410,7 @@ impl EpisodeFlow {
         meta.timestamps.prompt_ns = self.prompt_ns;
         meta.timestamps.ready_ns = self.ready_ns;
         meta.timestamps.start_ns = Some(now_ns);
+        meta.placements = task.draw_placements(&draw.config, meta.scene_seed()).unwrap_or_default();
         self.set_phase(Phase::Starting);
         Ok(meta)
     }
@@ -593,6 +597,13 @@ impl EpisodeFlow {
             .map(|d| d.config.clone())
             .or_else(|| self.running.as_ref().map(|r| r.meta.config.clone()));
         let prompt = config.as_ref().and_then(|c| task.config(c).ok()).map(|c| c.prompt.clone());
+        let placements = match (&self.draw, &self.running) {
+            (Some(d), _) => task
+                .draw_placements(&d.config, asa_recorder::metadata::scene_seed(self.opts.seed, d.draw_index))
+                .unwrap_or_default(),
+            (None, Some(r)) => r.meta.placements.clone(),
+            (None, None) => Vec::new(),
+        };
         let subtask_index = self.running.as_ref().map_or(0, |r| r.marks as usize);
         let mut recorder = RecorderView { disk_free_bytes: disk_free(&self.opts.data), ..Default::default() };
         let mut error = self.error.clone().or_else(|| self.saver.error());
@@ -616,6 +627,7 @@ impl EpisodeFlow {
             task: task.name.clone(),
             config,
             prompt,
+            placements,
             blind: self.is_blind(),
             recording: self.running.is_some(),
             set_up_by: self.set_up_by.map(str::to_owned),
