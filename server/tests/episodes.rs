@@ -74,6 +74,11 @@ async fn a_blind_protocol_episode_is_recorded_and_every_message_decodes_in_third
     assert_eq!((ep["state"].as_str(), ep["blind"].as_bool()), (Some("prompt"), Some(true)));
     let config = ep["config"].as_str().expect("config").to_owned();
     assert!(ep["prompt"].as_str().is_some_and(|p| p.to_lowercase().contains(&config)), "{ep}");
+    // Where the croissant goes, for the experimenter's sketch: on the config's side.
+    let placed = ep["placements"].as_array().expect("placements");
+    let croissant = placed.iter().find(|p| p["object"] == "croissant").expect("the croissant's placement");
+    let y = croissant["pos"][1].as_f64().expect("y");
+    assert!(if config == "left" { y > 0.3 } else { y < -0.3 }, "{config}: {croissant}");
     let prompted = Instant::now();
     wait_for(port, "the scene set-up", Duration::from_secs(10), |s| s["episode"]["set_up_done"] == true);
     // Steps out of order are refused with 409 and change nothing.
