@@ -112,14 +112,15 @@ impl PolicySpec {
             Self::Onnx(path) => {
                 let model = OnnxPolicy::load(path).map_err(anyhow::Error::msg)?;
                 let sidecar = asa_policy::onnx::sidecar_path(path);
+                let history = model.sidecar.proprio_history;
                 let (block, source) = match &model.sidecar.deploy {
                     Some(d) => (d.clone(), sidecar.display().to_string()),
+                    // The graph's own history length, the rest the paper's.
                     None => (
-                        DeployConfig::paper(),
+                        DeployConfig { history_length: history.saturating_sub(1), ..DeployConfig::paper() },
                         format!("the paper's deployment ({} has no deploy block)", sidecar.display()),
                     ),
                 };
-                let history = model.sidecar.proprio_history;
                 let (merged, _) = block.overridden_by(&opts.flags, &opts.explicit).map_err(anyhow::Error::msg)?;
                 anyhow::ensure!(
                     merged.history_length + 1 == history,
