@@ -50,5 +50,19 @@
       <geom name="bottle_body" type="cylinder" size="0.032 0.07" rgba="0.1 0.7 0.3 1" mass="0.2" condim="4" friction="1 0.02 0.001"/>
       <geom name="bottle_neck" type="cylinder" size="0.012 0.02" pos="0 0 0.09" rgba="0.1 0.7 0.3 1" mass="0.01"/>
     </body>
+    <!-- Clutter for the wide randomization level (asa_robot::scene::DISTRACTORS): parked far
+         away unless a scene's draw stands one on free surface. -->
+    <body name="distractor_box" pos="40 40 0.03">
+      <freejoint/>
+      <geom name="distractor_box" type="box" size="0.03 0.03 0.03" rgba="0.15 0.55 0.5 1" mass="0.1"/>
+    </body>
+    <body name="distractor_can" pos="41 40 0.045">
+      <freejoint/>
+      <geom name="distractor_can" type="cylinder" size="0.035 0.045" rgba="0.5 0.3 0.6 1" mass="0.1"/>
+    </body>
+    <body name="distractor_bar" pos="42 40 0.02">
+      <freejoint/>
+      <geom name="distractor_bar" type="capsule" size="0.02 0.05" quat="0.7071 0 0.7071 0" rgba="0.4 0.45 0.3 1" mass="0.1"/>
+    </body>
   </worldbody>
 </mujoco>

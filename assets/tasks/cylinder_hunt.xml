@@ -69,5 +69,19 @@
       <geom name="cylinder" type="cylinder" size="0.028 0.035" contype="9" rgba="0.95 0.75 0.1 1" mass="0.06"/>
     </body>
     <geom name="goal_marker" type="cylinder" pos="0.6 0 0.7505" size="0.05 0.0005" rgba="0.9 0.1 0.1 1" contype="0" conaffinity="0"/>
+    <!-- Clutter for the wide randomization level (asa_robot::scene::DISTRACTORS): parked far
+         away unless a scene's draw stands one on free surface. -->
+    <body name="distractor_box" pos="40 40 0.03">
+      <freejoint/>
+      <geom name="distractor_box" type="box" size="0.03 0.03 0.03" rgba="0.15 0.55 0.5 1" mass="0.1"/>
+    </body>
+    <body name="distractor_can" pos="41 40 0.045">
+      <freejoint/>
+      <geom name="distractor_can" type="cylinder" size="0.035 0.045" rgba="0.5 0.3 0.6 1" mass="0.1"/>
+    </body>
+    <body name="distractor_bar" pos="42 40 0.02">
+      <freejoint/>
+      <geom name="distractor_bar" type="capsule" size="0.02 0.05" quat="0.7071 0 0.7071 0" rgba="0.4 0.45 0.3 1" mass="0.1"/>
+    </body>
   </worldbody>
 </mujoco>

@@ -136,16 +136,26 @@ impl ZenohRobot {
     /// The task of the robot's scene, where it says (the twin does: [`Topics::scene`]);
     /// `None` when nobody answers within `timeout` (a real robot).
     pub fn scene_task(&self, timeout: Duration) -> Result<Option<String>, RobotError> {
+        self.scene_field("task", timeout)
+    }
+
+    /// The randomization level the twin draws its scenes at (`tight` or `wide`), where it
+    /// says; `None` when nobody answers or the answer has none.
+    pub fn scene_randomization(&self, timeout: Duration) -> Result<Option<String>, RobotError> {
+        self.scene_field("randomization", timeout)
+    }
+
+    fn scene_field(&self, field: &str, timeout: Duration) -> Result<Option<String>, RobotError> {
         let session = self.session.as_ref().ok_or(RobotError::NotConnected)?;
         let replies = session.get(self.topics.scene.clone()).timeout(timeout).wait().map_err(link_err)?;
         while let Ok(reply) = replies.recv() {
             let Ok(sample) = reply.result() else { continue };
             let text = String::from_utf8_lossy(&sample.payload().to_bytes()).into_owned();
-            let task = serde_json::from_str::<serde_json::Value>(&text)
+            let value = serde_json::from_str::<serde_json::Value>(&text)
                 .ok()
-                .and_then(|v| v.get("task").and_then(|t| t.as_str()).map(str::to_owned));
-            if task.is_some() {
-                return Ok(task);
+                .and_then(|v| v.get(field).and_then(|t| t.as_str()).map(str::to_owned));
+            if value.is_some() {
+                return Ok(value);
             }
         }
         Ok(None)

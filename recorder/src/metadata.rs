@@ -161,6 +161,13 @@ pub struct EpisodeMetadata {
     /// (`Task::draw_placements`): what the twin set up, or the experimenter was shown.
     #[serde(default)]
     pub placements: Vec<asa_robot::tasks::DrawnPlacement>,
+    /// The randomization level the scene was drawn at; `None` in episodes recorded before
+    /// there were levels (all drawn tight).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub randomization: Option<asa_robot::scene::RandomizationLevel>,
+    /// How the scene was lit and coloured (`None`: as modelled).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub look: Option<asa_robot::scene::SceneLook>,
 }
 
 impl EpisodeMetadata {
@@ -180,6 +187,23 @@ impl EpisodeMetadata {
     /// draw's position so that each draw has its own and a replay can set the same scene.
     pub fn scene_seed(&self) -> u64 {
         scene_seed(self.seed, self.draw_index)
+    }
+
+    /// The scene as recorded, to set up again exactly (replay, review); `None` for an
+    /// episode that recorded no placements.
+    pub fn scene(&self) -> Option<asa_robot::scene::SceneDraw> {
+        (!self.placements.is_empty()).then(|| asa_robot::scene::SceneDraw {
+            randomization: self.randomization.unwrap_or(asa_robot::scene::RandomizationLevel::Tight),
+            placements: self.placements.clone(),
+            look: self.look.unwrap_or_default(),
+        })
+    }
+
+    /// Records `scene` as this episode's.
+    pub fn set_scene(&mut self, scene: asa_robot::scene::SceneDraw) {
+        self.randomization = Some(scene.randomization);
+        self.look = Some(scene.look);
+        self.placements = scene.placements;
     }
 
     /// The MCAP record form.

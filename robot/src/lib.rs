@@ -24,6 +24,7 @@ pub mod pacer;
 pub mod rng;
 pub mod robot;
 pub mod rotation6d;
+pub mod scene;
 pub mod se3;
 pub mod stats;
 pub mod tasks;

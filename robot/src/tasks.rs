@@ -41,13 +41,61 @@ pub enum Paradigm {
 }
 
 /// Where the sim puts one object for a config, before the seeded perturbation.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Placement {
-    /// World position (m); for free bodies the body origin.
+    /// World position (m); for free bodies the body origin. The tight level's nominal place,
+    /// and the height at both levels.
     pub pos: [f64; 3],
     /// Rotation about world z (rad).
     #[serde(default)]
     pub yaw: f64,
+    /// Where the wide level puts it (`None`: the tight draw at both levels).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub region: Option<Region>,
+}
+
+/// The part of the set an object may go anywhere in, as the config's prompt allows.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Region {
+    /// World x range (m); an offset range from the leader's place when `follows` is set.
+    pub x: [f64; 2],
+    /// World y range (m), likewise.
+    pub y: [f64; 2],
+    /// Yaw range (rad); `None` keeps the placement's yaw.
+    #[serde(default)]
+    pub yaw: Option<[f64; 2]>,
+    /// Another object of the draw this one is placed relative to (the cylinder under its bowl).
+    #[serde(default)]
+    pub follows: Option<String>,
+}
+
+/// What the wide level adds to a task's scene beyond its configs' regions.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WideScene {
+    /// Parts of the set only the wide level moves (the plate), the same for every config.
+    #[serde(default)]
+    pub objects: BTreeMap<String, Placement>,
+    /// Free surfaces distractors may stand on.
+    #[serde(default)]
+    pub surfaces: Vec<Surface>,
+    /// Goals (x, y) no distractor may stand on, besides every placed object.
+    #[serde(default)]
+    pub keep_clear: Vec<[f64; 2]>,
+    /// Bodies whose geoms take the drawn furniture colour.
+    #[serde(default)]
+    pub furniture: Vec<String>,
+}
+
+/// A horizontal rectangle of free surface.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Surface {
+    pub x: [f64; 2],
+    pub y: [f64; 2],
+    /// Its height (m).
+    pub z: f64,
 }
 
 /// One randomization config of a task, e.g. "croissant on the left".
@@ -104,6 +152,14 @@ pub struct Task {
     /// mirrored (training data, and the mirror side of a deployment).
     #[serde(default)]
     pub mirror: Option<MirrorRule>,
+    /// What the wide randomization level varies besides the configs' regions.
+    #[serde(default)]
+    pub wide: WideScene,
+    /// The level this task's scenes are drawn at ([`Task::draw`]): chosen by the program
+    /// (`--randomization`), not by the catalog, and carried with the task to everything that
+    /// sets up or records a scene.
+    #[serde(default)]
+    pub randomization: crate::scene::RandomizationLevel,
 }
 
 /// A left-right symmetric task's mirror: its episodes, reflected through the base's xz-plane,
@@ -150,6 +206,11 @@ impl Task {
                 }
             })
             .collect())
+    }
+
+    /// Config `config`'s scene drawn with `scene_seed` at the task's randomization level.
+    pub fn draw(&self, config: &str, scene_seed: u64) -> Result<crate::scene::SceneDraw, CatalogError> {
+        self.draw_scene(config, scene_seed, self.randomization)
     }
 
     pub fn config(&self, name: &str) -> Result<&TaskConfig, CatalogError> {
@@ -224,6 +285,22 @@ impl TaskCatalog {
                 }
                 if c.placements.values().any(|p| !(p.pos.iter().all(|v| v.is_finite()) && p.yaw.is_finite())) {
                     return bad(format!("task {:?}: config {:?} has a non-finite placement", t.name, c.name));
+                }
+                for (name, p) in c.placements.iter().chain(&t.wide.objects) {
+                    let Some(r) = &p.region else { continue };
+                    let ok = |a: [f64; 2]| a[0].is_finite() && a[1].is_finite() && a[0] <= a[1];
+                    if !(ok(r.x) && ok(r.y) && r.yaw.is_none_or(ok)) {
+                        return bad(format!("task {:?}: config {:?}: {name:?} has an empty region", t.name, c.name));
+                    }
+                    if let Some(l) = &r.follows {
+                        let leader = c.placements.get(l).or_else(|| t.wide.objects.get(l));
+                        if leader.is_none_or(|p| p.region.as_ref().is_some_and(|r| r.follows.is_some())) {
+                            return bad(format!(
+                                "task {:?}: {name:?} follows {l:?}, which is not a placed leader",
+                                t.name
+                            ));
+                        }
+                    }
                 }
             }
             let sum: f64 = t.configs.iter().map(|c| c.weight).sum();

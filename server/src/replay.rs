@@ -39,7 +39,13 @@ impl TwinTarget {
         task.config(&m.config).with_context(|| format!("the episode's config {:?} of {}", m.config, m.task))?;
         let mut sim = LockstepSim::new(task, LockstepOptions { camera_fps, ..Default::default() })?;
         sim.connect()?;
-        sim.set_up_scene(&m.config, scene_seed(run))?;
+        // The recorded scene, not a redraw: the episode says where everything stood.
+        match m.scene() {
+            Some(scene) => sim.reset_to(&m.config, scene_seed(run), &scene)?,
+            None => {
+                sim.set_up_scene(&m.config, scene_seed(run))?;
+            }
+        }
         Ok(Self { sim })
     }
 }

@@ -18,6 +18,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, RwLock};
 
 use anyhow::Context as _;
+use asa_robot::scene::RandomizationLevel;
 use axum::extract::ws::WebSocketUpgrade;
 use axum::extract::{ConnectInfo, Query, State};
 use axum::http::{HeaderMap, StatusCode};
@@ -39,6 +40,8 @@ pub struct ServeOptions {
     pub bind: IpAddr,
     pub port: u16,
     pub token: Option<String>,
+    /// How widely the twin draws each episode's scene.
+    pub randomization: RandomizationLevel,
     /// Make a new token (kept in the data directory) in place of the kept one.
     pub new_token: bool,
     pub data: PathBuf,
@@ -223,9 +226,10 @@ pub fn run(mut opts: ServeOptions) -> anyhow::Result<()> {
     std::fs::create_dir_all(&opts.data).with_context(|| format!("creating {}", opts.data.display()))?;
     let token = auth::stored_token(&opts.data, opts.token.as_deref(), opts.new_token)?;
 
-    let robot = start_robot(&opts)?;
+    let (robot, twin_level) = start_robot(&opts)?;
     recover_crashed_episodes(&opts.data);
-    let task = catalog.task(&opts.task)?.clone();
+    let mut task = catalog.task(&opts.task)?.clone();
+    task.randomization = twin_level.unwrap_or(opts.randomization);
     let autonomy = host_policy(opts.autonomy.take(), &task)?;
     let flow = episode_flow(&opts, task, robot.name())?;
     let (state, running) = start_control(robot, flow, autonomy, token.clone(), &opts)?;
@@ -234,18 +238,20 @@ pub fn run(mut opts: ServeOptions) -> anyhow::Result<()> {
 }
 
 /// Starts the robot `opts` names: the twin in this process, or one on the zenoh link once its
-/// first state arrives.
-fn start_robot(opts: &ServeOptions) -> anyhow::Result<Box<dyn Robot>> {
+/// first state arrives; with the randomization level a twin on the link draws its scenes at
+/// (episodes must record the scene it set up, not one drawn here).
+fn start_robot(opts: &ServeOptions) -> anyhow::Result<(Box<dyn Robot>, Option<RandomizationLevel>)> {
     Ok(match &opts.robot {
         RobotChoice::Sim => {
             let mut r = SimRobot::new(SimRobotOptions {
                 task: opts.task.clone(),
+                randomization: opts.randomization,
                 camera_fps: opts.camera_fps,
                 wrist_camera_fps: opts.wrist_camera_fps,
                 ..Default::default()
             })?;
             r.connect().context("starting the simulated robot")?;
-            Box::new(r)
+            (Box::new(r), None)
         }
         RobotChoice::Zenoh { connect, namespace } => {
             let mut r = asa_link::robot::ZenohRobot::new(asa_link::Endpoint::Connect(connect.clone()), namespace)
@@ -254,7 +260,12 @@ fn start_robot(opts: &ServeOptions) -> anyhow::Result<Box<dyn Robot>> {
             r.wait_for_state(std::time::Duration::from_secs(20)).with_context(|| {
                 format!("waiting for the robot at {connect} (is `asa sim --listen {connect}` running?)")
             })?;
-            Box::new(r)
+            let level = r.scene_randomization(std::time::Duration::from_secs(1)).ok().flatten();
+            let level = level.and_then(|l| l.parse::<RandomizationLevel>().ok());
+            if let Some(l) = level.filter(|l| *l != opts.randomization) {
+                tracing::warn!("the twin at {connect} draws its scenes {l}: episodes record that, not --randomization");
+            }
+            (Box::new(r), level)
         }
     })
 }

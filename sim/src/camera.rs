@@ -36,6 +36,8 @@ pub struct Camera {
     depth: Vec<f32>,
     jpeg: Vec<u8>,
     sequence: u64,
+    /// The world's scene epoch whose look the renderer has (`None`: the model's look).
+    look_epoch: Option<u64>,
     pub quality: u8,
 }
 
@@ -71,6 +73,7 @@ impl Camera {
             depth: Vec::new(),
             jpeg: Vec::new(),
             sequence: 0,
+            look_epoch: None,
             quality: jpeg::DEFAULT_QUALITY,
         }
     }
@@ -104,6 +107,10 @@ impl Camera {
     /// Renders the current view into the RGBA buffer (and depth, when the camera has it).
     pub fn render(&mut self, world: &SimWorld) -> Result<(), CameraError> {
         let view = world.camera_view_at(self.id).ok_or_else(|| WorldError::UnknownCamera(self.name.clone()))?;
+        if self.look_epoch != Some(world.scene_epoch()) {
+            self.renderer.set_look(world.model(), &world.scene().look, &world.task().wide.furniture);
+            self.look_epoch = Some(world.scene_epoch());
+        }
         let depth = self.target.depth.is_some().then_some(&mut self.depth);
         self.renderer.render(&self.gpu, world.data(), &view, &self.target, &mut self.rgba, depth)?;
         Ok(())

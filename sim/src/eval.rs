@@ -22,6 +22,8 @@ pub struct EvalOptions {
     pub max_time: f64,
     /// The configs to run (empty: every config of the task).
     pub configs: Vec<String>,
+    /// How widely each trial's scene is drawn from its seed.
+    pub randomization: asa_robot::scene::RandomizationLevel,
 }
 
 /// Who plans, and on which clock.
@@ -250,6 +252,8 @@ pub struct ConfigFigures {
 pub struct EvalReport {
     pub task: String,
     pub policy: String,
+    /// How widely the trials' scenes were drawn.
+    pub randomization: asa_robot::scene::RandomizationLevel,
     pub trials: usize,
     pub successes: usize,
     pub success_rate: f64,
@@ -313,8 +317,7 @@ pub fn run_scripted(
     opts: &EvalOptions,
     mut progress: impl FnMut(&EpisodeResult, usize, usize),
 ) -> Result<EvalReport, ExpertError> {
-    let catalog = TaskCatalog::builtin().map_err(|e| ExpertError::Setup(e.to_string()))?;
-    let task = catalog.task(&opts.task).map_err(|e| ExpertError::Setup(e.to_string()))?;
+    let task = &load_task(opts)?;
     if !expert::has_expert(&task.name) {
         return Err(ExpertError::NoExpert(task.name.clone()));
     }
@@ -331,6 +334,14 @@ pub fn run_scripted(
         episodes.push(r);
     }
     Ok(report(task, "scripted".into(), episodes))
+}
+
+/// The task to evaluate, its scenes drawn at the options' level.
+fn load_task(opts: &EvalOptions) -> Result<asa_robot::tasks::Task, ExpertError> {
+    let catalog = TaskCatalog::builtin().map_err(|e| ExpertError::Setup(e.to_string()))?;
+    let mut task = catalog.task(&opts.task).map_err(|e| ExpertError::Setup(e.to_string()))?.clone();
+    task.randomization = opts.randomization;
+    Ok(task)
 }
 
 /// The trials to run, (config, seed) in order: `trials_per_config` of each chosen config,
@@ -471,8 +482,7 @@ pub fn run_policy(
     popts: &PolicyEvalOptions,
     mut progress: impl FnMut(&EpisodeResult, &DeployStatus, usize, usize),
 ) -> Result<EvalReport, ExpertError> {
-    let catalog = TaskCatalog::builtin().map_err(|e| ExpertError::Setup(e.to_string()))?;
-    let task = catalog.task(&opts.task).map_err(|e| ExpertError::Setup(e.to_string()))?;
+    let task = &load_task(opts)?;
     let kit = ExpertKit::load()?;
     let lockstep = LockstepOptions { camera_fps: popts.deploy.settings.camera_fps, ..Default::default() };
     let deploy = popts.deploy.options();
@@ -505,6 +515,7 @@ fn report(task: &asa_robot::tasks::Task, policy: String, episodes: Vec<EpisodeRe
     EvalReport {
         task: task.name.clone(),
         policy,
+        randomization: task.randomization,
         trials: episodes.len(),
         successes: overall.successes,
         success_rate: overall.success_rate,
@@ -519,7 +530,11 @@ fn report(task: &asa_robot::tasks::Task, policy: String, episodes: Vec<EpisodeRe
 
 impl std::fmt::Display for EvalReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        writeln!(f, "{} with the {} policy: {} trials", self.task, self.policy, self.trials)?;
+        writeln!(
+            f,
+            "{} with the {} policy: {} trials ({} randomization)",
+            self.task, self.policy, self.trials, self.randomization
+        )?;
         writeln!(f, "  {:<12} {:>7} {:>20} {:>16}", "config", "trials", "success (95 % CI)", "search time (s)")?;
         for (name, c) in &self.per_config {
             let r = rate(c.success_rate, c.success_ci95);

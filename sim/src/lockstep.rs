@@ -123,6 +123,16 @@ impl LockstepSim {
     /// Resets the scene to a config and the robot to its home pose; frames start again.
     pub fn reset(&mut self, config: &str, seed: u64) -> Result<(), RobotError> {
         self.world.reset(config, seed).map_err(|e| RobotError::Sim(e.to_string()))?;
+        self.restart()
+    }
+
+    /// [`LockstepSim::reset`] to a scene as drawn (an episode's recorded one), not redrawn.
+    pub fn reset_to(&mut self, config: &str, seed: u64, draw: &asa_robot::scene::SceneDraw) -> Result<(), RobotError> {
+        self.world.reset_to(config, seed, draw).map_err(|e| RobotError::Sim(e.to_string()))?;
+        self.restart()
+    }
+
+    fn restart(&mut self) -> Result<(), RobotError> {
         self.limiter.reset();
         self.frames = [None, None, None];
         self.carry = 0.0;

@@ -93,7 +93,7 @@ pub fn run(opts: &NodeOptions) -> Result<NodeStats, NodeError> {
     let sub_cmd = session.declare_subscriber(topics.joint_command.clone()).wait().map_err(z)?;
     let sub_vel = session.declare_subscriber(topics.cmd_vel.clone()).wait().map_err(z)?;
     let _alive = session.liveliness().declare_token(topics.alive.clone()).wait().map_err(z)?;
-    let scene = serde_json::json!({ "task": opts.sim.task }).to_string();
+    let scene = serde_json::json!({ "task": opts.sim.task, "randomization": opts.sim.randomization }).to_string();
     let _scene = session
         .declare_queryable(topics.scene.clone())
         .callback(move |q| {

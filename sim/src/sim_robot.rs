@@ -27,6 +27,8 @@ pub struct SimRobotOptions {
     /// Randomization config; `None` = the task's first.
     pub config: Option<String>,
     pub seed: u64,
+    /// How widely scenes are drawn.
+    pub randomization: asa_robot::scene::RandomizationLevel,
     /// Head-camera frames per second; 0 = no camera (evaluation without images).
     pub camera_fps: f64,
     /// Frames per second of each wrist camera; 0 = off. Off by default: without a GPU every
@@ -46,6 +48,7 @@ impl Default for SimRobotOptions {
             task: asa_robot::tasks::DEFAULT_TASK.to_owned(),
             config: None,
             seed: 0,
+            randomization: Default::default(),
             camera_fps: 30.0,
             wrist_camera_fps: 0.0,
             realtime: true,
@@ -129,7 +132,8 @@ impl Robot for SimRobot {
             return Ok(());
         }
         let catalog = TaskCatalog::builtin().map_err(|e| RobotError::Sim(e.to_string()))?;
-        let task = catalog.task(&self.opts.task).map_err(|e| RobotError::Sim(e.to_string()))?.clone();
+        let mut task = catalog.task(&self.opts.task).map_err(|e| RobotError::Sim(e.to_string()))?.clone();
+        task.randomization = self.opts.randomization;
         let mut world = SimWorld::new(&task).map_err(|e| RobotError::Sim(e.to_string()))?;
         let config = self.opts.config.clone().unwrap_or_else(|| task.configs[0].name.clone());
         world.reset(&config, self.opts.seed).map_err(|e| RobotError::Sim(e.to_string()))?;

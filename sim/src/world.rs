@@ -6,6 +6,7 @@ use std::sync::Arc;
 
 use asa_robot::monte02::{self, JOINT_NAMES};
 use asa_robot::robot::{Action, ChassisLimits, ChassisState, ChassisTwist, NUM_JOINTS, Observation};
+use asa_robot::scene::{DISTRACTORS, SceneDraw, SceneLook};
 use asa_robot::tasks::Task;
 use mujoco_rs::prelude::*;
 
@@ -64,12 +65,16 @@ pub struct SimWorld {
     joints: [JointSlot; NUM_JOINTS],
     chassis: Chassis,
     objects: BTreeMap<String, FreeBody>,
+    /// Fixed parts of the set a scene's draw places (the plate): MuJoCo mocap ids.
+    mocap: BTreeMap<String, usize>,
     head_camera: usize,
     twist: ChassisTwist,
     config: String,
     seed: u64,
-    /// Where the last reset put the config's objects (before they settled).
-    placements: Vec<asa_robot::tasks::DrawnPlacement>,
+    /// What the last reset set up: its objects' places (before they settled) and its look.
+    scene: SceneDraw,
+    /// Counts resets, so a camera knows when the look it renders with is stale.
+    scene_epoch: u64,
     /// Unix time (ns) of the scene's t = 0, so observations carry wall-clock-like stamps.
     epoch_ns: u64,
 }
@@ -123,12 +128,23 @@ impl SimWorld {
                 );
             }
         }
+        let mut mocap = BTreeMap::new();
+        for body in 1..model.ffi().nbody as usize {
+            let id = model.body_mocapid()[body];
+            if let (Ok(id), Some(name)) = (usize::try_from(id), model.id_to_name(MjtObjBase::mjOBJ_BODY, body)) {
+                mocap.insert(name.to_owned(), id);
+            }
+        }
+        let placeable = |name: &str| objects.contains_key(name) || mocap.contains_key(name);
         for c in &task.configs {
-            for name in c.placements.keys() {
-                if !objects.contains_key(name) {
-                    return Err(err(format!("config {:?} places {name:?}, which is not a free body", c.name)));
+            for name in c.placements.keys().chain(task.wide.objects.keys()) {
+                if !placeable(name) {
+                    return Err(err(format!("config {:?} places {name:?}, which is not a free or mocap body", c.name)));
                 }
             }
+        }
+        if let Some(d) = DISTRACTORS.iter().find(|d| !objects.contains_key(d.name)) {
+            return Err(err(format!("no free body {:?} (every scene has the distractors)", d.name)));
         }
 
         let data = MjData::new(model.clone());
@@ -139,11 +155,13 @@ impl SimWorld {
             joints,
             chassis: Chassis { qpos, dof, actuator },
             objects,
+            mocap,
             head_camera,
             twist: ChassisTwist::default(),
             config: String::new(),
             seed: 0,
-            placements: Vec::new(),
+            scene: SceneDraw { randomization: task.randomization, placements: Vec::new(), look: SceneLook::default() },
+            scene_epoch: 0,
             epoch_ns: now_ns(),
         };
         let first = task.configs[0].name.clone();
@@ -151,9 +169,18 @@ impl SimWorld {
         Ok(world)
     }
 
-    /// Puts the scene in a config: robot at home with its chassis at the origin, objects at
-    /// the config's placements plus the task's seeded perturbation, then lets contacts settle.
+    /// Puts the scene in a config: robot at home with its chassis at the origin, objects
+    /// where the scene seed's draw (at the task's randomization level) puts them, then lets
+    /// contacts settle.
     pub fn reset(&mut self, config: &str, seed: u64) -> Result<(), WorldError> {
+        let draw = self.task.draw(config, seed)?;
+        self.reset_to(config, seed, &draw)
+    }
+
+    /// Puts the scene in a config as `draw` says (an episode's recorded scene, rebuilt
+    /// exactly); `seed` is what [`SimWorld::seed`] reports after. Objects the draw does not
+    /// place stay where the model has them (distractors: parked).
+    pub fn reset_to(&mut self, config: &str, seed: u64, draw: &SceneDraw) -> Result<(), WorldError> {
         let cfg = self.task.config(config)?.clone();
         self.data.reset();
         let mut home = monte02::home();
@@ -165,20 +192,25 @@ impl SimWorld {
                 qpos[slot.qpos] = q;
             }
         }
-        let drawn = self.task.draw_placements(config, seed)?;
-        for d in &drawn {
-            let Some(obj) = self.objects.get(&d.object).copied() else { continue };
-            let q0 = {
-                let q = &self.model.qpos0()[obj.qpos + 3..obj.qpos + 7];
-                [q[0], q[1], q[2], q[3]]
-            };
+        for d in &draw.placements {
             let qz = [(d.yaw / 2.0).cos(), 0.0, 0.0, (d.yaw / 2.0).sin()];
-            let q = quat_mul(qz, q0);
-            let qpos = self.data.qpos_mut();
-            qpos[obj.qpos..obj.qpos + 3].copy_from_slice(&d.pos);
-            qpos[obj.qpos + 3..obj.qpos + 7].copy_from_slice(&q);
+            if let Some(obj) = self.objects.get(&d.object).copied() {
+                let q0 = {
+                    let q = &self.model.qpos0()[obj.qpos + 3..obj.qpos + 7];
+                    [q[0], q[1], q[2], q[3]]
+                };
+                let q = quat_mul(qz, q0);
+                let qpos = self.data.qpos_mut();
+                qpos[obj.qpos..obj.qpos + 3].copy_from_slice(&d.pos);
+                qpos[obj.qpos + 3..obj.qpos + 7].copy_from_slice(&q);
+            } else if let Some(&id) = self.mocap.get(&d.object) {
+                let q0 = self.data.mocap_quat()[id];
+                self.data.mocap_pos_mut()[id] = d.pos;
+                self.data.mocap_quat_mut()[id] = quat_mul(qz, q0);
+            }
         }
-        self.placements = drawn;
+        self.scene = draw.clone();
+        self.scene_epoch += 1;
         let targets = Action::hold(&home);
         self.apply(&targets);
         self.data.forward();
@@ -308,10 +340,21 @@ impl SimWorld {
         true
     }
 
-    /// Where the last reset put the config's objects, as drawn from its scene seed (the
+    /// Where the last reset put the scene's objects, as drawn from its scene seed (the
     /// episode's metadata records the same draw).
     pub fn placements(&self) -> &[asa_robot::tasks::DrawnPlacement] {
-        &self.placements
+        &self.scene.placements
+    }
+
+    /// The scene the last reset set up: places, level and look.
+    pub fn scene(&self) -> &SceneDraw {
+        &self.scene
+    }
+
+    /// How many resets the world has had: a renderer re-reads [`SimWorld::scene`]'s look
+    /// when this changes.
+    pub fn scene_epoch(&self) -> u64 {
+        self.scene_epoch
     }
 
     /// A free object's linear velocity (m/s).

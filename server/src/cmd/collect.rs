@@ -31,6 +31,11 @@ pub struct CollectArgs {
     /// The task whose scripted expert demonstrates (`asa tasks` lists them).
     #[arg(long)]
     pub task: String,
+    /// How widely each scene is drawn from its seed: `wide` (each object anywhere its
+    /// config's prompt allows, distractors, light and colours varied) or `tight` (one
+    /// placement per config plus a few centimetres: the earlier draw, for earlier figures).
+    #[arg(long, default_value = "wide", value_name = "LEVEL")]
+    pub randomization: asa_robot::scene::RandomizationLevel,
     /// Episodes to record.
     #[arg(long, default_value_t = 10)]
     pub episodes: usize,
@@ -136,6 +141,7 @@ pub fn run(args: &CollectArgs) -> anyhow::Result<ExitCode> {
     anyhow::ensure!(args.camera_fps >= 0.0 && args.wrist_camera_fps >= 0.0, "camera rates must be ≥ 0");
     let catalog = TaskCatalog::builtin().context("the task catalog")?;
     let mut task = catalog.task(&args.task)?.clone();
+    task.randomization = args.randomization;
     anyhow::ensure!(expert::has_expert(&task.name), "task {} has no scripted expert", task.name);
     if !args.configs.is_empty() {
         for c in &args.configs {

@@ -53,6 +53,11 @@ pub struct EvalArgs {
     /// report is the paper's Table 1 with a row per policy (e.g. the memory variants).
     #[arg(long, default_value = "scripted", value_name = "POLICY")]
     pub policy: Vec<PolicySpec>,
+    /// How widely each scene is drawn from its seed: `wide` (each object anywhere its
+    /// config's prompt allows, distractors, light and colours varied) or `tight` (one
+    /// placement per config plus a few centimetres: the earlier draw, for earlier figures).
+    #[arg(long, default_value = "wide", value_name = "LEVEL")]
+    pub randomization: asa_robot::scene::RandomizationLevel,
     /// Trials per randomization config.
     #[arg(long, default_value_t = 20)]
     pub trials: usize,
@@ -173,6 +178,7 @@ fn evaluate(
         first_seed: args.seed,
         max_time: args.max_time,
         configs: args.configs.clone(),
+        randomization: args.randomization,
     };
     Ok(match policy {
         None => eval::run_scripted(&opts, |r, i, n| {

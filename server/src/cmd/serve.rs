@@ -48,6 +48,11 @@ pub struct ServeArgs {
     /// The sim's task.
     #[arg(long, default_value = asa_robot::tasks::DEFAULT_TASK)]
     pub task: String,
+    /// How widely each episode's scene is drawn: `wide` (each object anywhere its config's
+    /// prompt allows, distractors, light and colours varied) or `tight` (the earlier single
+    /// placement per config). A twin on the zenoh link that says its level overrides this.
+    #[arg(long, default_value = "wide", value_name = "LEVEL")]
+    pub randomization: asa_robot::scene::RandomizationLevel,
     #[command(flatten)]
     pub tls: super::TlsArgs,
     /// Head-camera frames per second streamed to the headset (and given to a hosted policy:
@@ -136,6 +141,7 @@ pub fn run(args: ServeArgs, explicit: Vec<String>) -> anyhow::Result<ExitCode> {
         new_token: args.new_token,
         data,
         task: args.task,
+        randomization: args.randomization,
         cert: args.tls.cert.zip(args.tls.key),
         no_tls: args.tls.no_tls,
         camera_fps,

@@ -15,6 +15,11 @@ pub struct SimArgs {
     /// Randomization config (default: the task's first).
     #[arg(long)]
     pub config: Option<String>,
+    /// How widely each scene is drawn from its seed: `wide` (each object anywhere its
+    /// config's prompt allows, distractors, light and colours varied) or `tight` (one
+    /// placement per config plus a few centimetres: the earlier draw, for earlier figures).
+    #[arg(long, default_value = "wide", value_name = "LEVEL")]
+    pub randomization: asa_robot::scene::RandomizationLevel,
     /// Seed for the scene's perturbations.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -53,6 +58,7 @@ pub fn run(args: &SimArgs) -> anyhow::Result<ExitCode> {
             task: args.task.clone(),
             config: args.config.clone(),
             seed: args.seed,
+            randomization: args.randomization,
             camera_fps: args.camera_fps,
             wrist_camera_fps: args.wrist_camera_fps,
             realtime: !args.fast,
@@ -63,7 +69,10 @@ pub fn run(args: &SimArgs) -> anyhow::Result<ExitCode> {
         duration: args.duration.filter(|d| d.is_finite() && *d > 0.0).map(Duration::from_secs_f64),
         ..Default::default()
     };
-    eprintln!("asa sim: task {} on {} (namespace {})", args.task, args.listen, args.namespace);
+    eprintln!(
+        "asa sim: task {} on {} (namespace {}, {} randomization)",
+        args.task, args.listen, args.namespace, args.randomization
+    );
     let stats = node::run(&opts)?;
     eprintln!(
         "asa sim: published {} states, {} head and {}+{} wrist frames; applied {} commands, dropped {}",

@@ -163,6 +163,8 @@ pub struct EpisodeView {
     /// Where each object goes for the drawn config, drawn from its scene seed: what the twin
     /// sets up, and what the experimenter's sketch shows a person setting it up by hand.
     pub placements: Vec<asa_robot::tasks::DrawnPlacement>,
+    /// How widely the scene's draw varies (`wide`, or `tight`: the earlier single placement).
+    pub randomization: asa_robot::scene::RandomizationLevel,
     /// Whether the operator's view is blanked.
     pub blind: bool,
     pub recording: bool,
@@ -410,7 +412,9 @@ impl EpisodeFlow {
         meta.timestamps.prompt_ns = self.prompt_ns;
         meta.timestamps.ready_ns = self.ready_ns;
         meta.timestamps.start_ns = Some(now_ns);
-        meta.placements = task.draw_placements(&draw.config, meta.scene_seed()).unwrap_or_default();
+        if let Ok(scene) = task.draw(&draw.config, meta.scene_seed()) {
+            meta.set_scene(scene);
+        }
         self.set_phase(Phase::Starting);
         Ok(meta)
     }
@@ -599,7 +603,8 @@ impl EpisodeFlow {
         let prompt = config.as_ref().and_then(|c| task.config(c).ok()).map(|c| c.prompt.clone());
         let placements = match (&self.draw, &self.running) {
             (Some(d), _) => task
-                .draw_placements(&d.config, asa_recorder::metadata::scene_seed(self.opts.seed, d.draw_index))
+                .draw(&d.config, asa_recorder::metadata::scene_seed(self.opts.seed, d.draw_index))
+                .map(|s| s.placements)
                 .unwrap_or_default(),
             (None, Some(r)) => r.meta.placements.clone(),
             (None, None) => Vec::new(),
@@ -628,6 +633,7 @@ impl EpisodeFlow {
             config,
             prompt,
             placements,
+            randomization: task.randomization,
             blind: self.is_blind(),
             recording: self.running.is_some(),
             set_up_by: self.set_up_by.map(str::to_owned),

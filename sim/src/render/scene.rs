@@ -54,6 +54,8 @@ struct GeomDraw {
     geom: usize,
     shape: Shape,
     color: [f32; 4],
+    /// The model's colour, which a scene's look recolours from.
+    model_color: [f32; 4],
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -82,8 +84,13 @@ pub struct SceneRenderer {
     instance_cap: usize,
     /// The sky light's travel direction in the world.
     pub light_dir: [f32; 3],
+    /// Scale of all lighting (1: as modelled).
+    pub light_gain: f32,
     pub background: wgpu::Color,
 }
+
+/// The backdrop (the walls around the set) when a look leaves it as modelled.
+const BACKDROP: [f64; 3] = [0.62, 0.72, 0.82];
 
 impl SceneRenderer {
     pub fn new(gpu: &Gpu, model: &MjModel) -> Self {
@@ -170,7 +177,36 @@ impl SceneRenderer {
             instance_buf,
             instance_cap,
             light_dir: [0.3, 0.2, -1.0],
-            background: wgpu::Color { r: 0.62, g: 0.72, b: 0.82, a: 1.0 },
+            light_gain: 1.0,
+            background: wgpu::Color { r: BACKDROP[0], g: BACKDROP[1], b: BACKDROP[2], a: 1.0 },
+        }
+    }
+
+    /// Lights and colours the scene as one episode's draw says: the light's direction and
+    /// intensity, the geoms of the bodies named in `furniture` and the geom `floor` in their
+    /// drawn colours, the backdrop as the walls. A look with `None` colours restores the
+    /// model's.
+    pub fn set_look(&mut self, model: &MjModel, look: &asa_robot::scene::SceneLook, furniture: &[String]) {
+        self.light_dir = look.light_dir.map(|v| v as f32);
+        self.light_gain = look.light_gain as f32;
+        let w = look.wall_rgb.unwrap_or(BACKDROP);
+        self.background = wgpu::Color { r: w[0], g: w[1], b: w[2], a: 1.0 };
+        let body_of = model.geom_bodyid();
+        let furniture: Vec<usize> =
+            furniture.iter().filter_map(|n| model.name_to_id(MjtObjBase::mjOBJ_BODY, n)).collect();
+        let floor = model.name_to_id(MjtObjBase::mjOBJ_GEOM, "floor");
+        for g in &mut self.geoms {
+            let recolour = if Some(g.geom) == floor {
+                look.floor_rgb
+            } else if body_of.get(g.geom).is_some_and(|&b| furniture.contains(&(b as usize))) {
+                look.furniture_rgb
+            } else {
+                None
+            };
+            g.color = match recolour {
+                Some(c) => [c[0] as f32, c[1] as f32, c[2] as f32, g.model_color[3]],
+                None => g.model_color,
+            };
         }
     }
 
@@ -191,7 +227,7 @@ impl SceneRenderer {
         let globals = Globals {
             view_proj: view_proj.cast::<f32>().into(),
             view: view.cast::<f32>().into(),
-            light_dir: [l.x as f32, l.y as f32, l.z as f32, 0.0],
+            light_dir: [l.x as f32, l.y as f32, l.z as f32, self.light_gain],
         };
         gpu.queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
 
@@ -338,7 +374,7 @@ fn geom_draws(model: &MjModel) -> Vec<GeomDraw> {
             },
             _ => continue,
         };
-        out.push(GeomDraw { geom: g, shape, color });
+        out.push(GeomDraw { geom: g, shape, color, model_color: color });
     }
     out
 }

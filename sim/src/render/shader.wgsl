@@ -4,7 +4,7 @@
 struct Globals {
     view_proj: mat4x4<f32>,
     view: mat4x4<f32>,
-    // World-space direction the sky light travels in (xyz).
+    // World-space direction the sky light travels in (xyz), and the scale of all light (w).
     light_dir: vec4<f32>,
 };
 @group(0) @binding(0) var<uniform> g: Globals;
@@ -52,7 +52,7 @@ fn shade(in: VertexOut) -> vec4<f32> {
     // The headlight sits at the camera: in view space it shines along -z.
     let n_view = normalize((g.view * vec4<f32>(n, 0.0)).xyz);
     let head = abs(n_view.z);
-    let light = 0.3 + 0.4 * sky + 0.35 * head;
+    let light = (0.3 + 0.4 * sky + 0.35 * head) * g.light_dir.w;
     return vec4<f32>(min(in.color.rgb * light, vec3<f32>(1.0)), 1.0);
 }
 
