@@ -51,20 +51,27 @@ fn a_collected_episode_is_recorded_like_a_teleop_one() {
     let (start, end) =
         (meta["timestamps"]["start_ns"].as_u64().expect("start"), meta["timestamps"]["end_ns"].as_u64().expect("end"));
     assert!(marks.iter().all(|m| m.as_u64().is_some_and(|m| m > start && m <= end)), "{meta}");
-    // The scene rebuilds from the metadata exactly: its placements are the draw of its config
-    // and scene seed, and a twin reset to them puts the objects there.
+    // The scene rebuilds from the metadata exactly: it is the draw of its config and scene
+    // seed at the recorded level, and a twin set up from the metadata alone puts every object
+    // (distractors too) there and lights and colours it the same.
     let recorded: asa_recorder::EpisodeMetadata = serde_json::from_value(meta.clone()).expect("metadata");
+    assert_eq!(meta["randomization"], "wide", "the default level is the wide one");
     let catalog = asa_robot::tasks::TaskCatalog::builtin().expect("catalog");
     let task = catalog.task("croissant_search").expect("task");
-    assert!(!recorded.placements.is_empty(), "{meta}");
+    let scene = recorded.scene().expect("a recorded scene");
     assert_eq!(
-        recorded.placements,
-        task.draw_placements(&recorded.config, recorded.scene_seed()).expect("draw"),
-        "the recorded placements are the scene seed's draw"
+        scene,
+        task.draw_scene(&recorded.config, recorded.scene_seed(), asa_robot::scene::RandomizationLevel::Wide)
+            .expect("draw"),
+        "the recorded scene is the scene seed's draw"
     );
     let mut twin = asa_sim::lockstep::LockstepSim::new(task, Default::default()).expect("twin");
-    twin.reset(&recorded.config, recorded.scene_seed()).expect("reset");
-    assert_eq!(twin.world().placements(), recorded.placements.as_slice(), "the twin sets up the recorded scene");
+    twin.reset_to(&recorded.config, recorded.scene_seed(), &scene).expect("reset");
+    assert_eq!(twin.world().scene(), &scene, "the twin sets up the recorded scene");
+    for p in &scene.placements {
+        let (pos, _) = twin.world().object_pose(&p.object).unwrap_or((p.pos, [1.0, 0.0, 0.0, 0.0]));
+        assert!((pos[0] - p.pos[0]).abs() < 0.02 && (pos[1] - p.pos[1]).abs() < 0.02, "{p:?} stands at {pos:?}");
+    }
     let duration = info["duration_s"].as_f64().expect("duration");
     assert!((duration - ep["sim_s"].as_f64().expect("sim_s")).abs() < 0.2, "the file spans the episode's sim time");
     let rate = |topic: &str| {

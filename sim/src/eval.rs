@@ -754,6 +754,7 @@ mod table_tests {
         EvalReport {
             task: task.into(),
             policy: "scripted".into(),
+            randomization: Default::default(),
             trials: episodes.len(),
             successes: f.successes,
             success_rate: f.success_rate,

@@ -441,11 +441,14 @@ mod tests {
     use asa_robot::tasks::TaskCatalog;
 
     /// Every scene loads, every config places its objects where the catalog says (within
-    /// the perturbation), and a second of holding still keeps them there.
+    /// the tight level's perturbation), and a second of holding still keeps them there.
     #[test]
     fn every_scene_loads_and_every_config_places_its_objects() {
         let catalog = TaskCatalog::builtin().expect("catalog");
         for task in &catalog.tasks {
+            let mut task = task.clone();
+            task.randomization = asa_robot::scene::RandomizationLevel::Tight;
+            let task = &task;
             let mut world = SimWorld::new(task).expect("scene");
             for cfg in &task.configs {
                 for seed in [1, 2] {
@@ -469,6 +472,49 @@ mod tests {
                     assert!(obs.joint_positions.iter().all(|q| q.is_finite()), "{}", task.name);
                     assert!(obs.chassis.x.abs() < 0.01 && obs.chassis.y.abs() < 0.01, "{}: chassis drifted", task.name);
                 }
+            }
+        }
+    }
+
+    /// At the wide level every draw stands where it was put: objects anywhere in their
+    /// regions, the plate moved, distractors on free surface (none falls or flies off), and
+    /// the tight level puts the distractors nowhere near the set.
+    #[test]
+    fn wide_draws_stand_where_they_are_placed() {
+        let catalog = TaskCatalog::builtin().expect("catalog");
+        for task in &catalog.tasks {
+            let mut task = task.clone();
+            task.randomization = asa_robot::scene::RandomizationLevel::Wide;
+            let mut world = SimWorld::new(&task).expect("scene");
+            for cfg in &task.configs {
+                for seed in [3, 4, 5] {
+                    world.reset(&cfg.name, seed).expect("reset");
+                    let hold = Action::hold(&world.observation().joint_positions);
+                    world.apply(&hold);
+                    world.step_for(1.0);
+                    for d in world.placements().to_vec() {
+                        let at = world.object_pose(&d.object).map(|p| p.0).unwrap_or_else(|| {
+                            let b = world.model().name_to_id(MjtObjBase::mjOBJ_BODY, &d.object).expect("body");
+                            world.data().xpos()[b]
+                        });
+                        let (dx, dy, dz) = (at[0] - d.pos[0], at[1] - d.pos[1], at[2] - d.pos[2]);
+                        assert!(
+                            dx.hypot(dy) < 0.03 && dz.abs() < 0.03,
+                            "{}/{}/{seed}: {} at {at:?}, placed at {:?}",
+                            task.name,
+                            cfg.name,
+                            d.object,
+                            d.pos
+                        );
+                    }
+                }
+            }
+            task.randomization = asa_robot::scene::RandomizationLevel::Tight;
+            let mut world = SimWorld::new(&task).expect("scene");
+            world.reset(&task.configs[0].name, 3).expect("reset");
+            for d in asa_robot::scene::DISTRACTORS {
+                let (pos, _) = world.object_pose(d.name).expect("distractor");
+                assert!(pos[0] > 30.0, "{}: {} at {pos:?}", task.name, d.name);
             }
         }
     }

@@ -20,6 +20,9 @@ const SCAN_PITCH: f64 = 0.8;
 /// stopped, a deployed hand that stalled a centimetre short (its open fingers on the
 /// croissant) never saw the height the close was learnt at, and lifted open.
 const CLOSE_ABOVE: f64 = 0.02;
+/// The wrist yaw (rad, in the base frame, turned toward the arm's side) the grasp's two
+/// equivalent yaws are chosen nearest to: π/2 (jaws along the base x axis) plus 1.2.
+const GRASP_REFERENCE: f64 = std::f64::consts::FRAC_PI_2 + 1.2;
 /// The head camera's height over the floor (m), to aim it at the plate.
 const EYE_HEIGHT: f64 = 1.58;
 /// The range each sweep's head rate is drawn from (rad/s). With one rate (0.9) every episode
@@ -109,9 +112,13 @@ fn pick(io: &mut Io, pace: &mut impl FnMut(f64) -> f64, object: [f64; 3], object
     let sign = if side == Side::Left { 1.0 } else { -1.0 };
     let p = io.world_to_base(object);
     let yaw_base = asa_robot::se3::wrap_angle(object_yaw - io.chassis_pose().theta);
-    // The jaws close across the long axis; of the two equivalent yaws pick the one nearer the
-    // arm's roomiest wrist angle (jaws along the base x axis: ±π/2).
-    let grasp_yaw = nearest_equivalent(yaw_base, sign * std::f64::consts::FRAC_PI_2);
+    // The jaws close across the long axis; of the two equivalent yaws pick the one nearer
+    // `GRASP_REFERENCE` turned toward the arm's side. The croissant is a crescent, not a
+    // bar: with the reference at ±π/2 a croissant lying at 0.15–1.0 rad on the left (its
+    // mirror on the right) was taken with the wrist turned so the hand swept its tips and
+    // pushed it away (the wide draw's any-yaw placements: 7 of 30 left trials failed; 0 of
+    // 30 with this reference, and the tight draw's grasps unchanged).
+    let grasp_yaw = nearest_equivalent(yaw_base, sign * GRASP_REFERENCE);
     let down = top_down(grasp_yaw);
     io.grip(side, 0.09, 0.3)?;
     trace(io, "seen");
@@ -216,8 +223,11 @@ mod tests {
     fn a_picked_croissant_does_not_creep_in_the_hand() {
         let catalog = TaskCatalog::builtin().expect("catalog");
         let kin = Monte02::load().expect("model");
-        let task = catalog.task("croissant_search").expect("task");
-        let mut robot = LockstepSim::new(task, Default::default()).expect("twin");
+        // The scene as the tight level sets it: what is under test is the grasp's physics, at
+        // the placement this test was measured at.
+        let mut task = catalog.task("croissant_search").expect("task").clone();
+        task.randomization = asa_robot::scene::RandomizationLevel::Tight;
+        let mut robot = LockstepSim::new(&task, Default::default()).expect("twin");
         for config in ["left", "right"] {
             robot.reset(config, 3).expect("reset");
             let mut io = Io::new(&mut robot, &kin, 60.0);

@@ -520,4 +520,58 @@ mod tests {
         let centre = pixel(&rgba, w, [f64::from(w) / 2.0, f64::from(h) / 2.0]);
         assert_ne!(centre, [255, 255, 255]);
     }
+
+    /// A scene's look recolours the floor, the furniture and the walls and scales the light;
+    /// the model's look comes back with a default look.
+    #[test]
+    fn a_look_recolours_the_set_and_scales_the_light() {
+        const SET: &str = r#"
+<mujoco>
+  <worldbody>
+    <geom name="floor" type="plane" size="0 0 1" rgba=".5 .5 .5 1"/>
+    <body name="table" pos="1 0 1"><geom type="box" size=".1 .1 .1" rgba=".5 .4 .3 1"/></body>
+    <body name="bowl" pos="1 .4 1"><geom type="box" size=".06 .06 .06" rgba="0 0 1 1"/></body>
+  </worldbody>
+</mujoco>"#;
+        let model = MjModel::from_xml_string(SET).expect("model");
+        let mut data = MjData::new(&model);
+        data.forward();
+        let gpu = Gpu::new().expect("gpu");
+        let (w, h) = (160u32, 120u32);
+        let target = Offscreen::new(&gpu, w, h, false);
+        let mut renderer = SceneRenderer::new(&gpu, &model);
+        let camera = CameraView::look_at([0.0, 0.0, 1.0], [1.0, 0.0, 1.0], 70.0);
+        let shot = |r: &mut SceneRenderer| {
+            let mut rgba = Vec::new();
+            r.render(&gpu, &data, &camera, &target, &mut rgba, None).expect("render");
+            let at = |p: [f64; 3]| pixel(&rgba, w, camera.project(p, w, h).expect("in front").0);
+            (
+                at([1.0, 0.0, 1.0]),
+                at([1.0, 0.4, 1.0]),
+                pixel(&rgba, w, [5.0, (h - 3) as f64]),
+                pixel(&rgba, w, [5.0, 3.0]),
+            )
+        };
+        let (table0, bowl0, floor0, wall0) = shot(&mut renderer);
+        let furniture = vec!["table".to_owned()];
+        let look = asa_robot::scene::SceneLook {
+            furniture_rgb: Some([0.0, 1.0, 0.0]),
+            floor_rgb: Some([1.0, 0.0, 0.0]),
+            wall_rgb: Some([0.1, 0.1, 0.1]),
+            ..Default::default()
+        };
+        renderer.set_look(&model, &look, &furniture);
+        let (table, bowl, floor, wall) = shot(&mut renderer);
+        assert!(table[1] > 70 && table[0] < 8 && table[2] < 8, "table {table:?}, was {table0:?}");
+        assert_eq!(bowl, bowl0, "what is not furniture keeps its colour");
+        assert!(floor[0] > 40 && floor[1] < 8, "floor {floor:?}, was {floor0:?}");
+        assert!(wall[0] < 40 && wall[2] < 40 && wall0[2] > 150, "wall {wall:?}, was {wall0:?}");
+        let dim = asa_robot::scene::SceneLook { light_gain: 0.5, ..Default::default() };
+        renderer.set_look(&model, &dim, &furniture);
+        let (table_dim, bowl_dim, ..) = shot(&mut renderer);
+        assert!(f64::from(bowl_dim[2]) < 0.6 * f64::from(bowl0[2]), "half the light: {bowl_dim:?} vs {bowl0:?}");
+        assert!(table_dim[0] < table0[0], "the table back in its own colour, dimmer: {table_dim:?} vs {table0:?}");
+        renderer.set_look(&model, &asa_robot::scene::SceneLook::default(), &furniture);
+        assert_eq!(shot(&mut renderer), (table0, bowl0, floor0, wall0), "the model's look again");
+    }
 }
