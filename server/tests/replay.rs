@@ -24,6 +24,7 @@ fn episode() -> &'static Path {
                 episodes: 1,
                 data: Some(dir.path().to_path_buf()),
                 seed: Some(3),
+                randomization: asa_robot::scene::RandomizationLevel::Wide,
                 configs: vec!["left".into()],
                 camera_fps: 5.0,
                 wrist_camera_fps: 0.0,
