@@ -17,6 +17,16 @@ describe("the scene sketch", () => {
     expect(Number(circle![2])).toBeLessThan(110);
   });
 
+  it("marks the distractors apart from the task's objects", () => {
+    const svg = sketchSvg([
+      { object: "croissant", pos: [0.45, 0.7, 0.775], yaw: 0.3 },
+      { object: "distractor_box", pos: [0.8, -0.4, 0.78], yaw: 1 },
+    ]);
+    expect(svg).toContain('<g class="placement distractor"><circle');
+    expect(svg).toContain("distractor_box (0.8, -0.4) m");
+    expect(svg.match(/class="placement"/g)?.length).toBe(1);
+  });
+
   it("draws nothing without placements and skips what is not one", () => {
     expect(sketchSvg([])).toBe("");
     expect(sketchSvg(null)).toBe("");

@@ -29,8 +29,10 @@ export function sketchSvg(placements: Placement[] | null | undefined, size = 220
     const yaw = Number.isFinite(p.yaw) ? (p.yaw as number) : 0;
     const [hx, hy] = at(p.pos![0] + 0.12 * Math.cos(yaw) * reach, p.pos![1] + 0.12 * Math.sin(yaw) * reach);
     const label = `${p.object} (${round(p.pos![0])}, ${round(p.pos![1])}) m`;
+    // Clutter the draw stands on free surface: set it too, but it is not the task's.
+    const cls = p.object!.startsWith("distractor_") ? "placement distractor" : "placement";
     return (
-      `<g class="placement"><circle cx="${round(cx)}" cy="${round(cy)}" r="5"/>` +
+      `<g class="${cls}"><circle cx="${round(cx)}" cy="${round(cy)}" r="5"/>` +
       `<line x1="${round(cx)}" y1="${round(cy)}" x2="${round(hx)}" y2="${round(hy)}"/>` +
       `<text x="${round(cx + 8)}" y="${round(cy + 4)}">${escapeHtml(label)}</text></g>`
     );
