@@ -30,9 +30,12 @@ fn eval(url: &str, clock: &str) -> serde_json::Value {
 }
 
 fn eval_with(url: &str, extra: &[&str]) -> serde_json::Value {
+    // The tight draw, as the collect below: the reference server replays the recorded actions
+    // open loop, which solve only a scene within centimetres of the recorded one (trial seed 5
+    // is not the recorded episode's scene seed).
     let out = asa()
         .args(["eval", "--policy", url, "--task", "croissant_search", "--configs", "left", "--seed", "5"])
-        .args(["--trials", "1", "--json"])
+        .args(["--trials", "1", "--json", "--randomization", "tight"])
         .args(extra)
         .output()
         .expect("eval");
@@ -47,7 +50,7 @@ fn an_exported_episode_served_over_the_openpi_protocol_solves_its_scene_again() 
     ok(
         asa()
             .args(["collect", "--task", "croissant_search", "--configs", "left", "--episodes", "1", "--seed", "5"])
-            .args(["--camera-fps", "3", "--json", "--data"])
+            .args(["--camera-fps", "3", "--randomization", "tight", "--json", "--data"])
             .arg(&data)
             .output()
             .expect("collect"),
