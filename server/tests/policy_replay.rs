@@ -17,7 +17,7 @@ fn a_collected_episode_replayed_through_the_executor_succeeds_again() {
     let _ = std::fs::create_dir_all(&runtime);
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_asa"))
         .args(["collect", "--task", "croissant_search", "--configs", "left", "--episodes", "1", "--seed", "5"])
-        .args(["--camera-fps", "3", "--json", "--data"])
+        .args(["--camera-fps", "3", "--randomization", "tight", "--json", "--data"])
         .arg(dir.path())
         .env("XDG_RUNTIME_DIR", runtime)
         .output()
@@ -34,9 +34,11 @@ fn a_collected_episode_replayed_through_the_executor_succeeds_again() {
 
     let kit = ExpertKit::load().expect("kit");
     let mut twin = LockstepSim::new(task, LockstepOptions { camera_fps: 0.0, ..Default::default() }).expect("twin");
-    // The recorded scene: the draw's own seed, not the draw sequence's.
+    // The recorded scene, as its metadata has it. At the tight level: the open-loop replay's
+    // grasp is the demonstration's to the millimetre, and the wide draw's any-yaw croissant
+    // leaves it none (the executor's path is what is under test here, not the draw).
     let scene = meta.scene_seed();
-    twin.reset(&meta.config, scene).expect("reset");
+    twin.reset_to(&meta.config, scene, &meta.scene().expect("a recorded scene")).expect("reset");
     let mut policy = ReplayPolicy { actions, horizon: 30, name: "replay".into() };
     let (r, status) = run_policy_episode(
         &mut twin,
