@@ -74,7 +74,7 @@ pub struct SceneLook {
 impl Default for SceneLook {
     /// The scene as modelled: what every tight-level episode looks like.
     fn default() -> Self {
-        Self { light_dir: [0.3, 0.2, -1.0], light_gain: 1.0, furniture_rgb: None, floor_rgb: None, wall_rgb: None }
+        Self { light_dir: LIGHT_DIR, light_gain: 1.0, furniture_rgb: None, floor_rgb: None, wall_rgb: None }
     }
 }
 
@@ -123,7 +123,10 @@ const COLOUR_SCALE: (f64, f64) = (0.65, 1.35);
 /// The modelled colours the wide level's colours are drawn around.
 const FURNITURE_RGB: [f64; 3] = [0.55, 0.4, 0.28];
 const FLOOR_RGB: [f64; 3] = [0.78, 0.78, 0.76];
-const WALL_RGB: [f64; 3] = [0.62, 0.72, 0.82];
+/// The walls (the renderer's backdrop) as modelled.
+pub const WALL_RGB: [f64; 3] = [0.62, 0.72, 0.82];
+/// The sky light's direction as modelled.
+pub const LIGHT_DIR: [f64; 3] = [0.3, 0.2, -1.0];
 
 impl Task {
     /// Config `config`'s scene drawn with `scene_seed` at `level`: a function of these alone.
@@ -153,13 +156,7 @@ impl Task {
             objects.partition(|(_, p)| p.region.as_ref().and_then(|r| r.follows.as_ref()).is_none());
         for (name, at) in leaders.into_iter().chain(followers) {
             let Some(region) = &at.region else {
-                let p = self.perturbation;
-                let (dx, dy, dyaw) = (rng.uniform(-p.xy, p.xy), rng.uniform(-p.xy, p.xy), rng.uniform(-p.yaw, p.yaw));
-                placements.push(DrawnPlacement {
-                    object: name.clone(),
-                    pos: [at.pos[0] + dx, at.pos[1] + dy, at.pos[2]],
-                    yaw: at.yaw + dyaw,
-                });
+                placements.push(self.perturbed(name, at, &mut rng));
                 continue;
             };
             let origin = match &region.follows {

@@ -193,19 +193,15 @@ impl Task {
     pub fn draw_placements(&self, config: &str, scene_seed: u64) -> Result<Vec<DrawnPlacement>, CatalogError> {
         let cfg = self.config(config)?;
         let mut rng = crate::rng::SplitMix64::new(scene_seed ^ 0x5eed_a5a0);
+        Ok(cfg.placements.iter().map(|(name, at)| self.perturbed(name, at, &mut rng)).collect())
+    }
+
+    /// `at` moved by the task's `perturbation`, drawn from `rng` (x, y, then yaw): the tight
+    /// draw of one object, and the wide draw's for an object with no region.
+    pub(crate) fn perturbed(&self, name: &str, at: &Placement, rng: &mut crate::rng::SplitMix64) -> DrawnPlacement {
         let p = self.perturbation;
-        Ok(cfg
-            .placements
-            .iter()
-            .map(|(name, at)| {
-                let (dx, dy, dyaw) = (rng.uniform(-p.xy, p.xy), rng.uniform(-p.xy, p.xy), rng.uniform(-p.yaw, p.yaw));
-                DrawnPlacement {
-                    object: name.clone(),
-                    pos: [at.pos[0] + dx, at.pos[1] + dy, at.pos[2]],
-                    yaw: at.yaw + dyaw,
-                }
-            })
-            .collect())
+        let (dx, dy, dyaw) = (rng.uniform(-p.xy, p.xy), rng.uniform(-p.xy, p.xy), rng.uniform(-p.yaw, p.yaw));
+        DrawnPlacement { object: name.to_owned(), pos: [at.pos[0] + dx, at.pos[1] + dy, at.pos[2]], yaw: at.yaw + dyaw }
     }
 
     /// Config `config`'s scene drawn with `scene_seed` at the task's randomization level.

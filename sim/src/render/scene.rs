@@ -90,7 +90,7 @@ pub struct SceneRenderer {
 }
 
 /// The backdrop (the walls around the set) when a look leaves it as modelled.
-const BACKDROP: [f64; 3] = [0.62, 0.72, 0.82];
+const BACKDROP: [f64; 3] = asa_robot::scene::WALL_RGB;
 
 impl SceneRenderer {
     pub fn new(gpu: &Gpu, model: &MjModel) -> Self {
@@ -176,7 +176,7 @@ impl SceneRenderer {
             staging: Vec::new(),
             instance_buf,
             instance_cap,
-            light_dir: [0.3, 0.2, -1.0],
+            light_dir: asa_robot::scene::LIGHT_DIR.map(|v| v as f32),
             light_gain: 1.0,
             background: wgpu::Color { r: BACKDROP[0], g: BACKDROP[1], b: BACKDROP[2], a: 1.0 },
         }
