@@ -1,6 +1,8 @@
 //! Receding-horizon execution of action chunks (the supplement's "Inference and Action
-//! Execution"): a policy predicts K = 30 actions from an observation, the first 10 are
-//! executed at 30 Hz, then it plans again.
+//! Execution"): a policy predicts K actions from an observation (the paper's 30; π0 gives 50,
+//! an ACT its configured chunk size), the first few (the paper's 10) are executed at 30 Hz,
+//! then it plans again. K is the policy's: a chunk is taken at whatever length it comes, and
+//! refused only when it is shorter than the part to execute.
 //!
 //! Steps are counted at the control rate. A chunk's action k is meant for the step k after the
 //! one whose observation it was computed from. The next request may go out early
@@ -16,12 +18,11 @@
 
 use asa_robot::action_space::{ACTION_DIM, EgocentricAction};
 
-/// Defaults: the paper's K = 30 and 10 executed, no early request, no blending.
+/// Defaults: the paper's 10 executed of each chunk, no early request, no blending.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ChunkParams {
-    /// K: actions per chunk the policy must return (at least this many; extra are ignored).
-    pub horizon: usize,
-    /// Actions executed from each chunk before the next plan takes over.
+    /// Actions executed from each chunk before the next plan takes over: the least a chunk
+    /// must hold.
     pub execute: usize,
     /// Steps before the executed part runs out at which the next request is made (0: when it
     /// has run out).
@@ -35,15 +36,15 @@ pub struct ChunkParams {
 
 impl Default for ChunkParams {
     fn default() -> Self {
-        Self { horizon: 30, execute: 10, request_lead: 0, ensemble: None }
+        Self { execute: 10, request_lead: 0, ensemble: None }
     }
 }
 
 /// Why a chunk was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ChunkError {
-    #[error("a chunk of {got} actions, fewer than the horizon {horizon}")]
-    TooShort { got: usize, horizon: usize },
+    #[error("a chunk of {got} actions, fewer than the {execute} to execute")]
+    TooShort { got: usize, execute: usize },
     #[error("a chunk observed at step {observed} is older than the one executing (step {current})")]
     Stale { observed: u64, current: u64 },
     #[error("a chunk observed at step {observed} arrived at step {now}, after its executed part")]
@@ -65,12 +66,13 @@ impl ChunkQueue {
     }
 
     /// Takes a chunk computed from the observation of step `observed_at`, arriving at step
-    /// `now`. Refused (the current chunk goes on) when it is shorter than the horizon, older
-    /// than the current chunk, or so late that none of its executed part is left.
+    /// `now`. Refused (the current chunk goes on) when it is shorter than the part to
+    /// execute, older than the current chunk, or so late that none of its executed part is
+    /// left.
     pub fn push(&mut self, actions: Vec<EgocentricAction>, observed_at: u64, now: u64) -> Result<(), ChunkError> {
-        let horizon = self.params.horizon;
-        if actions.len() < horizon {
-            return Err(ChunkError::TooShort { got: actions.len(), horizon });
+        let execute = self.params.execute;
+        if actions.len() < execute {
+            return Err(ChunkError::TooShort { got: actions.len(), execute });
         }
         if let Some(current) = self.observed_at()
             && observed_at < current
@@ -81,7 +83,7 @@ impl ChunkQueue {
             return Err(ChunkError::TooLate { observed: observed_at, now });
         }
         if self.params.ensemble.is_some() {
-            self.chunks.retain(|(at, _)| at + horizon as u64 > now);
+            self.chunks.retain(|(at, a)| at + a.len() as u64 > now);
         } else {
             self.chunks.clear();
         }
@@ -102,7 +104,7 @@ impl ChunkQueue {
         };
         let (mut sum, mut weights) = ([0.0; ACTION_DIM], 0.0);
         for (at, actions) in &self.chunks {
-            let Some(k) = now.checked_sub(*at).map(|k| k as usize).filter(|&k| k < self.params.horizon) else {
+            let Some(k) = now.checked_sub(*at).map(|k| k as usize).filter(|&k| k < actions.len()) else {
                 continue;
             };
             let w = (-decay * k as f64).exp();
@@ -147,7 +149,11 @@ mod tests {
     use super::*;
 
     fn chunk(tag: f64) -> Vec<EgocentricAction> {
-        (0..30)
+        chunk_of(30, tag)
+    }
+
+    fn chunk_of(len: usize, tag: f64) -> Vec<EgocentricAction> {
+        (0..len)
             .map(|k| {
                 let mut a = [0.0; ACTION_DIM];
                 a[0] = tag;
@@ -188,7 +194,7 @@ mod tests {
     #[test]
     fn short_stale_and_late_chunks_are_refused() {
         let mut q = ChunkQueue::default();
-        assert!(matches!(q.push(chunk(1.0)[..29].to_vec(), 0, 0), Err(ChunkError::TooShort { .. })));
+        assert_eq!(q.push(chunk_of(9, 1.0), 0, 0), Err(ChunkError::TooShort { got: 9, execute: 10 }));
         q.push(chunk(1.0), 10, 10).expect("push");
         assert!(matches!(q.push(chunk(2.0), 5, 11), Err(ChunkError::Stale { .. })));
         assert!(matches!(q.push(chunk(2.0), 12, 22), Err(ChunkError::TooLate { .. })));
@@ -217,6 +223,25 @@ mod tests {
         assert!((q.action(40).expect("action").0[0] - 16.0 / 3.0).abs() < 1e-12);
         q.clear();
         assert!(q.action(25).is_none() && q.wants_plan(25));
+    }
+
+    #[test]
+    fn chunks_run_at_the_policys_length_short_or_long() {
+        // An ACT of 10 actions, all executed; a π0 of 50, of which the first 10.
+        let mut q = ChunkQueue::default();
+        q.push(chunk_of(10, 1.0), 0, 0).expect("ten actions are enough for ten executed");
+        assert_eq!(q.action(9).map(|a| a.0[1]), Some(9.0));
+        assert!(q.action(10).is_none() && q.wants_plan(10));
+        q.push(chunk_of(50, 2.0), 10, 10).expect("a longer chunk");
+        assert_eq!(q.action(19).map(|a| (a.0[0], a.0[1])), Some((2.0, 9.0)));
+        assert!(q.action(20).is_none());
+        // Blended, a chunk covers as many steps as it has actions: at step 12 the 12-action
+        // chunk from step 0 is over, the 50-action one from step 10 is not.
+        let mut q = ChunkQueue::new(ChunkParams { ensemble: Some(0.0), ..Default::default() });
+        q.push(chunk_of(12, 4.0), 0, 0).expect("push");
+        q.push(chunk_of(50, 2.0), 10, 10).expect("push");
+        assert_eq!(q.action(11).map(|a| a.0[0]), Some(3.0), "both cover step 11");
+        assert_eq!(q.action(12).map(|a| a.0[0]), Some(2.0), "only the newer covers step 12");
     }
 
     #[test]

@@ -111,11 +111,18 @@ impl DeployConfig {
         }
     }
 
-    /// A clear error naming the field that is out of range, for chunks of `horizon` actions.
-    pub fn check(&self, horizon: usize) -> Result<(), String> {
+    /// A clear error naming the field that is out of range, for chunks of `chunk_length`
+    /// actions (`None`: a length known only from the policy's replies, each of which is then
+    /// checked against `execute` as it comes).
+    pub fn check(&self, chunk_length: Option<usize>) -> Result<(), String> {
         let bad = |field: &str, why: String| Err(format!("deploy.{field}: {why}"));
-        if !(1..=horizon).contains(&self.execute) {
-            return bad("execute", format!("{} is not between 1 and the chunk's {horizon} actions", self.execute));
+        if self.execute == 0 {
+            return bad("execute", "0 executes nothing: at least 1 of each chunk".into());
+        }
+        if let Some(k) = chunk_length
+            && self.execute > k
+        {
+            return bad("execute", format!("{} is not between 1 and the chunk's {k} actions", self.execute));
         }
         if let Some(d) = self.temporal_ensemble.0
             && !(d.is_finite() && d >= 0.0)
@@ -150,12 +157,11 @@ impl DeployConfig {
         Ok(())
     }
 
-    /// The deployment loop's settings on the wall clock, for chunks of `horizon` actions
-    /// (the sim clock takes the same and asks no plan early).
-    pub fn options(&self, horizon: usize) -> DeployOptions {
+    /// The deployment loop's settings on the wall clock (the sim clock takes the same and
+    /// asks no plan early).
+    pub fn options(&self) -> DeployOptions {
         let mut o = DeployOptions {
             chunk: ChunkParams {
-                horizon,
                 execute: self.execute,
                 request_lead: self.request_lead,
                 ensemble: self.temporal_ensemble.0,
@@ -328,9 +334,10 @@ mod tests {
         let d = DeployConfig::default();
         assert_eq!((d.execute, d.temporal_ensemble, d.chassis_turn_above), (10, Ensemble(Some(0.0)), 3.2));
         assert_eq!((d.camera_fps, d.request_lead, d.history_length, d.mirror_side), (10.0, 5, 5, MirrorSide(None)));
-        d.check(30).expect("the recipe checks");
-        DeployConfig::paper().check(30).expect("the paper's checks");
-        assert_eq!(DeployConfig::paper().options(30).chunk, ChunkParams { request_lead: 5, ..Default::default() });
+        d.check(Some(30)).expect("the recipe checks");
+        DeployConfig::paper().check(Some(30)).expect("the paper's checks");
+        DeployConfig::paper().check(None).expect("a length the replies will say");
+        assert_eq!(DeployConfig::paper().options().chunk, ChunkParams { request_lead: 5, ..Default::default() });
     }
 
     #[test]
@@ -348,12 +355,12 @@ mod tests {
 
     #[test]
     fn out_of_range_fields_are_named() {
-        let e = |d: DeployConfig| d.check(30).expect_err("refused");
+        let e = |d: DeployConfig| d.check(Some(30)).expect_err("refused");
         assert!(e(DeployConfig { execute: 31, ..Default::default() }).starts_with("deploy.execute"));
         assert!(e(DeployConfig { camera_fps: 0.0, ..Default::default() }).starts_with("deploy.camera_fps"));
         assert!(e(DeployConfig { grip_close_below: 0.8, ..Default::default() }).starts_with("deploy.grip_close_below"));
         assert!(e(DeployConfig { request_lead: 10, ..Default::default() }).starts_with("deploy.request_lead"));
-        assert!(DeployConfig { execute: 8, request_lead: 3, ..Default::default() }.check(8).is_ok());
+        assert!(DeployConfig { execute: 8, request_lead: 3, ..Default::default() }.check(Some(8)).is_ok());
     }
 
     #[test]

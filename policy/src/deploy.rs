@@ -7,14 +7,23 @@
 //! | key | value |
 //! |---|---|
 //! | `observation/image` | the current head frame, uint8 HWC 224×224×3 |
-//! | `observation/history_images` | up to 5 earlier head frames, one per second, oldest first: uint8 [N, 224, 224, 3] |
+//! | `observation/history_images` | the H earlier head frames, one per second, oldest first: uint8 [H, 224, 224, 3] |
+//! | `observation/history_count` | how many of them are real: int, 0 to H |
 //! | `observation/state` | the 29-D proprioceptive state in the episode base frame B, float32 [29] |
-//! | `observation/state_history` | the states at the history frames' instants, float32 [N, 29] |
+//! | `observation/state_history` | the states at the history frames' instants, float32 [H, 29] |
+//! | `observation/state_history_count` | how many of them are real: int, 0 to H |
 //! | `prompt` | the current sub-task instruction |
 //! | `asa/step` | the control step (30 Hz) the observation is from |
 //! | `asa/subtask_index` | the sub-task's index |
 //!
-//! A reply's `actions` must be at least [30, 29]; `cognitive` (optional) is the cognitive score.
+//! H is the deploy block's `history_length` (the paper's 5), and the shapes are the same from
+//! the first request on: until H seconds of the sub-task have passed, the history is padded at
+//! its old end by repeating the oldest frame (state) kept, or the current one where none is
+//! kept yet, so a model with static input shapes (ONNX, TensorRT, a compiled JAX function)
+//! takes every request; the counts say how much is real.
+//!
+//! A reply's `actions` is `[K, 29]` with K the policy's own chunk length, at least the actions
+//! the deploy block executes; `cognitive` (optional) is the cognitive score.
 
 use std::path::Path;
 
@@ -34,6 +43,8 @@ pub struct ObservationKeys {
     pub history_images: String,
     pub state: String,
     pub state_history: String,
+    pub state_history_count: String,
+    pub history_count: String,
     pub prompt: String,
     pub step: String,
     pub subtask_index: String,
@@ -46,6 +57,8 @@ impl Default for ObservationKeys {
             history_images: "observation/history_images".into(),
             state: "observation/state".into(),
             state_history: "observation/state_history".into(),
+            state_history_count: "observation/state_history_count".into(),
+            history_count: "observation/history_count".into(),
             prompt: "prompt".into(),
             step: STEP_KEY.into(),
             subtask_index: "asa/subtask_index".into(),
@@ -65,35 +78,69 @@ impl ObservationKeys {
     }
 }
 
+/// The shapes of an observation: the side of its images and the history's length.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ObservationShape {
+    /// Images are sent at this size (224).
+    pub image_size: u32,
+    /// H: history frames and states besides the current ones (the paper's 5).
+    pub history: usize,
+}
+
+impl Default for ObservationShape {
+    fn default() -> Self {
+        Self { image_size: 224, history: 5 }
+    }
+}
+
 /// The openpi observation for a plan request.
-pub fn observation(r: &PlanRequest<'_>, keys: &ObservationKeys, size: u32) -> Result<Message, String> {
-    observation_cached(r, keys, size, &mut FrameCache::default())
+pub fn observation(r: &PlanRequest<'_>, keys: &ObservationKeys, shape: ObservationShape) -> Result<Message, String> {
+    observation_cached(r, keys, shape, &mut FrameCache::default())
+}
+
+/// The last `h` of `kept` (oldest first), padded to `h` at the old end by repeating the oldest
+/// (`fallback` where `kept` is empty), and how many are real.
+fn padded<'a, T>(kept: &'a [T], fallback: &'a T, h: usize) -> (Vec<&'a T>, usize) {
+    let real = &kept[kept.len().saturating_sub(h)..];
+    let oldest = real.first().unwrap_or(fallback);
+    let mut out = vec![oldest; h - real.len()];
+    out.extend(real);
+    (out, real.len())
 }
 
 /// [`observation`], decoding only the frames `cache` does not hold yet.
 pub fn observation_cached(
     r: &PlanRequest<'_>,
     keys: &ObservationKeys,
-    size: u32,
+    shape: ObservationShape,
     cache: &mut FrameCache,
 ) -> Result<Message, String> {
+    let (size, h) = (shape.image_size, shape.history);
     let s = size as usize;
     let mut m = Message::new();
     let (current, history) = match r.frames.split_last() {
-        Some((c, h)) => (cache.get(c, size)?.as_ref().clone(), h),
+        Some((c, h)) => (cache.get(c, size)?, h),
         // No frame yet (a camera that has not delivered): black, so the shape holds.
-        None => (vec![0u8; s * s * 3], &[][..]),
+        None => (std::sync::Arc::new(vec![0u8; s * s * 3]), &[][..]),
     };
-    m.insert(keys.image.clone(), NdArray::from_u8(vec![s, s, 3], current));
-    let mut stacked = Vec::with_capacity(history.len() * s * s * 3);
+    let mut decoded = Vec::with_capacity(history.len());
     for f in history {
-        stacked.extend_from_slice(&cache.get(f, size)?);
+        decoded.push(cache.get(f, size)?);
     }
-    m.insert(keys.history_images.clone(), NdArray::from_u8(vec![history.len(), s, s, 3], stacked));
+    let (frames, frames_real) = padded(&decoded, &current, h);
+    let mut stacked = Vec::with_capacity(h * s * s * 3);
+    for f in frames {
+        stacked.extend_from_slice(f.as_slice());
+    }
+    m.insert(keys.image.clone(), NdArray::from_u8(vec![s, s, 3], current.as_ref().clone()));
+    m.insert(keys.history_images.clone(), NdArray::from_u8(vec![h, s, s, 3], stacked));
+    m.insert(keys.history_count.clone(), frames_real as i64);
     let (state, earlier) = r.proprio.split_last().ok_or("no proprioceptive state")?;
     m.insert(keys.state.clone(), NdArray::from_f32(vec![ACTION_DIM], state));
-    let flat: Vec<f32> = earlier.iter().flatten().copied().collect();
-    m.insert(keys.state_history.clone(), NdArray::from_f32(vec![earlier.len(), ACTION_DIM], &flat));
+    let (states, states_real) = padded(earlier, state, h);
+    let flat: Vec<f32> = states.into_iter().flatten().copied().collect();
+    m.insert(keys.state_history.clone(), NdArray::from_f32(vec![h, ACTION_DIM], &flat));
+    m.insert(keys.state_history_count.clone(), states_real as i64);
     m.insert(keys.prompt.clone(), r.instruction);
     m.insert(keys.step.clone(), r.step as i64);
     m.insert(keys.subtask_index.clone(), r.subtask_index as i64);
@@ -106,21 +153,26 @@ pub struct RemotePolicy {
     pub client: OpenPiClient,
     /// The observation's key names.
     pub keys: ObservationKeys,
-    /// Images are sent at this size (224).
-    pub image_size: u32,
+    /// The observation's image size and history length, the same in every request.
+    pub shape: ObservationShape,
     cache: FrameCache,
 }
 
 impl RemotePolicy {
     /// A policy at `url` (`ws://HOST:PORT`); connects on the first plan.
-    pub fn new(url: &str, opts: ClientOptions, keys: ObservationKeys) -> Result<Self, PolicyError> {
-        Ok(Self { client: OpenPiClient::new(url, opts)?, keys, image_size: 224, cache: FrameCache::default() })
+    pub fn new(
+        url: &str,
+        opts: ClientOptions,
+        keys: ObservationKeys,
+        shape: ObservationShape,
+    ) -> Result<Self, PolicyError> {
+        Ok(Self { client: OpenPiClient::new(url, opts)?, keys, shape, cache: FrameCache::default() })
     }
 }
 
 impl Policy for RemotePolicy {
     fn plan(&mut self, request: &PlanRequest<'_>) -> Result<Plan, String> {
-        let obs = observation_cached(request, &self.keys, self.image_size, &mut self.cache)?;
+        let obs = observation_cached(request, &self.keys, self.shape, &mut self.cache)?;
         let reply = self.client.infer(&obs, Some(request.time_ns)).map_err(|e| e.to_string())?;
         let actions =
             reply.actions.iter().map(|a| EgocentricAction(std::array::from_fn(|i| f64::from(a[i])))).collect();
@@ -231,6 +283,15 @@ impl Handler for ReplayHandler {
 mod tests {
     use super::*;
 
+    /// A JPEG frame of one flat colour, `v` in every channel.
+    fn frame(v: u8) -> asa_robot::robot::CameraFrame {
+        let rgb = vec![v; 32 * 32 * 3];
+        let mut jpeg = Vec::new();
+        jpeg_encoder::Encoder::new(&mut jpeg, 95).encode(&rgb, 32, 32, jpeg_encoder::ColorType::Rgb).expect("jpeg");
+        let t = u64::from(v);
+        asa_robot::robot::CameraFrame { jpeg: jpeg.into(), width: 32, height: 32, capture_time_ns: t, sequence: t }
+    }
+
     #[test]
     fn an_observation_has_every_key_with_its_shape() {
         let proprio = vec![[0.5f32; ACTION_DIM]; 3];
@@ -242,15 +303,17 @@ mod tests {
             frames: vec![],
             proprio,
         };
-        let m = observation(&r, &ObservationKeys::default(), 224).expect("observation");
+        let m = observation(&r, &ObservationKeys::default(), ObservationShape::default()).expect("observation");
         let shape = |k: &str| match m.get(k) {
             Some(Field::Array(a)) => a.shape.clone(),
             other => panic!("{k}: {other:?}"),
         };
         assert_eq!(shape("observation/image"), [224, 224, 3]);
-        assert_eq!(shape("observation/history_images"), [0, 224, 224, 3]);
+        assert_eq!(shape("observation/history_images"), [5, 224, 224, 3], "the full history from the first request");
+        assert_eq!(m.get("observation/history_count"), Some(&Field::Int(0)));
         assert_eq!(shape("observation/state"), [29]);
-        assert_eq!(shape("observation/state_history"), [2, 29]);
+        assert_eq!(shape("observation/state_history"), [5, 29]);
+        assert_eq!(m.get("observation/state_history_count"), Some(&Field::Int(2)));
         assert_eq!(m.get("asa/step"), Some(&Field::Int(40)));
         assert!(matches!(m.get("prompt"), Some(Field::Text(t)) if t.starts_with("Search")));
         // A key map renames some keys and keeps the rest.
@@ -261,5 +324,49 @@ mod tests {
         assert_eq!((keys.image.as_str(), keys.prompt.as_str()), ("observation/exterior_image_1_left", "prompt"));
         std::fs::write(&f, r#"{"imag": "x"}"#).expect("write");
         assert!(ObservationKeys::from_json_file(&f).is_err(), "a misspelt key is an error");
+    }
+
+    #[test]
+    fn a_short_history_is_padded_with_its_oldest_and_a_long_one_keeps_its_newest() {
+        let array = |m: &Message, k: &str| match m.get(k) {
+            Some(Field::Array(a)) => a.clone(),
+            other => panic!("{k}: {other:?}"),
+        };
+        // Two earlier frames (grey 40 and 120) and the current one (200); states tagged 1..=3.
+        let proprio: Vec<[f32; ACTION_DIM]> = (1..=3).map(|t| [t as f32; ACTION_DIM]).collect();
+        let r = PlanRequest {
+            step: 60,
+            time_ns: 2_000_000_000,
+            instruction: "go",
+            subtask_index: 1,
+            frames: vec![frame(40), frame(120), frame(200)],
+            proprio,
+        };
+        let shape = ObservationShape { image_size: 8, history: 4 };
+        let m = observation(&r, &ObservationKeys::default(), shape).expect("observation");
+        let images = array(&m, "observation/history_images");
+        assert_eq!(images.shape, [4, 8, 8, 3]);
+        let grey: Vec<i32> = images.data.chunks(8 * 8 * 3).map(|f| i32::from(f[100])).collect();
+        for (got, want) in grey.iter().zip([40, 40, 40, 120]) {
+            assert!((got - want).abs() <= 3, "frames oldest first, padded with the oldest: {grey:?}");
+        }
+        assert_eq!(m.get("observation/history_count"), Some(&Field::Int(2)));
+        let states = array(&m, "observation/state_history").to_f32().expect("f32");
+        let tags: Vec<f32> = states.chunks(ACTION_DIM).map(|s| s[0]).collect();
+        assert_eq!(tags, [1.0, 1.0, 1.0, 2.0]);
+        assert_eq!(m.get("observation/state_history_count"), Some(&Field::Int(2)));
+        // No earlier sample at all: the current frame and state stand in.
+        let alone = PlanRequest { frames: vec![frame(200)], proprio: vec![[3.0; ACTION_DIM]], ..r.clone() };
+        let m = observation(&alone, &ObservationKeys::default(), shape).expect("observation");
+        let images = array(&m, "observation/history_images");
+        assert!(images.data.chunks(8 * 8 * 3).all(|f| (i32::from(f[100]) - 200).abs() <= 3));
+        assert_eq!(m.get("observation/history_count"), Some(&Field::Int(0)));
+        // A history longer than H keeps its newest H.
+        let short = ObservationShape { image_size: 8, history: 1 };
+        let m = observation(&r, &ObservationKeys::default(), short).expect("observation");
+        let tags: Vec<f32> =
+            array(&m, "observation/state_history").to_f32().expect("f32").chunks(ACTION_DIM).map(|s| s[0]).collect();
+        assert_eq!(tags, [2.0]);
+        assert_eq!(m.get("observation/history_count"), Some(&Field::Int(1)));
     }
 }

@@ -21,7 +21,9 @@
 //!   with the current one last, H = `proprio_history` (fewer kept: the oldest repeated).
 //! - `subtask` (optional): the current sub-task's index, an integer tensor `[1]` (fed as int32:
 //!   declare it int32 in the graph).
-//! - `actions`: the chunk, float32 `[1, K, 29]` (K ≥ 30).
+//! - `actions`: the chunk, float32 `[1, K, 29]`: K is the model's (`chunk_length` in the
+//!   sidecar, else the graph's fixed output shape, else what each run returns), at least the
+//!   actions the deploy block executes.
 //! - `cognitive` (optional): the cognitive score, float32 with one element; a model without one
 //!   switches sub-tasks by action consistency.
 //! - `deploy` (optional): how `asa eval` and `asa serve` deploy it, the block a policy folder
@@ -73,6 +75,9 @@ pub struct Sidecar {
     pub image_size: u32,
     #[serde(default = "default_history")]
     pub proprio_history: usize,
+    /// Actions per chunk the model gives (absent: the graph's fixed output shape says).
+    #[serde(default)]
+    pub chunk_length: Option<usize>,
     /// How the model is deployed (`asa_deploy::DeployConfig`; absent: the paper's
     /// deployment). Its `history_length` is `proprio_history` - 1.
     #[serde(default)]
@@ -119,8 +124,8 @@ impl OnnxPolicy {
             format!("{}: {e} (an ONNX policy needs its sidecar beside it; see asa_policy::onnx)", side.display())
         })?;
         let sidecar: Sidecar = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", side.display()))?;
-        if sidecar.image_size == 0 || sidecar.proprio_history == 0 {
-            return Err(format!("{}: image_size and proprio_history must be positive", side.display()));
+        if sidecar.image_size == 0 || sidecar.proprio_history == 0 || sidecar.chunk_length == Some(0) {
+            return Err(format!("{}: image_size, proprio_history and chunk_length must be positive", side.display()));
         }
         let model = Model::load_file(path).map_err(|e| format!("{}: {e}", path.display()))?;
         let id = |name: &str, what: &str| {
@@ -136,6 +141,24 @@ impl OnnxPolicy {
         // One inference thread: the control loop and the cameras have the others.
         let opts = RunOptions::default().with_thread_pool(Some(Arc::new(ThreadPool::with_num_threads(1))));
         Ok(Self { model, ids, sidecar, opts, cache: FrameCache::default(), path: path.to_path_buf() })
+    }
+
+    /// Actions per chunk: the sidecar's `chunk_length`, else the `K` of the graph's actions
+    /// output where the graph fixes it (`[1, K, 29]` or `[K, 29]`), else `None` (each run's
+    /// own length).
+    pub fn chunk_length(&self) -> Option<usize> {
+        if let Some(k) = self.sidecar.chunk_length {
+            return Some(k);
+        }
+        let shape = self.model.node_info(self.ids.actions)?.shape()?;
+        let k = match shape.as_slice() {
+            [_, k, _] | [k, _] => k,
+            _ => return None,
+        };
+        match k {
+            rten::Dimension::Fixed(k) if *k > 0 => Some(*k),
+            _ => None,
+        }
     }
 
     /// One inference from raw inputs: `rgb` the current frame (S×S×3 uint8 HWC), `proprio`

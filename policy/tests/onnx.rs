@@ -31,6 +31,8 @@ fn an_onnx_policy_runs_in_process_as_onnxruntime_runs_it() {
     assert!(worst < 1e-4, "actions differ from onnxruntime's by {worst}");
     let s_want = reference["score"].as_f64().expect("score");
     assert!(score.is_some_and(|x| (f64::from(x) - s_want).abs() < 1e-5), "{score:?} vs {s_want}");
+    // The chunk length is the graph's fixed output shape; a sidecar's own says otherwise.
+    assert_eq!(policy.chunk_length(), Some(actions.len()));
     // Fewer states than the history: the oldest is repeated, and it still runs.
     assert!(policy.infer(&rgb, &proprio[4..], 0).is_ok());
     assert!(policy.infer(&rgb[1..], &proprio, 0).unwrap_err().contains("bytes"));
@@ -38,6 +40,8 @@ fn an_onnx_policy_runs_in_process_as_onnxruntime_runs_it() {
     // No sidecar, or one that names an input the graph lacks: errors that say so.
     let json = dir.path().join("policy.json");
     let good = std::fs::read_to_string(&json).expect("read");
+    std::fs::write(&json, good.replacen('{', r#"{"chunk_length": 12, "#, 1)).expect("write");
+    assert_eq!(OnnxPolicy::load(&path).expect("load").chunk_length(), Some(12));
     std::fs::remove_file(&json).expect("rm");
     assert!(OnnxPolicy::load(&path).err().is_some_and(|e| e.contains("sidecar")));
     std::fs::write(&json, good.replace("\"proprio\": \"proprio\"", "\"proprio\": \"state\"")).expect("write");

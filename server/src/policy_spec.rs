@@ -10,7 +10,7 @@ use std::str::FromStr;
 use anyhow::Context as _;
 use asa_deploy::{DeployConfig, Policy};
 use asa_policy::ClientOptions;
-use asa_policy::deploy::{ObservationKeys, RemotePolicy};
+use asa_policy::deploy::{ObservationKeys, ObservationShape, RemotePolicy};
 use asa_policy::onnx::OnnxPolicy;
 use asa_sim::eval::Deployed;
 
@@ -99,56 +99,62 @@ impl PolicySpec {
     /// deployment: its own block with the flags' fields over it, checked against what the
     /// policy takes. `None` for the scripted expert.
     pub fn load(&self, opts: &LoadOptions) -> anyhow::Result<Option<Hosted>> {
-        let (policy, block, source, horizon): (Box<dyn Policy + Send>, DeployConfig, String, usize) = match self {
-            Self::Scripted => return Ok(None),
-            Self::Remote(url) => {
-                let (block, source) = match &opts.deploy_file {
-                    Some(f) => (read_deploy_file(f)?, f.display().to_string()),
-                    None => (DeployConfig::paper(), "the paper's deployment (no --deploy FILE)".to_owned()),
-                };
-                let remote = RemotePolicy::new(url, opts.client.clone(), opts.keys.clone())?;
-                (Box::new(remote), block, source, asa_deploy::chunk::ChunkParams::default().horizon)
-            }
-            Self::Onnx(path) => {
-                let model = OnnxPolicy::load(path).map_err(anyhow::Error::msg)?;
-                let sidecar = asa_policy::onnx::sidecar_path(path);
-                let history = model.sidecar.proprio_history;
-                let (block, source) = match &model.sidecar.deploy {
-                    Some(d) => (d.clone(), sidecar.display().to_string()),
-                    // The graph's own history length, the rest the paper's.
-                    None => (
-                        DeployConfig { history_length: history.saturating_sub(1), ..DeployConfig::paper() },
-                        format!("the paper's deployment ({} has no deploy block)", sidecar.display()),
-                    ),
-                };
-                let (merged, _) = block.overridden_by(&opts.flags, &opts.explicit).map_err(anyhow::Error::msg)?;
-                anyhow::ensure!(
-                    merged.history_length + 1 == history,
-                    "deploy.history_length is {} but {} takes {history} states (proprio_history)",
-                    merged.history_length,
-                    sidecar.display()
-                );
-                (Box::new(model), block, source, asa_deploy::chunk::ChunkParams::default().horizon)
-            }
-            Self::Model(dir) => {
-                let model = asa_train::ModelPolicy::load(dir)?;
-                let block = model.config.deploy.clone();
-                let source = dir.join(asa_train::config::CONFIG_FILE).display().to_string();
-                let horizon = model.config.model().chunk;
-                let (merged, _) = block.overridden_by(&opts.flags, &opts.explicit).map_err(anyhow::Error::msg)?;
-                model.config.check_deploy(&merged).map_err(anyhow::Error::msg).with_context(|| source.clone())?;
-                let model = model.with_mirror_side(merged.mirror_side.0)?;
-                (Box::new(model), block, source, horizon)
-            }
-        };
+        // The chunk length, where the policy says it before its first reply.
+        let (policy, block, source, chunk_length): (Box<dyn Policy + Send>, DeployConfig, String, Option<usize>) =
+            match self {
+                Self::Scripted => return Ok(None),
+                Self::Remote(url) => {
+                    let (block, source) = match &opts.deploy_file {
+                        Some(f) => (read_deploy_file(f)?, f.display().to_string()),
+                        None => (DeployConfig::paper(), "the paper's deployment (no --deploy FILE)".to_owned()),
+                    };
+                    // The history goes out at the block's length from the first request on.
+                    let (merged, _) = block.overridden_by(&opts.flags, &opts.explicit).map_err(anyhow::Error::msg)?;
+                    let shape = ObservationShape { history: merged.history_length, ..Default::default() };
+                    let remote = RemotePolicy::new(url, opts.client.clone(), opts.keys.clone(), shape)?;
+                    (Box::new(remote), block, source, None)
+                }
+                Self::Onnx(path) => {
+                    let model = OnnxPolicy::load(path).map_err(anyhow::Error::msg)?;
+                    let sidecar = asa_policy::onnx::sidecar_path(path);
+                    let history = model.sidecar.proprio_history;
+                    let (block, source) = match &model.sidecar.deploy {
+                        Some(d) => (d.clone(), sidecar.display().to_string()),
+                        // The graph's own history length, the rest the paper's.
+                        None => (
+                            DeployConfig { history_length: history.saturating_sub(1), ..DeployConfig::paper() },
+                            format!("the paper's deployment ({} has no deploy block)", sidecar.display()),
+                        ),
+                    };
+                    let (merged, _) = block.overridden_by(&opts.flags, &opts.explicit).map_err(anyhow::Error::msg)?;
+                    anyhow::ensure!(
+                        merged.history_length + 1 == history,
+                        "deploy.history_length is {} but {} takes {history} states (proprio_history)",
+                        merged.history_length,
+                        sidecar.display()
+                    );
+                    let chunk_length = model.chunk_length();
+                    (Box::new(model), block, source, chunk_length)
+                }
+                Self::Model(dir) => {
+                    let model = asa_train::ModelPolicy::load(dir)?;
+                    let block = model.config.deploy.clone();
+                    let source = dir.join(asa_train::config::CONFIG_FILE).display().to_string();
+                    let chunk_length = model.config.model().chunk;
+                    let (merged, _) = block.overridden_by(&opts.flags, &opts.explicit).map_err(anyhow::Error::msg)?;
+                    model.config.check_deploy(&merged).map_err(anyhow::Error::msg).with_context(|| source.clone())?;
+                    let model = model.with_mirror_side(merged.mirror_side.0)?;
+                    (Box::new(model), block, source, Some(chunk_length))
+                }
+            };
         let (settings, overridden) = block.overridden_by(&opts.flags, &opts.explicit).map_err(anyhow::Error::msg)?;
-        settings.check(horizon).map_err(anyhow::Error::msg).with_context(|| source.clone())?;
+        settings.check(chunk_length).map_err(anyhow::Error::msg).with_context(|| source.clone())?;
         anyhow::ensure!(
             settings.mirror_side.0.is_none() || matches!(self, Self::Model(_)),
             "deploy.mirror_side plans a side on the mirror image, which only a policy trained by asa train \
              (--policy model:DIR) does; {self} cannot"
         );
-        Ok(Some(Hosted { policy, deployed: Deployed { settings, horizon, source, overridden } }))
+        Ok(Some(Hosted { policy, deployed: Deployed { settings, chunk_length, source, overridden } }))
     }
 }
 

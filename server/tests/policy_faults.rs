@@ -1,5 +1,6 @@
 //! Policy faults closed-loop in the lockstep twin, over a real socket: a policy server that
-//! answers a text error, wrong shapes, NaN, too slowly (a late chunk), or dies. Each time the
+//! answers a text error, wrong shapes, NaN, a chunk shorter than the actions to execute, too
+//! slowly (a late chunk), or dies. Each time the
 //! robot holds at once — the arms at their last command, the chassis stopped — nothing the
 //! faulty reply carried is executed, autonomy stays stopped until resumed, and every command
 //! the twin received is inside the limits.
@@ -23,10 +24,13 @@ enum Mode {
     TextError,
     WrongShape,
     NaN,
+    Short,
     Slow,
 }
 
-/// Plans "stay where you are" (the observed state, 30 times) until told to misbehave.
+/// Plans "stay where you are" (the observed state, 12 times: a chunk length of its own, not
+/// the paper's 30) until told to misbehave. It refuses an observation whose history is not the
+/// full fixed shape, from the first request on.
 struct Faulty(Arc<Mutex<Mode>>);
 
 impl Handler for Faulty {
@@ -38,11 +42,22 @@ impl Handler for Faulty {
             Some(Field::Array(a)) => a.to_f32().map_err(|e| e.to_string())?,
             _ => return Err("no state".into()),
         };
+        let shape = |k: &str| match obs.get(k) {
+            Some(Field::Array(a)) => Ok(a.shape.clone()),
+            _ => Err(format!("no {k}")),
+        };
+        if shape("observation/history_images")? != [5, 224, 224, 3] || shape("observation/state_history")? != [5, 29] {
+            return Err(format!("a history of shape {:?}", shape("observation/history_images")?));
+        }
+        if !matches!(obs.get("observation/history_count"), Some(Field::Int(0..=5))) {
+            return Err("no history count".into());
+        }
         let mode = *self.0.lock().map_err(|e| e.to_string())?;
         let (rows, dim, value) = match mode {
-            Mode::WrongShape => (30, 28, None),
-            Mode::NaN => (30, 29, Some(f32::NAN)),
-            _ => (30, 29, None),
+            Mode::WrongShape => (12, 28, None),
+            Mode::NaN => (12, 29, Some(f32::NAN)),
+            Mode::Short => (8, 29, None),
+            _ => (12, 29, None),
         };
         match mode {
             Mode::TextError => return Err("Traceback: the model crashed".into()),
@@ -101,7 +116,7 @@ fn every_policy_fault_holds_the_robot_and_nothing_stale_or_unlimited_is_sent() {
     let mode = Arc::new(Mutex::new(Mode::Fine));
     let (mut served, url) = Served::start("127.0.0.1:0", mode.clone());
     let opts = ClientOptions { reply_timeout: Duration::from_millis(300), ..Default::default() };
-    let mut policy = RemotePolicy::new(&url, opts, Default::default()).expect("policy");
+    let mut policy = RemotePolicy::new(&url, opts, Default::default(), Default::default()).expect("policy");
 
     let mut sent_log: Vec<Action> = Vec::new();
     fn run(
@@ -126,7 +141,7 @@ fn every_policy_fault_holds_the_robot_and_nothing_stale_or_unlimited_is_sent() {
         last.expect("steps")
     }
 
-    for fault in [Mode::TextError, Mode::WrongShape, Mode::NaN, Mode::Slow] {
+    for fault in [Mode::TextError, Mode::WrongShape, Mode::NaN, Mode::Short, Mode::Slow] {
         twin.reset("left", 1).expect("reset");
         let first = twin.get_observation().expect("observation");
         let mut d = Deployment::start(&kin, &first, task.subtasks.clone(), DeployOptions::default());

@@ -135,7 +135,7 @@ fn a_policy_folder_carries_its_recipe_and_its_deployment() {
     assert_eq!(&used["settings"], deploy, "the deployment used is config.json's: {used}");
     assert_eq!(used["overridden"], serde_json::json!([]));
     assert!(used["source"].as_str().is_some_and(|s| s.ends_with("config.json")), "{used}");
-    assert_eq!(used["horizon"], 30);
+    assert_eq!(used["chunk_length"], 30);
     // One field overridden, and said so.
     let r = eval(&["--camera-fps", "30"]);
     let used = &r["deployment"];
@@ -261,7 +261,7 @@ fn drive(
     policy: &mut asa_train::ModelPolicy,
 ) -> (EpisodeResult, DeployStatus) {
     twin.reset("left", seed).expect("reset");
-    let deploy = policy.config.deploy.options(policy.config.model().chunk);
+    let deploy = policy.config.deploy.options();
     run_policy_episode(twin, kit, "left", seed, 6.0, &mut Planner::Sim(policy), &deploy, None).expect("episode")
 }
 

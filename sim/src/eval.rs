@@ -184,8 +184,10 @@ pub struct PolicyEvalOptions {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Deployed {
     pub settings: DeployConfig,
-    /// Actions per chunk the policy gives.
-    pub horizon: usize,
+    /// Actions per chunk the policy gives, where known before its first reply (a policy folder's
+    /// network, an ONNX graph or sidecar); `None` for a remote policy, whose replies say it
+    /// (each one checked against the actions to execute).
+    pub chunk_length: Option<usize>,
     /// Where the settings came from: a policy folder's `config.json`, a sidecar, a `--deploy`
     /// file, or the paper's deployment.
     pub source: String,
@@ -198,7 +200,7 @@ impl Deployed {
     pub fn paper() -> Self {
         Self {
             settings: DeployConfig::paper(),
-            horizon: 30,
+            chunk_length: Some(30),
             source: "the paper's deployment".into(),
             overridden: vec![],
         }
@@ -206,7 +208,7 @@ impl Deployed {
 
     /// The deployment loop's settings.
     pub fn options(&self) -> DeployOptions {
-        self.settings.options(self.horizon)
+        self.settings.options()
     }
 }
 
@@ -219,7 +221,7 @@ impl std::fmt::Display for Deployed {
             "{} of {} actions a plan, chunks {blend}, chassis turns above {} rad, grips close below {} and open above {}, \
              camera {} fps, history {} at {} s, plans asked {} steps early on the wall clock, mirror side {}",
             d.execute,
-            self.horizon,
+            self.chunk_length.map_or("the policy's".to_owned(), |k| k.to_string()),
             d.chassis_turn_above,
             d.grip_close_below,
             d.grip_open_above,

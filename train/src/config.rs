@@ -528,7 +528,7 @@ impl PolicyConfig {
     /// trained with (length and spacing), or a clear error naming the field.
     pub fn check_deploy(&self, deploy: &DeployConfig) -> Result<(), String> {
         let m = self.model();
-        deploy.check(m.chunk)?;
+        deploy.check(Some(m.chunk))?;
         if deploy.history_length != m.history {
             return Err(format!(
                 "deploy.history_length is {} but the network was trained on {} history frames and states",

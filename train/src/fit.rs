@@ -50,7 +50,7 @@ pub fn train(
     cfg.check()?;
     let mut deploy = deploy.clone();
     deploy.history_length = cfg.model.history;
-    deploy.check(cfg.model.chunk).map_err(TrainError::Config)?;
+    deploy.check(Some(cfg.model.chunk)).map_err(TrainError::Config)?;
     let catalog = asa_robot::tasks::TaskCatalog::builtin().map_err(|e| TrainError::Config(e.to_string()))?;
     std::fs::create_dir_all(out).map_err(|e| TrainError::io(out, e))?;
     let load = LoadOptions { tasks: cfg.tasks(), image_size: cfg.model.image_size, fovea: cfg.model.fovea };

@@ -311,7 +311,7 @@ fn jpeg_observation_times(n: usize) -> anyhow::Result<f64> {
             proprio: vec![[0.0; ACTION_DIM]; 6],
         };
         let t = Instant::now();
-        asa_policy::deploy::observation_cached(&request, &Default::default(), 224, &mut cache)
+        asa_policy::deploy::observation_cached(&request, &Default::default(), Default::default(), &mut cache)
             .map_err(anyhow::Error::msg)?;
         if k >= 5 {
             times.push(t.elapsed().as_secs_f64() * 1e6);
