@@ -9,6 +9,7 @@
 //! episode, its source file, the grid's start time and each frame's camera message, so every
 //! frame traces back to its MCAP, and is how a rerun knows what is there.
 
+mod card;
 mod decode;
 pub mod read;
 pub mod stats;
@@ -110,6 +111,12 @@ struct SourceEpisode {
     #[serde(default)]
     seed: Option<u64>,
     outcome: Option<Outcome>,
+    /// Who collected it: an operator's name, or "scripted expert" (`asa collect`).
+    #[serde(default)]
+    operator: String,
+    /// The scene randomization level it was drawn at (absent: before levels existed).
+    #[serde(default)]
+    randomization: Option<String>,
     first_time_ns: u64,
     frames: usize,
     /// Each frame's head-camera message (its index among the topic's messages in the file).
@@ -556,6 +563,8 @@ fn write_episodes(
             config: ep.metadata.config.clone(),
             seed: Some(ep.metadata.seed),
             outcome: ep.metadata.outcome,
+            operator: ep.metadata.operator.clone(),
+            randomization: ep.metadata.randomization.map(|r| r.to_string()),
             first_time_ns: ep.frames[0].time_ns,
             frames: n,
             camera_messages: wanted[0].1.clone(),
@@ -665,5 +674,9 @@ fn write_metadata(sources: &Sources, opts: &ExportOptions) -> Result<(), ExportE
     }
     write_json(&meta.join("stats.json"), &Ordered(stats))?;
     write_json(&meta.join("asa_sources.json"), sources)?;
-    write_json(&meta.join("info.json"), &info)
+    write_json(&meta.join("info.json"), &info)?;
+    let mut info_text = Vec::new();
+    let fmt = serde_json::ser::PrettyFormatter::with_indent(b"    ");
+    info.serialize(&mut serde_json::Serializer::with_formatter(&mut info_text, fmt))?;
+    card::write(&opts.out.join("README.md"), sources, opts, &String::from_utf8_lossy(&info_text))
 }

@@ -69,6 +69,16 @@ fn collected_episodes_of_two_tasks_export_to_a_dataset_third_party_readers_accep
         assert_eq!(summary["videos"][key], first["frames_added"], "every episode recorded the wrists: {summary}");
     }
     eprintln!("dataset: {summary}");
+    // The dataset card, as a hub dataset has it.
+    let card = std::fs::read_to_string(out.join("README.md")).expect("README.md");
+    assert!(card.starts_with("---\n") && card.contains("tags:\n- LeRobot"), "{card}");
+    assert!(
+        card.contains("| croissant_search | left | 1 |") && card.contains("| cylinder_hunt | right | 1 |"),
+        "{card}"
+    );
+    assert!(card.contains("- **Collected by:** scripted expert (2)"), "{card}");
+    let info = std::fs::read_to_string(out.join("meta/info.json")).expect("info.json");
+    assert!(card.contains(info.trim_end()), "the card shows meta/info.json as written");
 
     // The benchmark runs both sides on these episodes (figures are its business, not a test's).
     let bench = ok(&asa(&["bench", "export", "--data", data_s, "--json"]), "bench export");
