@@ -10,7 +10,9 @@
 #   venv      a Python virtual environment for interop tests (requirements-interop.txt)
 #   vuer      the official Vuer web clients of three generations (from the PyPI `vuer` wheels:
 #             0.1.6, 0.0.60, 0.0.32rc7) for the browser tests
-# Usage: scripts/setup.sh [apt|mujoco|npm|venv|vuer ...]   (no argument: all of them)
+#   lerobot   LeRobot 0.4.4 with torch in .venv-lerobot (several GB; only when named: the lab
+#             loop of scripts/lerobot_loop.sh and `asa policy serve --lerobot`, not `make test`)
+# Usage: scripts/setup.sh [apt|mujoco|npm|venv|vuer|lerobot ...]   (no argument: all but lerobot)
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$root"
@@ -106,6 +108,9 @@ step_venv() {
   venv_from tests/requirements-interop.txt .venv
   venv_from tests/requirements-openpi.txt .venv-openpi
 }
+step_lerobot() {
+  venv_from tests/requirements-lerobot.txt .venv-lerobot
+}
 
 # The official Vuer client ships only inside the Python package: take its client_build/ out of
 # each generation's wheel (no dependencies installed) for the browser tests to serve.
@@ -153,7 +158,7 @@ steps=("$@")
 [ ${#steps[@]} -gt 0 ] || steps=(apt mujoco npm venv vuer)
 for s in "${steps[@]}"; do
   case "$s" in
-    apt|mujoco|npm|venv|vuer) "step_$s" ;;
-    *) log "unknown step '$s' (expected apt, mujoco, npm, venv or vuer)"; exit 2 ;;
+    apt|mujoco|npm|venv|vuer|lerobot) "step_$s" ;;
+    *) log "unknown step '$s' (expected apt, mujoco, npm, venv, vuer or lerobot)"; exit 2 ;;
   esac
 done

@@ -17,6 +17,7 @@ use crate::executor::{ActionExecutor, ExecutorParams};
 use crate::switch::{CognitiveParams, CognitiveSwitch, ConsistencyParams, ConsistencySwitch};
 use asa_robot::action_space::{ACTION_DIM, EgocentricAction};
 use asa_robot::kinematics::Monte02;
+use asa_robot::robot::NUM_JOINTS;
 use asa_robot::robot::{Action, CameraFrame, Observation};
 
 /// What a policy is asked for a plan.
@@ -35,6 +36,9 @@ pub struct PlanRequest<'a> {
     /// The 29-D proprioceptive states in B at the same instants as `frames` (oldest first,
     /// current last); where there is no frame yet, the states alone.
     pub proprio: Vec<[f32; ACTION_DIM]>,
+    /// The measured joint positions now, in `JOINT_NAMES` order (grippers as widths in m): a
+    /// dataset's `observation.joints`, for a policy trained with it as an input.
+    pub joints: [f32; NUM_JOINTS],
 }
 
 /// A policy's answer: a chunk of actions and, from a policy with a cognitive head, its score.
@@ -219,6 +223,7 @@ pub struct OwnedRequest {
     pub subtask_index: usize,
     pub frames: Vec<CameraFrame>,
     pub proprio: Vec<[f32; ACTION_DIM]>,
+    pub joints: [f32; NUM_JOINTS],
 }
 
 impl OwnedRequest {
@@ -230,6 +235,7 @@ impl OwnedRequest {
             subtask_index: self.subtask_index,
             frames: self.frames.clone(),
             proprio: self.proprio.clone(),
+            joints: self.joints,
         }
     }
 }
@@ -421,6 +427,7 @@ impl<'k> Deployment<'k> {
             subtask_index: self.status.subtask_index,
             frames,
             proprio,
+            joints: obs.joint_positions.map(|q| q as f32),
         }
     }
 

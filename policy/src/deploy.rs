@@ -12,6 +12,7 @@
 //! | `observation/state` | the 29-D proprioceptive state in the episode base frame B, float32 [29] |
 //! | `observation/state_history` | the states at the history frames' instants, float32 [H, 29] |
 //! | `observation/state_history_count` | how many of them are real: int, 0 to H |
+//! | `observation/joints` | the measured joint positions, `JOINT_NAMES` order (grippers as widths in m), float32 [23]: a dataset's `observation.joints` |
 //! | `prompt` | the current sub-task instruction |
 //! | `asa/step` | the control step (30 Hz) the observation is from |
 //! | `asa/subtask_index` | the sub-task's index |
@@ -45,6 +46,7 @@ pub struct ObservationKeys {
     pub state_history: String,
     pub state_history_count: String,
     pub history_count: String,
+    pub joints: String,
     pub prompt: String,
     pub step: String,
     pub subtask_index: String,
@@ -59,6 +61,7 @@ impl Default for ObservationKeys {
             state_history: "observation/state_history".into(),
             state_history_count: "observation/state_history_count".into(),
             history_count: "observation/history_count".into(),
+            joints: "observation/joints".into(),
             prompt: "prompt".into(),
             step: STEP_KEY.into(),
             subtask_index: "asa/subtask_index".into(),
@@ -141,6 +144,7 @@ pub fn observation_cached(
     let flat: Vec<f32> = states.into_iter().flatten().copied().collect();
     m.insert(keys.state_history.clone(), NdArray::from_f32(vec![h, ACTION_DIM], &flat));
     m.insert(keys.state_history_count.clone(), states_real as i64);
+    m.insert(keys.joints.clone(), NdArray::from_f32(vec![r.joints.len()], &r.joints));
     m.insert(keys.prompt.clone(), r.instruction);
     m.insert(keys.step.clone(), r.step as i64);
     m.insert(keys.subtask_index.clone(), r.subtask_index as i64);
@@ -302,6 +306,7 @@ mod tests {
             subtask_index: 0,
             frames: vec![],
             proprio,
+            joints: [0.1; asa_robot::robot::NUM_JOINTS],
         };
         let m = observation(&r, &ObservationKeys::default(), ObservationShape::default()).expect("observation");
         let shape = |k: &str| match m.get(k) {
@@ -314,6 +319,7 @@ mod tests {
         assert_eq!(shape("observation/state"), [29]);
         assert_eq!(shape("observation/state_history"), [5, 29]);
         assert_eq!(m.get("observation/state_history_count"), Some(&Field::Int(2)));
+        assert_eq!(shape("observation/joints"), [23]);
         assert_eq!(m.get("asa/step"), Some(&Field::Int(40)));
         assert!(matches!(m.get("prompt"), Some(Field::Text(t)) if t.starts_with("Search")));
         // A key map renames some keys and keeps the rest.
@@ -341,6 +347,7 @@ mod tests {
             subtask_index: 1,
             frames: vec![frame(40), frame(120), frame(200)],
             proprio,
+            joints: [0.0; asa_robot::robot::NUM_JOINTS],
         };
         let shape = ObservationShape { image_size: 8, history: 4 };
         let m = observation(&r, &ObservationKeys::default(), shape).expect("observation");

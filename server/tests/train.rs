@@ -301,6 +301,7 @@ fn the_trained_policy_drives_the_twin_and_plans_a_side_on_the_mirror_image() {
         subtask_index,
         frames: vec![frame.clone()],
         proprio: states,
+        joints: [0.0; asa_robot::robot::NUM_JOINTS],
     };
     let mut plain = asa_train::ModelPolicy::load(&f.policy).expect("the policy loads");
     let mut mirrored = asa_train::ModelPolicy::load(&f.policy)

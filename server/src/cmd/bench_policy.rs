@@ -309,6 +309,7 @@ fn jpeg_observation_times(n: usize) -> anyhow::Result<f64> {
             subtask_index: 0,
             frames: (k..k + 6).map(frame).collect(),
             proprio: vec![[0.0; ACTION_DIM]; 6],
+            joints: [0.0; asa_robot::robot::NUM_JOINTS],
         };
         let t = Instant::now();
         asa_policy::deploy::observation_cached(&request, &Default::default(), Default::default(), &mut cache)
