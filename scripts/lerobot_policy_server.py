@@ -34,9 +34,9 @@ import traceback
 
 import msgpack
 import numpy as np
-import torch
-import websockets
-import websockets.asyncio.server
+
+# torch, LeRobot and websockets are imported where they are used, so that the mapping's checks
+# (plan_mapping) can be tested without them.
 
 ACTION_DIM = 29
 
@@ -108,6 +108,8 @@ def plan_mapping(config, mapping):
 
 def image_tensor(hwc, shape):
     """uint8 HWC -> float32 [1, C, H, W] in [0, 1], resized to the feature's H and W."""
+    import torch
+
     if hwc.ndim != 3 or hwc.shape[2] != 3:
         raise ValueError(f"an image of shape {list(hwc.shape)}, not [H, W, 3]")
     t = torch.from_numpy(np.ascontiguousarray(hwc)).permute(2, 0, 1).float().div_(255.0).unsqueeze(0)
@@ -140,6 +142,8 @@ class Served:
         }
 
     def batch(self, obs):
+        import torch
+
         b = {}
         for name, key, kind, shape in self.plan:
             if key not in obs:
@@ -156,14 +160,16 @@ class Served:
             b["task"] = [str(obs.get(self.task_key, ""))]
         return b
 
-    @torch.no_grad()
     def infer(self, obs):
+        import torch
+
         t = time.perf_counter()
-        batch = self.pre(self.batch(obs))
-        chunk = self.policy.predict_action_chunk(batch)
-        if chunk.ndim == 2:
-            chunk = chunk.unsqueeze(0)
-        actions = torch.stack([self.post(chunk[:, i, :]) for i in range(chunk.shape[1])], dim=1)
+        with torch.no_grad():
+            batch = self.pre(self.batch(obs))
+            chunk = self.policy.predict_action_chunk(batch)
+            if chunk.ndim == 2:
+                chunk = chunk.unsqueeze(0)
+            actions = torch.stack([self.post(chunk[:, i, :]) for i in range(chunk.shape[1])], dim=1)
         actions = actions.squeeze(0).detach().cpu().numpy().astype(np.float32)
         ms = (time.perf_counter() - t) * 1e3
         return {"actions": actions, "policy_timing": {"infer_ms": ms}}
@@ -193,6 +199,9 @@ def health(connection, request):
 
 
 async def main():
+    import torch
+    import websockets.asyncio.server
+
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("pretrained")
     ap.add_argument("--host", default="127.0.0.1")
