@@ -8,7 +8,8 @@
 # Usage: scripts/lerobot_loop.sh [WORK]   (default: lerobot-loop; an earlier WORK is replaced)
 # Settings (environment): ASA (the asa binary; default: target/release/asa, built if missing),
 #   EPISODES (20), STEPS (lerobot-train steps, 3000), TRIALS (per config, 10), EVAL_SEED (30000),
-#   RANDOMIZATION (tight), IMAGE_SIZE (the export's frames, 96), ASA_TRAIN (1: also asa train).
+#   RANDOMIZATION (tight), IMAGE_SIZE (the export's frames, 96), ASA_TRAIN (1: also asa train),
+#   ASA_TRAIN_STEPS (asa train's steps; default: its recipe's).
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 WORK=$(realpath -m "${1:-lerobot-loop}")
@@ -52,7 +53,8 @@ ckpt="$WORK/act/checkpoints/last/pretrained_model"
 if [ "$ASA_TRAIN" = 1 ]; then
   say "asa train on the same dataset (its default recipe)"
   t=$(clock)
-  "$ASA" train --dataset dataset --out asa_policy --task croissant_search > train_asa.log 2>&1
+  "$ASA" train --dataset dataset --out asa_policy --task croissant_search ${ASA_TRAIN_STEPS:+--steps "$ASA_TRAIN_STEPS"} \
+    > train_asa.log 2>&1
   asa_train_s=$(( $(clock) - t )); tail -n 1 train_asa.log
 fi
 
