@@ -162,12 +162,16 @@ fn serve_lerobot(dir: &std::path::Path, args: &ServeArgs) -> anyhow::Result<Exit
     if let Some(m) = &args.lerobot_map {
         cmd.arg("--map").arg(m);
     }
-    let mut child = cmd.spawn().with_context(|| {
-        format!(
-            "starting {} (install LeRobot with scripts/setup.sh lerobot, or name its Python with --python)",
-            python.display()
-        )
-    })?;
+    let mut child = match cmd.spawn() {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = std::fs::remove_file(&script);
+            return Err(anyhow::Error::new(e).context(format!(
+                "starting {} (install LeRobot with scripts/setup.sh lerobot, or name its Python with --python)",
+                python.display()
+            )));
+        }
+    };
     let stop = Arc::new(AtomicBool::new(false));
     {
         let stop = stop.clone();
