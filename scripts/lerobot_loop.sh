@@ -76,7 +76,7 @@ kill $server; trap - EXIT
 say "the same ACT in ONNX, run in-process by rten"
 "$PY" "$root/scripts/lerobot_act_to_onnx.py" "$ckpt" act.onnx > onnx.json 2> onnx.log
 cat onnx.json
-(cd "$root" && ASA_LEROBOT_ONNX="$WORK/act.onnx" cargo test --release --locked -p asa-policy --test lerobot_onnx \
+(cd "$root" && ASA_LEROBOT_ONNX="$WORK/act.onnx" cargo test --locked -p asa-policy --test lerobot_onnx \
   -- --ignored --nocapture 2>&1 | grep -E 'rten vs|test result' | tee "$WORK/rten_check.log")
 "$ASA" eval --task croissant_search --policy onnx:act.onnx --trials "$TRIALS" --seed "$EVAL_SEED" \
   --randomization "$RANDOMIZATION" --json > eval_onnx.json 2> eval_onnx.log
