@@ -56,9 +56,11 @@ pub(crate) fn text(sources: &Sources, opts: &ExportOptions, info: &str) -> Strin
         "---\nlicense: apache-2.0\ntask_categories:\n- robotics\ntags:\n- LeRobot\n- asa\n- monte02\n\
          configs:\n- config_name: default\n  data_files: data/*/*.parquet\n---\n\n",
     );
-    t.push_str(
-        "This dataset was written by ASA (`asa export`) in LeRobot's dataset format v3.0, from episodes \
+    let _ = write!(
+        t,
+        "This dataset was written by ASA (`asa export`) in LeRobot's dataset format {}, from episodes \
          recorded as MCAP files.\n\n## Dataset Description\n\n",
+        opts.layout.codebase_version()
     );
     t.push_str(
         "Episodes of a Monte02 (a wheel-based humanoid: differential chassis, 3-DoF waist, two 7-DoF \

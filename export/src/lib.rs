@@ -65,10 +65,34 @@ impl ExportError {
     }
 }
 
-/// How a dataset is written. Defaults: 30 Hz, 224×224 images, success episodes only.
+/// Which LeRobot dataset format is written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Layout {
+    /// v3.0, what LeRobot 0.4 and later read: many episodes per data and video file, episode
+    /// metadata in parquet.
+    #[default]
+    V30,
+    /// v2.1, what openpi's and GR00T's pinned LeRobot reads: one parquet and one mp4 per
+    /// episode, `episodes.jsonl`, `tasks.jsonl` and `episodes_stats.jsonl`.
+    V21,
+}
+
+impl Layout {
+    /// The `codebase_version` of `info.json`.
+    pub fn codebase_version(self) -> &'static str {
+        match self {
+            Self::V30 => "v3.0",
+            Self::V21 => "v2.1",
+        }
+    }
+}
+
+/// How a dataset is written. Defaults: LeRobot v3.0, 30 Hz, 224×224 images, success episodes
+/// only.
 #[derive(Debug, Clone)]
 pub struct ExportOptions {
     pub out: PathBuf,
+    pub layout: Layout,
     pub fps: u32,
     pub image_size: u32,
     pub outcomes: Vec<Outcome>,
@@ -76,7 +100,7 @@ pub struct ExportOptions {
 
 impl ExportOptions {
     pub fn new(out: PathBuf) -> Self {
-        Self { out, fps: 30, image_size: 224, outcomes: vec![Outcome::Success] }
+        Self { out, layout: Layout::V30, fps: 30, image_size: 224, outcomes: vec![Outcome::Success] }
     }
 }
 
@@ -117,6 +141,9 @@ struct SourceEpisode {
     /// The scene randomization level it was drawn at (absent: before levels existed).
     #[serde(default)]
     randomization: Option<String>,
+    /// Its sub-task instructions, in order (a v2.1 `episodes.jsonl` lists them).
+    #[serde(default)]
+    tasks: Vec<String>,
     first_time_ns: u64,
     frames: usize,
     /// Each frame's head-camera message (its index among the topic's messages in the file).
@@ -130,6 +157,9 @@ struct SourceEpisode {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 struct Sources {
     format_version: u32,
+    /// The LeRobot format the dataset is in (`info.json`'s `codebase_version`).
+    #[serde(default = "v30")]
+    codebase_version: String,
     fps: u32,
     image_size: u32,
     tasks: Vec<String>,
@@ -143,6 +173,10 @@ struct Sources {
 
 fn head_only() -> Vec<usize> {
     vec![0]
+}
+
+fn v30() -> String {
+    Layout::V30.codebase_version().into()
 }
 
 /// The features in info.json order: (name, is image).
@@ -187,6 +221,7 @@ fn open_dataset(opts: &ExportOptions) -> Result<Sources, ExportError> {
     let sources_path = out.join("meta/asa_sources.json");
     let fresh = Sources {
         format_version: SOURCES_FORMAT,
+        codebase_version: opts.layout.codebase_version().into(),
         fps: opts.fps,
         image_size: opts.image_size,
         tasks: vec![],
@@ -209,6 +244,14 @@ fn open_dataset(opts: &ExportOptions) -> Result<Sources, ExportError> {
     let s: Sources = read_json(&sources_path)?;
     if s.format_version != SOURCES_FORMAT {
         return Err(ExportError::NotOurs { path: out.clone(), why: format!("sources format {}", s.format_version) });
+    }
+    if s.codebase_version != opts.layout.codebase_version() {
+        return Err(ExportError::Input(format!(
+            "{} is a LeRobot {} dataset; a {} export goes into another folder (nothing was written)",
+            out.display(),
+            s.codebase_version,
+            opts.layout.codebase_version()
+        )));
     }
     if (s.fps, s.image_size) != (opts.fps, opts.image_size) {
         return Err(ExportError::Input(format!(
@@ -413,17 +456,26 @@ fn write_episodes(
     let name = format!("chunk-{c:03}/file-{fi:03}");
     let data_path = out.join(format!("data/{name}.parquet"));
     let meta_path = out.join(format!("meta/episodes/{name}.parquet"));
-    for p in [&data_path, &meta_path] {
-        if let Some(d) = p.parent() {
-            std::fs::create_dir_all(d).map_err(|e| ExportError::io(d, e))?;
+    // v3.0: this run's episodes in one data file and one mp4 per camera; v2.1: each episode
+    // in files of its own.
+    let per_episode = opts.layout == Layout::V21;
+    let mkdirs = |paths: &[&Path]| -> Result<(), ExportError> {
+        for p in paths {
+            if let Some(d) = p.parent() {
+                std::fs::create_dir_all(d).map_err(|e| ExportError::io(d, e))?;
+            }
         }
-    }
+        Ok(())
+    };
     let settings = VideoSettings { size: opts.image_size, fps: opts.fps, gop: 2, crf: 23 };
     // One mp4 per camera, each encoded by its own ffmpeg while the file is read.
     let cameras = sources.cameras.clone();
     let mut videos = Vec::new();
-    for &c in &cameras {
-        videos.push(VideoWriter::create(&out.join(format!("videos/{}/{name}.mp4", VIDEO_KEYS[c])), &settings)?);
+    if !per_episode {
+        mkdirs(&[&data_path, &meta_path])?;
+        for &c in &cameras {
+            videos.push(VideoWriter::create(&out.join(format!("videos/{}/{name}.mp4", VIDEO_KEYS[c])), &settings)?);
+        }
     }
     let mut rows = Vec::new();
     let mut metas = Vec::new();
@@ -434,6 +486,14 @@ fn write_episodes(
     for (k, ep) in todo.into_iter().enumerate() {
         progress(Progress { done: k, total, file: &ep.source });
         let episode_index = sources.episodes.len();
+        let episode_chunk = episode_index / 1000;
+        if per_episode {
+            for &c in &cameras {
+                let key = VIDEO_KEYS[c];
+                let path = out.join(format!("videos/chunk-{episode_chunk:03}/{key}/episode_{episode_index:06}.mp4"));
+                videos.push(VideoWriter::create(&path, &settings)?);
+            }
+        }
         let wanted: Vec<(Topic, Vec<Option<usize>>)> = cameras
             .iter()
             .map(|&c| (Topic::CAMERAS[c], ep.frames.iter().map(|f| f.cameras[c].map(|r| r.index)).collect()))
@@ -526,6 +586,7 @@ fn write_episodes(
         st.insert("episode_index".into(), scalar(vec![episode_index as f64; n]));
         st.insert("index".into(), scalar((0..n).map(|i| (index + i) as f64).collect()));
         st.insert("task_index".into(), scalar(task_index.iter().map(|t| *t as f64).collect()));
+        let ep_tasks_kept = ep_tasks.clone();
         metas.push(EpisodeMeta {
             episode_index: episode_index as i64,
             tasks: ep_tasks,
@@ -565,6 +626,7 @@ fn write_episodes(
             outcome: ep.metadata.outcome,
             operator: ep.metadata.operator.clone(),
             randomization: ep.metadata.randomization.map(|r| r.to_string()),
+            tasks: ep_tasks_kept,
             first_time_ns: ep.frames[0].time_ns,
             frames: n,
             camera_messages: wanted[0].1.clone(),
@@ -579,11 +641,23 @@ fn write_episodes(
         index += n;
         report.episodes_added += 1;
         report.frames_added += n;
+        if per_episode {
+            for v in videos.drain(..) {
+                v.finish()?;
+            }
+            let path = out.join(format!("data/chunk-{episode_chunk:03}/episode_{episode_index:06}.parquet"));
+            mkdirs(&[&path])?;
+            tables::write_data(&path, &rows, tables::HfList::Sequence)?;
+            rows.clear();
+        }
+    }
+    if per_episode {
+        return Ok(());
     }
     for v in videos {
         v.finish()?;
     }
-    tables::write_data(&data_path, &rows)?;
+    tables::write_data(&data_path, &rows, tables::HfList::List)?;
     tables::write_episodes(&meta_path, &metas)?;
     sources.next_file_index = file_index + 1;
     Ok(())
@@ -647,6 +721,9 @@ fn write_metadata(sources: &Sources, opts: &ExportOptions) -> Result<(), ExportE
     ]);
     let features = Ordered(features);
     let episodes = sources.episodes.len();
+    if opts.layout == Layout::V21 {
+        return write_metadata_v21(sources, opts, features);
+    }
     let info = Ordered(vec![
         ("codebase_version", J::V(json!("v3.0"))),
         ("fps", J::V(json!(opts.fps))),
@@ -665,6 +742,14 @@ fn write_metadata(sources: &Sources, opts: &ExportOptions) -> Result<(), ExportE
     if !sources.tasks.is_empty() {
         tables::write_tasks(&meta.join("tasks.parquet"), &sources.tasks)?;
     }
+    write_stats(sources, &meta)?;
+    write_json(&meta.join("asa_sources.json"), sources)?;
+    write_json(&meta.join("info.json"), &info)?;
+    write_card(sources, opts, &info)
+}
+
+/// `stats.json`: every feature's statistics over the whole dataset.
+fn write_stats(sources: &Sources, meta: &Path) -> Result<(), ExportError> {
     let mut stats = Vec::new();
     for (name, image) in stat_features(&sources.cameras) {
         let parts: Vec<&FeatureStats> = sources.episodes.iter().filter_map(|e| e.stats.get(name)).collect();
@@ -672,11 +757,67 @@ fn write_metadata(sources: &Sources, opts: &ExportOptions) -> Result<(), ExportE
             stats.push((name, J::V(a.to_json(image))));
         }
     }
-    write_json(&meta.join("stats.json"), &Ordered(stats))?;
-    write_json(&meta.join("asa_sources.json"), sources)?;
-    write_json(&meta.join("info.json"), &info)?;
+    write_json(&meta.join("stats.json"), &Ordered(stats))
+}
+
+/// The dataset card, with `info` as `meta/info.json` holds it.
+fn write_card(sources: &Sources, opts: &ExportOptions, info: &Ordered) -> Result<(), ExportError> {
     let mut info_text = Vec::new();
     let fmt = serde_json::ser::PrettyFormatter::with_indent(b"    ");
     info.serialize(&mut serde_json::Serializer::with_formatter(&mut info_text, fmt))?;
     card::write(&opts.out.join("README.md"), sources, opts, &String::from_utf8_lossy(&info_text))
+}
+
+/// Writes `lines` as JSON Lines through a temporary file and a rename.
+fn write_jsonl(path: &Path, lines: impl Iterator<Item = serde_json::Value>) -> Result<(), ExportError> {
+    let mut buf = Vec::new();
+    for l in lines {
+        serde_json::to_writer(&mut buf, &l)?;
+        buf.push(b'\n');
+    }
+    let tmp = path.with_extension("jsonl.tmp");
+    std::fs::write(&tmp, &buf).map_err(|e| ExportError::io(&tmp, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| ExportError::io(path, e))
+}
+
+/// The metadata of LeRobot v2.1 (what openpi's pinned LeRobot reads): `info.json` with
+/// per-episode path templates, `tasks.jsonl`, `episodes.jsonl` and `episodes_stats.jsonl`.
+fn write_metadata_v21(sources: &Sources, opts: &ExportOptions, features: Ordered) -> Result<(), ExportError> {
+    let meta = opts.out.join("meta");
+    let episodes = sources.episodes.len();
+    let info = Ordered(vec![
+        ("codebase_version", J::V(json!("v2.1"))),
+        ("robot_type", J::V(json!("monte02"))),
+        ("total_episodes", J::V(json!(episodes))),
+        ("total_frames", J::V(json!(sources.episodes.iter().map(|e| e.frames).sum::<usize>()))),
+        ("total_tasks", J::V(json!(sources.tasks.len()))),
+        ("total_videos", J::V(json!(episodes * sources.cameras.len()))),
+        ("total_chunks", J::V(json!(episodes.div_ceil(1000)))),
+        ("chunks_size", J::V(json!(1000))),
+        ("fps", J::V(json!(opts.fps))),
+        ("splits", J::V(json!({"train": format!("0:{episodes}")}))),
+        ("data_path", J::V(json!("data/chunk-{episode_chunk:03d}/episode_{episode_index:06d}.parquet"))),
+        ("video_path", J::V(json!("videos/chunk-{episode_chunk:03d}/{video_key}/episode_{episode_index:06d}.mp4"))),
+        ("features", J::O(features)),
+    ]);
+    let tasks = sources.tasks.iter().enumerate().map(|(i, t)| json!({"task_index": i, "task": t}));
+    write_jsonl(&meta.join("tasks.jsonl"), tasks)?;
+    let eps = sources
+        .episodes
+        .iter()
+        .map(|e| json!({"episode_index": e.episode_index, "tasks": e.tasks, "length": e.frames}));
+    write_jsonl(&meta.join("episodes.jsonl"), eps)?;
+    let features = stat_features(&sources.cameras);
+    let stats = sources.episodes.iter().map(|e| {
+        let per: serde_json::Map<String, serde_json::Value> = features
+            .iter()
+            .filter_map(|(name, image)| e.stats.get(*name).map(|s| ((*name).to_owned(), s.to_json(*image))))
+            .collect();
+        json!({"episode_index": e.episode_index, "stats": per})
+    });
+    write_jsonl(&meta.join("episodes_stats.jsonl"), stats)?;
+    write_stats(sources, &meta)?;
+    write_json(&meta.join("asa_sources.json"), sources)?;
+    write_json(&meta.join("info.json"), &info)?;
+    write_card(sources, opts, &info)
 }

@@ -48,9 +48,22 @@ pub struct EpisodeRows {
     pub fps: f64,
 }
 
+/// How the `huggingface` schema metadata names a fixed-length vector feature: `List` (what
+/// `datasets` 4 writes, LeRobot v3.0's) or `Sequence` (the only name `datasets` 3 knows, which
+/// LeRobot v2.1 pins; `datasets` 4 still reads it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HfList {
+    List,
+    Sequence,
+}
+
 /// Writes the frame rows of `episodes` to `path`, one row group each, with the `huggingface`
 /// schema metadata plain `datasets` loaders read.
-pub fn write_data(path: &Path, episodes: &[EpisodeRows]) -> Result<(), ExportError> {
+pub fn write_data(path: &Path, episodes: &[EpisodeRows], list: HfList) -> Result<(), ExportError> {
+    let list_type = match list {
+        HfList::List => "List",
+        HfList::Sequence => "Sequence",
+    };
     let Some(first) = episodes.first() else { return Ok(()) };
     let mut fields: Vec<Field> = Vec::new();
     let mut hf = serde_json::Map::new();
@@ -59,7 +72,7 @@ pub fn write_data(path: &Path, episodes: &[EpisodeRows]) -> Result<(), ExportErr
         fields.push(Field::new(v.name, DataType::FixedSizeList(item(DataType::Float32), n), true));
         hf.insert(
             v.name.into(),
-            serde_json::json!({"feature": {"dtype": "float32", "_type": "Value"}, "length": n, "_type": "List"}),
+            serde_json::json!({"feature": {"dtype": "float32", "_type": "Value"}, "length": n, "_type": list_type}),
         );
     }
     let scalars = [

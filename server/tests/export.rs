@@ -142,4 +142,55 @@ fn collected_episodes_of_two_tasks_export_to_a_dataset_third_party_readers_accep
     let refused = asa(&["export", "--out", fresh.to_str().expect("utf-8"), junk.to_str().expect("utf-8")]);
     assert!(!refused.status.success());
     assert!(!fresh.exists(), "nothing written for a bad input");
+
+    // The same episodes as LeRobot v2.1 (openpi's pinned LeRobot): one file per episode, the
+    // jsonl metadata, every frame as in the v3.0 export.
+    let v21 = dir.path().join("v21");
+    let v21_s = v21.to_str().expect("utf-8");
+    let args = ["export", "--data", data_s, "--out", v21_s, "--outcomes", "success,failure", "--json"];
+    let report = ok(&asa(&[&args[..], &["--format", "lerobot-v2.1"]].concat()), "export v2.1");
+    assert_eq!(report["episodes_added"], 2, "{report}");
+    let check = asa_tests::interop_python()
+        .arg(asa_tests::repo_root().join("tests/python/check_lerobot_v21.py"))
+        .arg(&v21)
+        .arg(&out)
+        .output()
+        .expect("run python");
+    assert!(check.status.success(), "the v2.1 dataset fails the check: {}", String::from_utf8_lossy(&check.stderr));
+    let summary: serde_json::Value = serde_json::from_slice(&check.stdout).expect("json");
+    assert_eq!((summary["episodes"].as_u64(), summary["same_as_v30"].as_bool()), (Some(2), Some(true)), "{summary}");
+    assert_eq!(summary["frames"], first["frames_added"]);
+    let card = std::fs::read_to_string(v21.join("README.md")).expect("card");
+    assert!(card.contains("format v2.1"), "{card}");
+    // A folder keeps its format: v2.1 into the v3.0 export, and v3.0 into the v2.1 one, are
+    // refused with nothing written.
+    let listing = |d: &std::path::Path| {
+        let mut v: Vec<_> = walk(d);
+        v.sort();
+        v
+    };
+    for (folder, format, is) in [(&out, "lerobot-v2.1", "v3.0"), (&v21, "lerobot", "v2.1")] {
+        let before = listing(folder);
+        let f = folder.to_str().expect("utf-8");
+        let refused =
+            asa(&["export", "--data", data_s, "--out", f, "--format", format, "--outcomes", "success,failure"]);
+        let err = String::from_utf8_lossy(&refused.stderr);
+        assert!(!refused.status.success() && err.contains(&format!("a LeRobot {is} dataset")), "{err}");
+        assert_eq!(listing(folder), before, "nothing written into {}", folder.display());
+    }
+}
+
+/// Every file under `d` with its size and modification time.
+fn walk(d: &std::path::Path) -> Vec<(std::path::PathBuf, u64, std::time::SystemTime)> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(d).expect("ls").flatten() {
+        let p = e.path();
+        let m = e.metadata().expect("metadata");
+        if m.is_dir() {
+            out.extend(walk(&p));
+        } else {
+            out.push((p, m.len(), m.modified().expect("mtime")));
+        }
+    }
+    out
 }

@@ -1,4 +1,5 @@
-//! `asa export --format lerobot`: episodes to a LeRobot v3.0 dataset (see `asa_export`).
+//! `asa export --format lerobot`: episodes to a LeRobot v3.0 dataset, or v2.1 with
+//! `--format lerobot-v2.1` (see `asa_export`).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -10,8 +11,10 @@ use asa_robot::tasks::TaskCatalog;
 /// Options of `asa export`.
 #[derive(Debug, clap::Args)]
 pub struct ExportArgs {
-    /// The dataset format (LeRobot v3.0, what LeRobot 0.6 reads).
-    #[arg(long, default_value = "lerobot", value_parser = ["lerobot"])]
+    /// The dataset format: `lerobot` (LeRobot v3.0, what LeRobot 0.4 and later read; also
+    /// `lerobot-v3.0`) or `lerobot-v2.1` (one file per episode, what openpi's and GR00T's pinned
+    /// LeRobot reads). A folder keeps the format it was first exported in.
+    #[arg(long, default_value = "lerobot", value_parser = ["lerobot", "lerobot-v3.0", "lerobot-v2.1"])]
     pub format: String,
     /// Episodes to export: every episode under DIR/episodes/ (default, when no FILES are
     /// given: the data directory `asa serve` and `asa collect` record into).
@@ -56,6 +59,7 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<ExitCode> {
     let catalog = TaskCatalog::builtin().context("the task catalog")?;
     let mut opts = asa_export::ExportOptions::new(args.out.clone());
     opts.fps = args.fps;
+    opts.layout = if args.format == "lerobot-v2.1" { asa_export::Layout::V21 } else { asa_export::Layout::V30 };
     opts.image_size = args.image_size;
     opts.outcomes = args.outcomes.clone();
     let bar = indicatif::ProgressBar::new(0);
