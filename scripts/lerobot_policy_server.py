@@ -55,6 +55,9 @@ ASA_TEXT = {"prompt"}
 
 
 def pack_default(obj):
+    """msgpack-numpy's encoding, as openpi_client.msgpack_numpy writes it (bin keys)."""
+    if isinstance(obj, (np.ndarray, np.generic)) and obj.dtype.kind in ("V", "O", "c"):
+        raise ValueError(f"unsupported dtype {obj.dtype}")
     if isinstance(obj, np.ndarray):
         return {b"__ndarray__": True, b"data": obj.tobytes(), b"dtype": obj.dtype.str, b"shape": obj.shape}
     if isinstance(obj, np.generic):
@@ -63,6 +66,7 @@ def pack_default(obj):
 
 
 def unpack_hook(obj):
+    """The inverse of pack_default."""
     if b"__ndarray__" in obj:
         return np.ndarray(buffer=obj[b"data"], dtype=np.dtype(obj[b"dtype"]), shape=obj[b"shape"])
     if b"__npgeneric__" in obj:

@@ -23,6 +23,7 @@ import argparse
 import asyncio
 import http
 import json
+from pathlib import Path
 import sys
 import time
 import traceback
@@ -37,24 +38,10 @@ import websockets.sync.client
 HORIZON, DIM = 30, 29
 
 
-# --- msgpack-numpy, as openpi_client.msgpack_numpy encodes it -----------------------------
-
-def _pack_default(obj):
-    if isinstance(obj, (np.ndarray, np.generic)) and obj.dtype.kind in ("V", "O", "c"):
-        raise ValueError(f"unsupported dtype {obj.dtype}")
-    if isinstance(obj, np.ndarray):
-        return {b"__ndarray__": True, b"data": obj.tobytes(), b"dtype": obj.dtype.str, b"shape": obj.shape}
-    if isinstance(obj, np.generic):
-        return {b"__npgeneric__": True, b"data": obj.item(), b"dtype": obj.dtype.str}
-    return obj
-
-
-def _unpack_hook(obj):
-    if b"__ndarray__" in obj:
-        return np.ndarray(buffer=obj[b"data"], dtype=np.dtype(obj[b"dtype"]), shape=obj[b"shape"])
-    if b"__npgeneric__" in obj:
-        return np.dtype(obj[b"dtype"]).type(obj[b"data"])
-    return obj
+# --- msgpack-numpy, as openpi_client.msgpack_numpy encodes it: the hooks of ASA's LeRobot server
+# (scripts/lerobot_policy_server.py, which imports nothing heavy at module level).
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "scripts"))
+from lerobot_policy_server import pack_default as _pack_default, unpack_hook as _unpack_hook  # noqa: E402
 
 
 try:
