@@ -125,6 +125,7 @@ mod tests {
             outcome: Some(outcome),
             operator: operator.into(),
             randomization: Some("wide".into()),
+            tasks: vec![],
             first_time_ns: 0,
             frames: 100,
             camera_messages: vec![],
@@ -137,6 +138,7 @@ mod tests {
     fn the_card_counts_episodes_by_config_outcome_and_collector() {
         let sources = Sources {
             format_version: 1,
+            codebase_version: "v3.0".into(),
             fps: 30,
             image_size: 224,
             tasks: vec!["Search the table for the croissant.".into(), "Put it on the plate.".into()],
@@ -151,6 +153,7 @@ mod tests {
         let t = text(&sources, &ExportOptions::new("out".into()), "{\n    \"fps\": 30\n}\n");
         let (front, body) = t.strip_prefix("---\n").and_then(|r| r.split_once("\n---\n")).expect("front matter");
         assert!(front.contains("tags:\n- LeRobot") && front.contains("data_files: data/*/*.parquet"), "{front}");
+        assert!(body.contains("dataset format v3.0"), "{body}");
         assert!(body.contains("- **Episodes:** 3 (2 success, 1 failure)"), "{body}");
         assert!(body.contains("- **Frames:** 300"), "{body}");
         assert!(body.contains("| croissant_search | left | 2 | 1 | 1 |"), "{body}");
