@@ -48,6 +48,9 @@ pub struct Plan {
     pub cognitive: Option<f32>,
     /// Inference time the policy reports (ms).
     pub infer_ms: Option<f64>,
+    /// What the plan took as the caller saw it, where the policy is across a network (ms): its
+    /// excess over `infer_ms` is the serving path's overhead (transport, codecs).
+    pub round_trip_ms: Option<f64>,
 }
 
 /// Anything that plans: a remote openpi server, an in-process model, a replayed dataset.
@@ -121,6 +124,11 @@ pub struct DeployStatus {
     pub infer_reports: u64,
     pub mean_infer_ms: Option<f64>,
     pub worst_infer_ms: Option<f64>,
+    /// Over the plans that reported both: the round trip's excess over the inference time
+    /// (ms), mean and worst — the serving path's own cost.
+    pub overhead_reports: u64,
+    pub mean_overhead_ms: Option<f64>,
+    pub worst_overhead_ms: Option<f64>,
     /// The policy connection's counters (late replies discarded, reconnects).
     pub policy: PolicyCounters,
     /// Every sub-task has been switched past: the policy says the task is done.
@@ -370,6 +378,9 @@ impl<'k> Deployment<'k> {
                 infer_reports: 0,
                 mean_infer_ms: None,
                 worst_infer_ms: None,
+                overhead_reports: 0,
+                mean_overhead_ms: None,
+                worst_overhead_ms: None,
                 policy: PolicyCounters::default(),
                 finished: false,
                 fault: None,
@@ -451,6 +462,13 @@ impl<'k> Deployment<'k> {
             let mean = s.mean_infer_ms.unwrap_or(0.0);
             s.mean_infer_ms = Some(mean + (ms - mean) / s.infer_reports as f64);
             s.worst_infer_ms = Some(s.worst_infer_ms.map_or(ms, |w| w.max(ms)));
+            if let Some(rt) = plan.round_trip_ms.filter(|rt| rt.is_finite()) {
+                let o = (rt - ms).max(0.0);
+                s.overhead_reports += 1;
+                let mean = s.mean_overhead_ms.unwrap_or(0.0);
+                s.mean_overhead_ms = Some(mean + (o - mean) / s.overhead_reports as f64);
+                s.worst_overhead_ms = Some(s.worst_overhead_ms.map_or(o, |w| w.max(o)));
+            }
         }
         self.status.cognitive = plan.cognitive;
         let cognitive = plan.cognitive;
@@ -589,7 +607,7 @@ impl Policy for ReplayPolicy {
         let Some(last) = self.actions.len().checked_sub(1) else { return Err("no recorded actions".into()) };
         let k = usize::try_from(request.step).unwrap_or(usize::MAX);
         let actions = (0..self.horizon).map(|i| self.actions[k.saturating_add(i).min(last)]).collect();
-        Ok(Plan { actions, cognitive: Some(0.0), infer_ms: Some(0.0) })
+        Ok(Plan { actions, cognitive: Some(0.0), infer_ms: Some(0.0), round_trip_ms: None })
     }
 
     fn describe(&self) -> String {
@@ -638,7 +656,12 @@ mod tests {
                 return Err("server error".into());
             }
             let state = current_state(r);
-            Ok(Plan { actions: vec![state; 30], cognitive: self.scores.get(k).copied().flatten(), infer_ms: Some(1.0) })
+            Ok(Plan {
+                actions: vec![state; 30],
+                cognitive: self.scores.get(k).copied().flatten(),
+                infer_ms: Some(1.0),
+                round_trip_ms: Some(1.5),
+            })
         }
         fn reset(&mut self) {
             self.resets += 1;
@@ -685,6 +708,10 @@ mod tests {
         // present: at 1.67 s the states of 0 s and 1.0 s and the present; after the switch
         // the present alone.
         assert_eq!((p.seen[5].2, p.seen[6].2), (3, 1));
+        // Each plan took 1.5 ms as seen here, of which the policy reports 1.0 of inference.
+        assert_eq!((d.status.infer_reports, d.status.overhead_reports), (7, 7));
+        assert!(d.status.mean_overhead_ms.is_some_and(|o| (o - 0.5).abs() < 1e-12), "{:?}", d.status);
+        assert!(d.status.worst_overhead_ms.is_some_and(|o| (o - 0.5).abs() < 1e-12));
     }
 
     #[test]
@@ -720,7 +747,7 @@ mod tests {
             self.gate.recv().map_err(|_| "gate closed".to_owned())?;
             let state = current_state(r);
             let _ = self.done.send(r.step);
-            Ok(Plan { actions: vec![state; 30], cognitive: Some(0.0), infer_ms: None })
+            Ok(Plan { actions: vec![state; 30], cognitive: Some(0.0), infer_ms: None, round_trip_ms: None })
         }
         fn describe(&self) -> String {
             "gated".into()

@@ -177,10 +177,12 @@ impl RemotePolicy {
 impl Policy for RemotePolicy {
     fn plan(&mut self, request: &PlanRequest<'_>) -> Result<Plan, String> {
         let obs = observation_cached(request, &self.keys, self.shape, &mut self.cache)?;
+        let t = std::time::Instant::now();
         let reply = self.client.infer(&obs, Some(request.time_ns)).map_err(|e| e.to_string())?;
+        let round_trip_ms = t.elapsed().as_secs_f64() * 1e3;
         let actions =
             reply.actions.iter().map(|a| EgocentricAction(std::array::from_fn(|i| f64::from(a[i])))).collect();
-        Ok(Plan { actions, cognitive: reply.cognitive, infer_ms: reply.infer_ms })
+        Ok(Plan { actions, cognitive: reply.cognitive, infer_ms: reply.infer_ms, round_trip_ms: Some(round_trip_ms) })
     }
 
     fn describe(&self) -> String {

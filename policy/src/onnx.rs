@@ -237,7 +237,7 @@ impl Policy for OnnxPolicy {
         let (actions, cognitive) = self.infer(&rgb, &r.proprio, r.subtask_index)?;
         let infer_ms = t.elapsed().as_secs_f64() * 1e3;
         let actions = actions.iter().map(|a| EgocentricAction(std::array::from_fn(|i| f64::from(a[i])))).collect();
-        Ok(Plan { actions, cognitive, infer_ms: Some(infer_ms) })
+        Ok(Plan { actions, cognitive, infer_ms: Some(infer_ms), round_trip_ms: None })
     }
 
     fn describe(&self) -> String {

@@ -278,6 +278,12 @@ pub struct InferenceFigures {
     pub plans: u64,
     pub mean_ms: f64,
     pub worst_ms: f64,
+    /// A policy across a network: the round trip's excess over the inference time it reports
+    /// (transport and codecs on both sides), mean and worst over the plans (ms).
+    pub overhead_mean_ms: Option<f64>,
+    pub overhead_worst_ms: Option<f64>,
+    #[serde(skip)]
+    overhead_plans: u64,
 }
 
 impl InferenceFigures {
@@ -285,12 +291,38 @@ impl InferenceFigures {
     fn add(acc: Option<Self>, s: &DeployStatus) -> Option<Self> {
         let (Some(mean), Some(worst)) = (s.mean_infer_ms, s.worst_infer_ms) else { return acc };
         let n = s.infer_reports;
+        let (on, omean, oworst) = (s.overhead_reports, s.mean_overhead_ms, s.worst_overhead_ms);
         Some(match acc {
-            None => Self { plans: n, mean_ms: mean, worst_ms: worst },
+            None => Self {
+                plans: n,
+                mean_ms: mean,
+                worst_ms: worst,
+                overhead_mean_ms: omean,
+                overhead_worst_ms: oworst,
+                overhead_plans: on,
+            },
             Some(a) => {
                 let plans = a.plans + n;
                 let mean_ms = (a.mean_ms * a.plans as f64 + mean * n as f64) / plans.max(1) as f64;
-                Self { plans, mean_ms, worst_ms: a.worst_ms.max(worst) }
+                let overhead_plans = a.overhead_plans + on;
+                let overhead_mean_ms = match (a.overhead_mean_ms, omean) {
+                    (Some(x), Some(y)) => {
+                        Some((x * a.overhead_plans as f64 + y * on as f64) / overhead_plans.max(1) as f64)
+                    }
+                    (x, y) => x.or(y),
+                };
+                let overhead_worst_ms = match (a.overhead_worst_ms, oworst) {
+                    (Some(x), Some(y)) => Some(x.max(y)),
+                    (x, y) => x.or(y),
+                };
+                Self {
+                    plans,
+                    mean_ms,
+                    worst_ms: a.worst_ms.max(worst),
+                    overhead_mean_ms,
+                    overhead_worst_ms,
+                    overhead_plans,
+                }
             }
         })
     }
@@ -546,6 +578,12 @@ impl std::fmt::Display for EvalReport {
         writeln!(f, "  {:<12} {:>7} {r:>20} {:>16.1}", "all", self.trials, self.search_time_s)?;
         if let Some(i) = &self.inference {
             writeln!(f, "  inference: {:.1} ms mean, {:.1} ms worst, over {} plans", i.mean_ms, i.worst_ms, i.plans)?;
+            if let (Some(m), Some(w)) = (i.overhead_mean_ms, i.overhead_worst_ms) {
+                writeln!(
+                    f,
+                    "  serving overhead (round trip less the server's inference): {m:.2} ms mean, {w:.2} ms worst"
+                )?;
+            }
         }
         if let Some(d) = &self.deployment {
             writeln!(f, "  deployed: {d}")?;

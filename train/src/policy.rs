@@ -293,7 +293,7 @@ impl Policy for ModelPolicy {
             tracing::debug!(step = r.step, yaw, "planned on the mirror image");
         }
         let actions = actions.iter().map(|a| EgocentricAction(std::array::from_fn(|i| f64::from(a[i])))).collect();
-        Ok(Plan { actions, cognitive: Some(score), infer_ms: Some(infer_ms) })
+        Ok(Plan { actions, cognitive: Some(score), infer_ms: Some(infer_ms), round_trip_ms: None })
     }
 
     fn describe(&self) -> String {
