@@ -332,6 +332,12 @@ mod tests {
         assert_eq!((keys.image.as_str(), keys.prompt.as_str()), ("observation/exterior_image_1_left", "prompt"));
         std::fs::write(&f, r#"{"imag": "x"}"#).expect("write");
         assert!(ObservationKeys::from_json_file(&f).is_err(), "a misspelt key is an error");
+        // The key maps shipped for openpi's example layouts (DROID, LIBERO) read.
+        let shipped = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scripts/openpi");
+        let droid = ObservationKeys::from_json_file(&shipped.join("keys-droid.json")).expect("droid");
+        assert_eq!(droid.image, "observation/exterior_image_1_left");
+        let libero = ObservationKeys::from_json_file(&shipped.join("keys-libero.json")).expect("libero");
+        assert_eq!((libero.image.as_str(), libero.state.as_str()), ("observation/image", "observation/state"));
     }
 
     #[test]
