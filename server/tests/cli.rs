@@ -110,14 +110,19 @@ fn a_deployment_flag_out_of_its_range_is_refused_by_the_parser() {
     }
 }
 
-/// What only the policy can tell (its chunk's length, its kind) is checked when it is loaded,
-/// before a trial runs or a port is bound, naming the deploy block's field.
+/// What only the policy can tell (its kind; its chunk's length where it says it before
+/// replying) is checked when it is loaded, before a trial runs or a port is bound, naming the
+/// deploy block's field. A remote policy's chunks are checked as they come (`--execute 31` is
+/// fine for a server that answers 50 actions): `asa_deploy::chunk` tests that.
 #[test]
 fn a_deployment_the_policy_cannot_take_is_refused_before_anything_runs() {
     let remote = "ws://127.0.0.1:9";
     for (args, says) in [
-        (&["eval", "--task", "croissant_search", "--policy", remote, "--execute", "31"][..], "deploy.execute"),
-        (&["serve", "--policy", remote, "--port", "0", "--execute", "31"], "deploy.execute"),
+        (
+            &["eval", "--task", "croissant_search", "--policy", remote, "--request-lead", "10"][..],
+            "deploy.request_lead",
+        ),
+        (&["serve", "--policy", remote, "--port", "0", "--request-lead", "10"], "deploy.request_lead"),
         (
             &["eval", "--task", "croissant_search", "--policy", remote, "--grip-close-below", "0.8"],
             "deploy.grip_close_below",
