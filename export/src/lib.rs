@@ -586,25 +586,31 @@ fn write_episodes(
         st.insert("episode_index".into(), scalar(vec![episode_index as f64; n]));
         st.insert("index".into(), scalar((0..n).map(|i| (index + i) as f64).collect()));
         st.insert("task_index".into(), scalar(task_index.iter().map(|t| *t as f64).collect()));
-        let ep_tasks_kept = ep_tasks.clone();
-        metas.push(EpisodeMeta {
-            episode_index: episode_index as i64,
-            tasks: ep_tasks,
-            length: n as i64,
-            data_file: (c as i64, fi as i64),
-            from_index: index as i64,
-            videos: cameras
-                .iter()
-                .map(|&cam| {
-                    (
-                        VIDEO_KEYS[cam],
-                        (c as i64, fi as i64, from_frame as f64 / fps, (from_frame + n as u64) as f64 / fps),
-                    )
-                })
-                .collect(),
-            stats: stat_features(&cameras).into_iter().map(|(name, image)| (name, st[name].clone(), image)).collect(),
-            meta_file: (c as i64, fi as i64),
-        });
+        // v3.0 keeps episode metadata in parquet beside the run's file; v2.1 writes its jsonl
+        // from the sources at the end.
+        if !per_episode {
+            metas.push(EpisodeMeta {
+                episode_index: episode_index as i64,
+                tasks: ep_tasks.clone(),
+                length: n as i64,
+                data_file: (c as i64, fi as i64),
+                from_index: index as i64,
+                videos: cameras
+                    .iter()
+                    .map(|&cam| {
+                        (
+                            VIDEO_KEYS[cam],
+                            (c as i64, fi as i64, from_frame as f64 / fps, (from_frame + n as u64) as f64 / fps),
+                        )
+                    })
+                    .collect(),
+                stats: stat_features(&cameras)
+                    .into_iter()
+                    .map(|(name, image)| (name, st[name].clone(), image))
+                    .collect(),
+                meta_file: (c as i64, fi as i64),
+            });
+        }
         rows.push(EpisodeRows {
             vectors: vec![
                 VectorColumn { name: "observation.state", rows: state },
@@ -626,7 +632,7 @@ fn write_episodes(
             outcome: ep.metadata.outcome,
             operator: ep.metadata.operator.clone(),
             randomization: ep.metadata.randomization.map(|r| r.to_string()),
-            tasks: ep_tasks_kept,
+            tasks: ep_tasks,
             first_time_ns: ep.frames[0].time_ns,
             frames: n,
             camera_messages: wanted[0].1.clone(),
